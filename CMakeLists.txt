@@ -1,0 +1,64 @@
+# openmm-vesicle: Noguchi–Gompper vesicles and red blood cells in MPCD flow, as an OpenMM plugin.
+cmake_minimum_required(VERSION 3.18)
+project(openmm-vesicle VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+option(VESICLE_BUILD_TESTS "Build the C++ and Python tests" ON)
+option(VESICLE_BUILD_PYTHON "Build the Python wrapper" ON)
+option(VESICLE_BUILD_BENCHMARKS "Build the benchmarks" ON)
+
+include(cmake/FindOpenMMDebian.cmake)
+
+# Build tree = install tree: lib/, lib/plugins/, lib/python3/dist-packages/openmmvesicle/.
+set(VESICLE_LIB_DIR lib)
+set(VESICLE_PLUGIN_DIR lib/plugins)
+set(VESICLE_PYTHON_DIR lib/python3/dist-packages)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${VESICLE_LIB_DIR})
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# Every binary finds its libraries relative to itself, in the build tree and after install alike.
+set(CMAKE_BUILD_WITH_INSTALL_RPATH ON)
+
+set(VESICLE_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+
+# ---- main library: public API, ForceImpls, shared physics, serialization proxies ----
+file(GLOB VESICLE_API_SOURCES openmmapi/src/*.cpp serialization/src/*.cpp)
+add_library(VesiclePlugin SHARED ${VESICLE_API_SOURCES})
+target_include_directories(VesiclePlugin PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/openmmapi/include>
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/serialization/include>
+  ${OPENMM_INCLUDE_DIR})
+target_link_libraries(VesiclePlugin PUBLIC ${OPENMM_LIBRARY})
+target_compile_options(VesiclePlugin PRIVATE ${VESICLE_WARNINGS})
+set_target_properties(VesiclePlugin PROPERTIES INSTALL_RPATH "$ORIGIN")
+
+if(VESICLE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+add_subdirectory(platforms/reference)
+add_subdirectory(platforms/cpu)
+
+install(TARGETS VesiclePlugin LIBRARY DESTINATION ${VESICLE_LIB_DIR})
+install(DIRECTORY openmmapi/include/ serialization/include/ DESTINATION include/openmmvesicle)
+
+if(VESICLE_BUILD_TESTS)
+  add_subdirectory(serialization/tests)
+endif()
+if(VESICLE_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+if(VESICLE_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

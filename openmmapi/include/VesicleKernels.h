@@ -1,0 +1,40 @@
+#ifndef VESICLE_KERNELS_H_
+#define VESICLE_KERNELS_H_
+
+#include "MembraneForce.h"
+#include "openmm/KernelImpl.h"
+#include "openmm/System.h"
+#include <string>
+#include <vector>
+
+namespace OpenMM {
+class ContextImpl;
+}
+
+namespace VesiclePlugin {
+
+/**
+ * The kernel that computes MembraneForce: the only thing a platform implements for it.
+ * It holds the Context's copy of the triangulation.
+ */
+class CalcMembraneForceKernel : public OpenMM::KernelImpl {
+public:
+    static std::string Name() { return "CalcMembraneForce"; }
+    CalcMembraneForceKernel(std::string name, const OpenMM::Platform& platform) : OpenMM::KernelImpl(name, platform) {}
+    /** Take the triangulation and parameters of force (already checked against system). */
+    virtual void initialize(const OpenMM::System& system, const MembraneForce& force) = 0;
+    /** Add the forces (if includeForces) to the Context's force array and return the energy (kJ/mol). */
+    virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
+    /** Copy the force's parameters (not its triangles) into the kernel. */
+    virtual void copyParametersToContext(OpenMM::ContextImpl& context, const MembraneForce& force) = 0;
+    /** Area, volume and energy terms of every membrane at the current positions. */
+    virtual std::vector<MembraneMeasurements> getMeasurements(OpenMM::ContextImpl& context) = 0;
+    /** The current triangles, 3 System particle indices each, in the force's triangle order. */
+    virtual std::vector<int> getTriangles() const = 0;
+    /** Replace the current triangles (same layout as getTriangles()). */
+    virtual void setTriangles(const std::vector<int>& triangles) = 0;
+};
+
+} // namespace VesiclePlugin
+
+#endif

@@ -1,0 +1,111 @@
+#ifndef VESICLE_MEMBRANE_CALCULATOR_H_
+#define VESICLE_MEMBRANE_CALCULATOR_H_
+
+#include "MembraneForce.h"
+#include "internal/MembraneMesh.h"
+#include "openmm/Vec3.h"
+#include <functional>
+#include <vector>
+
+namespace VesiclePlugin {
+
+/** The parameters of a MembraneForce as the kernels use them. */
+struct MembraneModelParameters {
+    double kappa = 0;
+    double tetherEnergy = 0, lmin = 0.67, lc1 = 0.85, lc0 = 1.15, lmax = 1.33, b = 1.0;
+    std::vector<MembraneForce::MembraneParameters> membranes;
+    /** Read the parameters of a force; checks that they are physical (OpenMMException otherwise). */
+    static MembraneModelParameters fromForce(const MembraneForce& force);
+};
+
+/**
+ * The energy terms of MembraneForce and their exact gradients, as plain loops over plain arrays.
+ *
+ * This is the one home of the membrane physics; the platform kernels only decide how the loops are run.
+ * An evaluation runs these stages, each over index ranges that threads may split among themselves:
+ *
+ *  1. gatherPositions(): copy the vertices from the System's positions (checks they are finite);
+ *  2. triangleStage(t0, t1): per triangle, the cotangents of its angles, its area and its volume term;
+ *  3. vertexStage(v0, v1): per vertex, the Gompper–Kroll "Laplacian" L_i = sum_j (sigma_ij/l_ij) r_ij and
+ *     the dual area sigma_i, gathered from the triangles around it, and the bending energy
+ *     (kappa/2)|L_i|^2/sigma_i;
+ *  4. finishTotals(): per membrane, A and V and the constraint prefactors (serial, cheap);
+ *  5. forceStage(...): the gradients, into a force buffer of the caller (one per thread):
+ *     per triangle the bending, area and volume terms, per bond the tether, per vertex the excluded
+ *     volume with a cell list built by buildCellList() (serial).
+ *
+ * Bending gradient. With u_i = kappa L_i/sigma_i and s_i = -kappa |L_i|^2/(2 sigma_i^2) held fixed,
+ * dU_bend = sum_i (u_i . dL_i + s_i dsigma_i); both L_i and sigma_i are sums of per-triangle terms, so
+ * dU_bend = sum_t dG_t with G_t = sum_k cot_k [ (u_a - u_b).(r_a - r_b)/2 + (s_a + s_b)|r_a - r_b|^2/8 ],
+ * k the corner opposite the edge (a, b). That makes the gradient a loop over triangles.
+ */
+class OPENMM_EXPORT MembraneCalculator {
+public:
+    /** Runs fn(threadIndex) on each of numThreads() threads and waits; the Reference platform runs it inline. */
+    struct Executor {
+        virtual ~Executor() {}
+        virtual int numThreads() const { return 1; }
+        virtual void run(const std::function<void(int)>& fn) { fn(0); }
+    };
+
+    /** Check and take the triangulation and parameters of a force whose System has numParticles particles. */
+    void initialize(const MembraneForce& force, int numParticles);
+    void setMesh(const MembraneMesh& mesh);
+    void setParameters(const MembraneModelParameters& params);
+    const MembraneMesh& getMesh() const { return mesh; }
+    const MembraneModelParameters& getParameters() const { return params; }
+
+    /**
+     * Compute the energy and, if forces is not null, add the forces to (*forces)[particle]. Work is split over
+     * executor's threads; the result does not depend on the thread count except for the summation order.
+     */
+    double compute(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>* forces, Executor& executor);
+    /** The area, volume and each energy term of every membrane (serial). */
+    std::vector<MembraneMeasurements> measure(const std::vector<OpenMM::Vec3>& positions);
+
+    // ---- the stages (public so that tests and kernels can drive them) ----
+    void gatherPositions(const std::vector<OpenMM::Vec3>& positions);
+    void triangleStage(int t0, int t1);
+    /** Returns the bending energy of vertices [v0, v1). */
+    double vertexStage(int v0, int v1);
+    /** Sums A and V per membrane and sets the constraint prefactors; throws for a non-positive volume. */
+    void finishTotals();
+    /** Gradient of bending, area and volume terms of triangles [t0, t1), added as forces to force[local vertex]. */
+    void triangleForces(int t0, int t1, OpenMM::Vec3* force) const;
+    /** Tether energy of bonds [e0, e1); adds forces if force is not null. */
+    double tetherTerms(int e0, int e1, OpenMM::Vec3* force, long long* overstretched) const;
+    void buildCellList();
+    /** Excluded-volume energy of the pairs (i, j > i) with i in [v0, v1); adds forces if force is not null. */
+    double repulsionTerms(int v0, int v1, OpenMM::Vec3* force, long long* overlapping) const;
+    /** The area and volume constraint energies of membrane m (after finishTotals()). */
+    double areaEnergy(int m) const;
+    double volumeEnergy(int m) const;
+
+    /** Split [0, n) into numThreads() nearly equal ranges and return range k. */
+    static void splitRange(int n, int numThreads, int k, int& begin, int& end);
+
+private:
+    [[noreturn]] void failPair(long long pair, bool tether) const;
+    MembraneMesh mesh;
+    MembraneModelParameters params;
+    // Per-evaluation scratch, sized once by setMesh.
+    std::vector<OpenMM::Vec3> pos;         // local vertex positions
+    std::vector<double> cotangent;         // 3 per triangle: cot of the angle at each corner
+    std::vector<double> triangleArea, triangleVolume;
+    std::vector<OpenMM::Vec3> bendU;       // u_i = kappa L_i / sigma_i
+    std::vector<double> bendS;             // s_i = -kappa |L_i|^2 / (2 sigma_i^2)
+    std::vector<double> membraneArea, membraneVolume, areaFactor, volumeFactor; // factors dU/dA, dU/dV
+    // Cell list for the excluded volume, over each membrane's bounding box.
+    struct CellGrid {
+        OpenMM::Vec3 origin;
+        double inverseSize;
+        int nx, ny, nz, offset;
+    };
+    std::vector<CellGrid> grids;
+    std::vector<int> vertexCell, cellStart, cellVertices, cellCursor;
+    std::vector<std::vector<OpenMM::Vec3>> threadForces;
+};
+
+} // namespace VesiclePlugin
+
+#endif

@@ -1,0 +1,38 @@
+#ifndef VESICLE_MEMBRANE_FORCE_IMPL_H_
+#define VESICLE_MEMBRANE_FORCE_IMPL_H_
+
+#include "MembraneForce.h"
+#include "VesicleKernels.h"
+#include "openmm/Kernel.h"
+#include "openmm/internal/ForceImpl.h"
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace VesiclePlugin {
+
+/** The life of a MembraneForce in a Context: it checks the force against the System and runs its kernel. */
+class MembraneForceImpl : public OpenMM::ForceImpl {
+public:
+    MembraneForceImpl(const MembraneForce& owner) : owner(owner) {}
+    void initialize(OpenMM::ContextImpl& context);
+    const MembraneForce& getOwner() const { return owner; }
+    void updateContextState(OpenMM::ContextImpl& context) {}
+    double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);
+    std::map<std::string, double> getDefaultParameters() { return {}; }
+    std::vector<std::string> getKernelNames() { return {CalcMembraneForceKernel::Name()}; }
+    std::vector<std::pair<int, int>> getBondedParticles() const;
+    void updateParametersInContext(OpenMM::ContextImpl& context);
+    std::vector<MembraneMeasurements> getMeasurements(OpenMM::ContextImpl& context);
+    std::vector<int> getTriangles() const;
+    void setTriangles(const std::vector<int>& triangles);
+
+private:
+    const MembraneForce& owner;
+    OpenMM::Kernel kernel;
+};
+
+} // namespace VesiclePlugin
+
+#endif

@@ -1,0 +1,455 @@
+#include "internal/MembraneCalculator.h"
+#include "openmm/OpenMMException.h"
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+using namespace VesiclePlugin;
+using OpenMM::OpenMMException;
+using OpenMM::Vec3;
+
+namespace {
+
+const double INF = std::numeric_limits<double>::infinity();
+
+// U_att(r) = eps exp[b/(lc0 - r)]/(lmax - r) for lc0 < r < lmax; returns U and sets dUdr.
+inline double tetherAttraction(double r, const MembraneModelParameters& p, double& dUdr) {
+    const double x = p.lc0 - r, y = p.lmax - r;
+    const double u = p.tetherEnergy * std::exp(p.b / x) / y;
+    dUdr = u * (p.b / (x * x) + 1.0 / y);
+    return u;
+}
+
+// U_rep(r) = eps exp[b/(r - lc1)]/(r - lmin) for lmin < r < lc1; returns U and sets dUdr.
+inline double tetherRepulsion(double r, const MembraneModelParameters& p, double& dUdr) {
+    const double x = r - p.lc1, y = r - p.lmin;
+    const double u = p.tetherEnergy * std::exp(p.b / x) / y;
+    dUdr = -u * (p.b / (x * x) + 1.0 / y);
+    return u;
+}
+
+void requireNonNegative(double value, const char* what) {
+    if (!(value >= 0) || !std::isfinite(value))
+        throw OpenMMException(std::string("MembraneForce: ") + what + " must be finite and non-negative");
+}
+
+} // namespace
+
+MembraneModelParameters MembraneModelParameters::fromForce(const MembraneForce& force) {
+    MembraneModelParameters p;
+    p.kappa = force.getBendingRigidity();
+    force.getTetherParameters(p.tetherEnergy, p.lmin, p.lc1, p.lc0, p.lmax, p.b);
+    requireNonNegative(p.kappa, "the bending rigidity");
+    requireNonNegative(p.tetherEnergy, "the tether energy");
+    if (!(p.lmin > 0 && p.lmin < p.lc1 && p.lc1 <= p.lc0 && p.lc0 < p.lmax && std::isfinite(p.lmax) && p.b > 0 &&
+          std::isfinite(p.b)))
+        throw OpenMMException("MembraneForce: tether lengths must satisfy 0 < lmin < lc1 <= lc0 < lmax and b > 0");
+    p.membranes.resize(force.getNumMembranes());
+    for (int m = 0; m < force.getNumMembranes(); m++) {
+        auto& mp = p.membranes[m];
+        force.getAreaConstraint(m, mp.areaStiffness, mp.targetArea);
+        force.getVolumeConstraint(m, mp.volumeStiffness, mp.targetVolume);
+        requireNonNegative(mp.areaStiffness, "the area stiffness kA");
+        requireNonNegative(mp.volumeStiffness, "the volume stiffness kV");
+        if (mp.areaStiffness > 0 && !(mp.targetArea > 0 && std::isfinite(mp.targetArea)))
+            throw OpenMMException("MembraneForce: the target area A0 of membrane " + std::to_string(m) + " must be positive");
+        if (mp.volumeStiffness > 0 && !(mp.targetVolume > 0 && std::isfinite(mp.targetVolume)))
+            throw OpenMMException("MembraneForce: the target volume V0 of membrane " + std::to_string(m) + " must be positive");
+    }
+    return p;
+}
+
+void MembraneCalculator::splitRange(int n, int numThreads, int k, int& begin, int& end) {
+    begin = (int) ((long long) n * k / numThreads);
+    end = (int) ((long long) n * (k + 1) / numThreads);
+}
+
+void MembraneCalculator::initialize(const MembraneForce& force, int numParticles) {
+    std::vector<int> corners(3 * force.getNumTriangles()), membranes(force.getNumTriangles());
+    for (int t = 0; t < force.getNumTriangles(); t++)
+        force.getTriangleParameters(t, corners[3 * t], corners[3 * t + 1], corners[3 * t + 2], membranes[t]);
+    MembraneMesh newMesh;
+    newMesh.build(numParticles, force.getNumMembranes(), corners, membranes);
+    MembraneModelParameters newParams = MembraneModelParameters::fromForce(force);
+    setMesh(newMesh);
+    setParameters(newParams);
+}
+
+void MembraneCalculator::setMesh(const MembraneMesh& newMesh) {
+    mesh = newMesh;
+    const int nv = mesh.numVertices(), nt = mesh.numTriangles(), nm = mesh.numMembranes;
+    pos.resize(nv);
+    cotangent.resize(3 * nt);
+    triangleArea.resize(nt);
+    triangleVolume.resize(nt);
+    bendU.resize(nv);
+    bendS.resize(nv);
+    membraneArea.resize(nm);
+    membraneVolume.resize(nm);
+    areaFactor.resize(nm);
+    volumeFactor.resize(nm);
+    grids.resize(nm);
+    vertexCell.resize(nv);
+    cellVertices.resize(nv);
+}
+
+void MembraneCalculator::setParameters(const MembraneModelParameters& newParams) {
+    if ((int) newParams.membranes.size() != mesh.numMembranes)
+        throw OpenMMException("MembraneForce: the number of membranes has changed (" + std::to_string(mesh.numMembranes) +
+                              " in the Context, " + std::to_string(newParams.membranes.size()) + " in the force)");
+    params = newParams;
+}
+
+void MembraneCalculator::gatherPositions(const std::vector<Vec3>& positions) {
+    for (int v = 0; v < mesh.numVertices(); v++) {
+        const Vec3& r = positions[mesh.particles[v]];
+        if (!(std::isfinite(r[0]) && std::isfinite(r[1]) && std::isfinite(r[2])))
+            throw OpenMMException("MembraneForce: the position of particle " + std::to_string(mesh.particles[v]) +
+                                  " is not finite (NaN or infinity)");
+        pos[v] = r;
+    }
+}
+
+void MembraneCalculator::triangleStage(int t0, int t1) {
+    for (int t = t0; t < t1; t++) {
+        const int* c = &mesh.triangles[3 * t];
+        const Vec3 &p0 = pos[c[0]], &p1 = pos[c[1]], &p2 = pos[c[2]];
+        const Vec3 e01 = p1 - p0, e02 = p2 - p0, e12 = p2 - p1;
+        const double twiceArea = std::sqrt(e01.cross(e02).dot(e01.cross(e02)));
+        const double inv = 1.0 / twiceArea;
+        // cot of the angle at corner k = (u.v)/|u x v| with u, v the edges leaving corner k.
+        cotangent[3 * t + 0] = e01.dot(e02) * inv;
+        cotangent[3 * t + 1] = -e01.dot(e12) * inv;
+        cotangent[3 * t + 2] = e02.dot(e12) * inv;
+        triangleArea[t] = 0.5 * twiceArea;
+        triangleVolume[t] = p0.dot(p1.cross(p2)) / 6.0;
+    }
+}
+
+double MembraneCalculator::vertexStage(int v0, int v1) {
+    const double kappa = params.kappa;
+    if (kappa == 0) {
+        for (int v = v0; v < v1; v++) {
+            bendU[v] = Vec3();
+            bendS[v] = 0;
+        }
+        return 0;
+    }
+    double energy = 0;
+    for (int v = v0; v < v1; v++) {
+        Vec3 L;
+        double sigma = 0;
+        const Vec3& pv = pos[v];
+        for (int i = mesh.vertexTriangleBegin[v]; i < mesh.vertexTriangleBegin[v + 1]; i++) {
+            const int t = mesh.vertexTriangles[i], c = mesh.vertexCorner[i];
+            const int a = (c + 1) % 3, b = (c + 2) % 3;
+            const Vec3 ra = pv - pos[mesh.triangles[3 * t + a]], rb = pv - pos[mesh.triangles[3 * t + b]];
+            const double cotA = cotangent[3 * t + a], cotB = cotangent[3 * t + b];
+            // Bond (v, a) is opposite corner b, bond (v, b) opposite corner a: sigma_ij/l_ij = (cot + cot')/2.
+            L += ra * (0.5 * cotB) + rb * (0.5 * cotA);
+            sigma += 0.125 * (cotB * ra.dot(ra) + cotA * rb.dot(rb));
+        }
+        const double L2 = L.dot(L);
+        energy += 0.5 * kappa * L2 / sigma;
+        bendU[v] = L * (kappa / sigma);
+        bendS[v] = -0.5 * kappa * L2 / (sigma * sigma);
+    }
+    return energy;
+}
+
+void MembraneCalculator::finishTotals() {
+    for (int m = 0; m < mesh.numMembranes; m++) {
+        double area = 0, volume = 0;
+        for (int t = mesh.membraneTriangleBegin[m]; t < mesh.membraneTriangleBegin[m + 1]; t++) {
+            area += triangleArea[t];
+            volume += triangleVolume[t];
+        }
+        if (!(volume > 0)) {
+            std::stringstream s;
+            s << "MembraneForce: membrane " << m << " has volume " << volume
+              << " <= 0: its triangles are oriented inward (list them counterclockwise seen from outside)";
+            throw OpenMMException(s.str());
+        }
+        membraneArea[m] = area;
+        membraneVolume[m] = volume;
+        const auto& mp = params.membranes[m];
+        areaFactor[m] = mp.areaStiffness > 0 ? mp.areaStiffness * (area - mp.targetArea) / mp.targetArea : 0.0;
+        volumeFactor[m] = mp.volumeStiffness > 0 ? mp.volumeStiffness * (volume - mp.targetVolume) / mp.targetVolume : 0.0;
+    }
+}
+
+double MembraneCalculator::areaEnergy(int m) const {
+    const auto& mp = params.membranes[m];
+    const double d = membraneArea[m] - mp.targetArea;
+    return mp.areaStiffness > 0 ? 0.5 * mp.areaStiffness * d * d / mp.targetArea : 0.0;
+}
+
+double MembraneCalculator::volumeEnergy(int m) const {
+    const auto& mp = params.membranes[m];
+    const double d = membraneVolume[m] - mp.targetVolume;
+    return mp.volumeStiffness > 0 ? 0.5 * mp.volumeStiffness * d * d / mp.targetVolume : 0.0;
+}
+
+void MembraneCalculator::triangleForces(int t0, int t1, Vec3* force) const {
+    const bool bending = params.kappa != 0;
+    for (int t = t0; t < t1; t++) {
+        const int m = mesh.triangleMembrane[t];
+        const double fa = areaFactor[m], fv = volumeFactor[m];
+        if (!bending && fa == 0 && fv == 0)
+            continue;
+        const int* c = &mesh.triangles[3 * t];
+        const Vec3 p[3] = {pos[c[0]], pos[c[1]], pos[c[2]]};
+        Vec3 grad[3];
+        const Vec3 normal = (p[1] - p[0]).cross(p[2] - p[0]);
+        const double s = std::sqrt(normal.dot(normal)); // |u x v| for every corner
+        if (bending) {
+            const double invS = 1.0 / s, invS3 = invS * invS * invS;
+            for (int k = 0; k < 3; k++) {
+                const int a = (k + 1) % 3, b = (k + 2) % 3;
+                const int ia = c[a], ib = c[b];
+                const Vec3 e = p[a] - p[b];
+                const Vec3 du = bendU[ia] - bendU[ib];
+                const double ss = bendS[ia] + bendS[ib];
+                const double cot = cotangent[3 * t + k];
+                const double Q = 0.5 * du.dot(e) + 0.125 * ss * e.dot(e);
+                const Vec3 gEdge = (du * 0.5 + e * (0.25 * ss)) * cot;
+                grad[a] += gEdge;
+                grad[b] -= gEdge;
+                // Gradient of cot_k = d/s with u = p_a - p_k, v = p_b - p_k, d = u.v, s = |u x v|.
+                const Vec3 u = p[a] - p[k], v = p[b] - p[k];
+                const double d = u.dot(v), uu = u.dot(u), vv = v.dot(v);
+                const Vec3 dCotdU = v * invS - (u * vv - v * d) * (d * invS3);
+                const Vec3 dCotdV = u * invS - (v * uu - u * d) * (d * invS3);
+                grad[a] += dCotdU * Q;
+                grad[b] += dCotdV * Q;
+                grad[k] -= (dCotdU + dCotdV) * Q;
+            }
+        }
+        if (fa != 0) {
+            // dA_t/dp_i = (1/2) n_hat x (p_{i+2} - p_{i+1}).
+            const Vec3 nHalf = normal * (0.5 * fa / s);
+            grad[0] += nHalf.cross(p[2] - p[1]);
+            grad[1] += nHalf.cross(p[0] - p[2]);
+            grad[2] += nHalf.cross(p[1] - p[0]);
+        }
+        if (fv != 0) {
+            // dV_t/dp_0 = p_1 x p_2 / 6, cyclically.
+            const double f = fv / 6.0;
+            grad[0] += p[1].cross(p[2]) * f;
+            grad[1] += p[2].cross(p[0]) * f;
+            grad[2] += p[0].cross(p[1]) * f;
+        }
+        for (int k = 0; k < 3; k++)
+            force[c[k]] -= grad[k];
+    }
+}
+
+double MembraneCalculator::tetherTerms(int e0, int e1, Vec3* force, long long* overstretched) const {
+    if (params.tetherEnergy == 0)
+        return 0;
+    const double lc0Squared = params.lc0 * params.lc0;
+    double energy = 0;
+    for (int e = e0; e < e1; e++) {
+        const int i = mesh.edges[2 * e], j = mesh.edges[2 * e + 1];
+        const Vec3 d = pos[i] - pos[j];
+        const double r2 = d.dot(d);
+        if (r2 <= lc0Squared)
+            continue;
+        const double r = std::sqrt(r2);
+        if (r >= params.lmax) {
+            if (*overstretched < 0)
+                *overstretched = (long long) i * mesh.numVertices() + j;
+            energy = INF;
+            continue;
+        }
+        double dUdr;
+        energy += tetherAttraction(r, params, dUdr);
+        if (force) {
+            const Vec3 f = d * (-dUdr / r);
+            force[i] += f;
+            force[j] -= f;
+        }
+    }
+    return energy;
+}
+
+void MembraneCalculator::buildCellList() {
+    const int nv = mesh.numVertices();
+    int totalCells = 0;
+    for (int m = 0; m < mesh.numMembranes; m++) {
+        const int v0 = mesh.membraneVertexBegin[m], v1 = mesh.membraneVertexBegin[m + 1];
+        Vec3 lo = pos[v0], hi = pos[v0];
+        for (int v = v0; v < v1; v++)
+            for (int d = 0; d < 3; d++) {
+                lo[d] = std::min(lo[d], pos[v][d]);
+                hi[d] = std::max(hi[d], pos[v][d]);
+            }
+        // Cells no smaller than the repulsion range, and not many more than the vertices.
+        double size = params.lc1;
+        const long long maxCells = 32LL * (v1 - v0) + 1000;
+        CellGrid& g = grids[m];
+        while (true) {
+            g.nx = (int) ((hi[0] - lo[0]) / size) + 1;
+            g.ny = (int) ((hi[1] - lo[1]) / size) + 1;
+            g.nz = (int) ((hi[2] - lo[2]) / size) + 1;
+            if ((long long) g.nx * g.ny * g.nz <= maxCells)
+                break;
+            size *= 1.25;
+        }
+        g.origin = lo;
+        g.inverseSize = 1.0 / size;
+        g.offset = totalCells;
+        totalCells += g.nx * g.ny * g.nz;
+        for (int v = v0; v < v1; v++) {
+            const Vec3 x = (pos[v] - lo) * g.inverseSize;
+            const int ix = std::min((int) x[0], g.nx - 1), iy = std::min((int) x[1], g.ny - 1), iz = std::min((int) x[2], g.nz - 1);
+            vertexCell[v] = g.offset + (iz * g.ny + iy) * g.nx + ix;
+        }
+    }
+    cellStart.assign(totalCells + 1, 0);
+    for (int v = 0; v < nv; v++)
+        cellStart[vertexCell[v] + 1]++;
+    for (int c = 0; c < totalCells; c++)
+        cellStart[c + 1] += cellStart[c];
+    // Filled in vertex order, so each cell lists its vertices in increasing order.
+    cellCursor.assign(cellStart.begin(), cellStart.end() - 1);
+    for (int v = 0; v < nv; v++)
+        cellVertices[cellCursor[vertexCell[v]]++] = v;
+}
+
+double MembraneCalculator::repulsionTerms(int v0, int v1, Vec3* force, long long* overlapping) const {
+    if (params.tetherEnergy == 0)
+        return 0;
+    const double lc1Squared = params.lc1 * params.lc1;
+    double energy = 0;
+    for (int i = v0; i < v1; i++) {
+        const CellGrid& g = grids[mesh.vertexMembrane[i]];
+        const int local = vertexCell[i] - g.offset;
+        const int ix = local % g.nx, iy = (local / g.nx) % g.ny, iz = local / (g.nx * g.ny);
+        const Vec3 pi = pos[i];
+        Vec3 fi;
+        for (int z = std::max(iz - 1, 0); z <= std::min(iz + 1, g.nz - 1); z++)
+            for (int y = std::max(iy - 1, 0); y <= std::min(iy + 1, g.ny - 1); y++) {
+                const int row = g.offset + (z * g.ny + y) * g.nx;
+                const int first = cellStart[row + std::max(ix - 1, 0)], last = cellStart[row + std::min(ix + 1, g.nx - 1) + 1];
+                for (int k = first; k < last; k++) {
+                    const int j = cellVertices[k];
+                    if (j <= i)
+                        continue;
+                    const Vec3 d = pi - pos[j];
+                    const double r2 = d.dot(d);
+                    if (r2 >= lc1Squared)
+                        continue;
+                    const double r = std::sqrt(r2);
+                    if (r <= params.lmin) {
+                        if (*overlapping < 0)
+                            *overlapping = (long long) i * mesh.numVertices() + j;
+                        energy = INF;
+                        continue;
+                    }
+                    double dUdr;
+                    energy += tetherRepulsion(r, params, dUdr);
+                    if (force) {
+                        const Vec3 f = d * (-dUdr / r);
+                        fi += f;
+                        force[j] -= f;
+                    }
+                }
+            }
+        if (force)
+            force[i] += fi;
+    }
+    return energy;
+}
+
+void MembraneCalculator::failPair(long long pair, bool tether) const {
+    const int nv = mesh.numVertices();
+    const int i = mesh.particles[pair / nv], j = mesh.particles[pair % nv];
+    std::stringstream s;
+    s << "MembraneForce: particles " << i << " and " << j << " of a membrane are ";
+    if (tether)
+        s << "bonded and at least lmax = " << params.lmax << " nm apart";
+    else
+        s << "at most lmin = " << params.lmin << " nm apart";
+    s << ": the energy is infinite (the time step is too large, or the mesh does not fit the tether lengths)";
+    throw OpenMMException(s.str());
+}
+
+double MembraneCalculator::compute(const std::vector<Vec3>& positions, std::vector<Vec3>* forces, Executor& executor) {
+    gatherPositions(positions);
+    const int numThreads = executor.numThreads();
+    const int nv = mesh.numVertices(), nt = mesh.numTriangles(), ne = mesh.numEdges();
+    executor.run([&](int k) {
+        int begin, end;
+        splitRange(nt, numThreads, k, begin, end);
+        triangleStage(begin, end);
+    });
+    std::vector<double> bending(numThreads, 0), tether(numThreads, 0), repulsion(numThreads, 0);
+    executor.run([&](int k) {
+        int begin, end;
+        splitRange(nv, numThreads, k, begin, end);
+        bending[k] = vertexStage(begin, end);
+    });
+    finishTotals();
+    if (params.tetherEnergy != 0)
+        buildCellList();
+    if (forces && (int) threadForces.size() < numThreads)
+        threadForces.resize(numThreads);
+    std::vector<long long> overstretched(numThreads, -1), overlapping(numThreads, -1);
+    executor.run([&](int k) {
+        Vec3* buffer = nullptr;
+        int begin, end;
+        if (forces) {
+            threadForces[k].assign(nv, Vec3());
+            buffer = threadForces[k].data();
+            splitRange(nt, numThreads, k, begin, end);
+            triangleForces(begin, end, buffer);
+        }
+        splitRange(ne, numThreads, k, begin, end);
+        tether[k] = tetherTerms(begin, end, buffer, &overstretched[k]);
+        splitRange(nv, numThreads, k, begin, end);
+        repulsion[k] = repulsionTerms(begin, end, buffer, &overlapping[k]);
+    });
+    double energy = 0;
+    for (int m = 0; m < mesh.numMembranes; m++)
+        energy += areaEnergy(m) + volumeEnergy(m);
+    for (int k = 0; k < numThreads; k++)
+        energy += bending[k] + tether[k] + repulsion[k];
+    if (forces) {
+        for (int k = 0; k < numThreads; k++) {
+            if (overstretched[k] >= 0)
+                failPair(overstretched[k], true);
+            if (overlapping[k] >= 0)
+                failPair(overlapping[k], false);
+        }
+        for (int v = 0; v < nv; v++) {
+            Vec3 f = threadForces[0][v];
+            for (int k = 1; k < numThreads; k++)
+                f += threadForces[k][v];
+            (*forces)[mesh.particles[v]] += f;
+        }
+    }
+    return energy;
+}
+
+std::vector<MembraneMeasurements> MembraneCalculator::measure(const std::vector<Vec3>& positions) {
+    gatherPositions(positions);
+    triangleStage(0, mesh.numTriangles());
+    finishTotals();
+    if (params.tetherEnergy != 0)
+        buildCellList();
+    std::vector<MembraneMeasurements> result(mesh.numMembranes);
+    for (int m = 0; m < mesh.numMembranes; m++) {
+        MembraneMeasurements& r = result[m];
+        long long ignored = -1;
+        r.area = membraneArea[m];
+        r.volume = membraneVolume[m];
+        r.bendingEnergy = vertexStage(mesh.membraneVertexBegin[m], mesh.membraneVertexBegin[m + 1]);
+        r.tetherEnergy = tetherTerms(mesh.membraneEdgeBegin[m], mesh.membraneEdgeBegin[m + 1], nullptr, &ignored);
+        r.repulsionEnergy = repulsionTerms(mesh.membraneVertexBegin[m], mesh.membraneVertexBegin[m + 1], nullptr, &ignored);
+        r.areaEnergy = areaEnergy(m);
+        r.volumeEnergy = volumeEnergy(m);
+    }
+    return result;
+}

@@ -1,0 +1,47 @@
+#include "internal/MembraneForceImpl.h"
+#include "openmm/internal/ContextImpl.h"
+#include <algorithm>
+#include <set>
+
+using namespace VesiclePlugin;
+using namespace OpenMM;
+
+void MembraneForceImpl::initialize(ContextImpl& context) {
+    kernel = context.getPlatform().createKernel(CalcMembraneForceKernel::Name(), context);
+    // The kernel checks the triangulation (closed, oriented manifold; indices in range) and the parameters.
+    kernel.getAs<CalcMembraneForceKernel>().initialize(context.getSystem(), owner);
+}
+
+double MembraneForceImpl::calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) {
+    if ((groups & (1 << owner.getForceGroup())) != 0)
+        return kernel.getAs<CalcMembraneForceKernel>().execute(context, includeForces, includeEnergy);
+    return 0.0;
+}
+
+std::vector<std::pair<int, int>> MembraneForceImpl::getBondedParticles() const {
+    std::set<std::pair<int, int>> bonds;
+    for (int t = 0; t < owner.getNumTriangles(); t++) {
+        int p[3], membrane;
+        owner.getTriangleParameters(t, p[0], p[1], p[2], membrane);
+        for (int k = 0; k < 3; k++)
+            bonds.insert({std::min(p[k], p[(k + 1) % 3]), std::max(p[k], p[(k + 1) % 3])});
+    }
+    return std::vector<std::pair<int, int>>(bonds.begin(), bonds.end());
+}
+
+void MembraneForceImpl::updateParametersInContext(ContextImpl& context) {
+    kernel.getAs<CalcMembraneForceKernel>().copyParametersToContext(context, owner);
+    context.systemChanged();
+}
+
+std::vector<MembraneMeasurements> MembraneForceImpl::getMeasurements(ContextImpl& context) {
+    return kernel.getAs<CalcMembraneForceKernel>().getMeasurements(context);
+}
+
+std::vector<int> MembraneForceImpl::getTriangles() const {
+    return kernel.getAs<const CalcMembraneForceKernel>().getTriangles();
+}
+
+void MembraneForceImpl::setTriangles(const std::vector<int>& triangles) {
+    kernel.getAs<CalcMembraneForceKernel>().setTriangles(triangles);
+}

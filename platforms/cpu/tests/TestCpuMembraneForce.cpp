@@ -1,0 +1,28 @@
+#define PLATFORM_NAME "CPU"
+#include "MembraneForceTests.h"
+
+TEST(CpuMembraneForce, AgreesWithReference) {
+    // Same mesh, all terms on, 2 and 1 threads against the Reference platform: equal to round-off.
+    Membrane m(4, 2 * RADIUS); // 2562 vertices, bonds about 1 nm
+    m.perturb(0.08, 11);
+    m.switchOnEverything();
+    loadPlugins();
+    VerletIntegrator i1(0.001), i2(0.001), i3(0.001);
+    Context reference(m.system, i1, Platform::getPlatformByName("Reference"));
+    Context cpu2(m.system, i2, Platform::getPlatformByName("CPU"), {{"Threads", "2"}});
+    Context cpu1(m.system, i3, Platform::getPlatformByName("CPU"), {{"Threads", "1"}});
+    for (Context* c : {&reference, &cpu2, &cpu1})
+        c->setPositions(m.positions);
+    State ref = reference.getState(State::Energy | State::Forces);
+    for (Context* c : {&cpu2, &cpu1}) {
+        State st = c->getState(State::Energy | State::Forces);
+        EXPECT_NEAR(st.getPotentialEnergy(), ref.getPotentialEnergy(), 1e-10 * std::abs(ref.getPotentialEnergy()));
+        double maxDiff = 0, maxForce = 0;
+        for (size_t i = 0; i < m.positions.size(); i++) {
+            const Vec3 d = st.getForces()[i] - ref.getForces()[i];
+            maxDiff = std::max(maxDiff, std::sqrt(d.dot(d)));
+            maxForce = std::max(maxForce, std::sqrt(ref.getForces()[i].dot(ref.getForces()[i])));
+        }
+        EXPECT_LT(maxDiff, 1e-10 * maxForce);
+    }
+}

@@ -1,0 +1,434 @@
+// The physics tests of MembraneForce, compiled once per platform: the including file defines PLATFORM_NAME.
+
+#include "MembraneTestUtilities.h"
+#include "openmm/Context.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/State.h"
+#include "openmm/System.h"
+#include "openmm/VerletIntegrator.h"
+#include <gtest/gtest.h>
+#include <memory>
+#include <random>
+
+using namespace OpenMM;
+using namespace VesiclePlugin;
+using namespace VesicleTest;
+
+namespace {
+
+const double KAPPA = 20.0; // kJ/mol, the paper's 20 kBT with kBT = 1 kJ/mol
+
+struct Membrane {
+    std::vector<Vec3> positions;
+    std::vector<Triangle> triangles;
+    System system;
+    MembraneForce* force; // owned by system
+    std::unique_ptr<VerletIntegrator> integrator;
+    std::unique_ptr<Context> context;
+
+    Membrane(int subdivisions, double radius) {
+        icosphere(subdivisions, positions, triangles);
+        for (Vec3& p : positions)
+            p *= radius;
+        for (size_t i = 0; i < positions.size(); i++)
+            system.addParticle(1.0);
+        force = new MembraneForce();
+        for (const Triangle& t : triangles)
+            force->addTriangle(t[0], t[1], t[2]);
+        system.addForce(force);
+    }
+    Context& makeContext() {
+        loadPlugins();
+        integrator.reset(new VerletIntegrator(0.005));
+        context.reset(new Context(system, *integrator, Platform::getPlatformByName(PLATFORM_NAME)));
+        context->setPositions(positions);
+        return *context;
+    }
+    double energy() {
+        return context->getState(State::Energy).getPotentialEnergy();
+    }
+    /** All terms on, at the paper's parameters, with constraints whose targets differ from the current A and V. */
+    void switchOnEverything() {
+        force->setBendingRigidity(KAPPA);
+        force->setTetherParameters(1.0);
+        force->setAreaConstraint(50.0, 1.02 * meshArea(positions, triangles));
+        force->setVolumeConstraint(30.0, 0.97 * meshVolume(positions, triangles));
+    }
+    void perturb(double amplitude, unsigned seed) {
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(-amplitude, amplitude);
+        for (Vec3& p : positions)
+            p += Vec3(u(rng), u(rng), u(rng));
+    }
+};
+
+// Mean bond length of icosphere(3) is 0.1506 R: R = 6.64 nm gives bonds of about 1 nm, within the tethers.
+const double RADIUS = 6.64;
+
+} // namespace
+
+TEST(MembraneForce, BendingEnergyOfSphere) {
+    // physics.md: on a triangulated sphere E_bend = 8 pi kappa (mesh area)/(4 pi R^2) to about 1e-4, and
+    // icospheres give E/(8 pi kappa) = 0.98129 (162 vertices) and 0.99526 (642 vertices).
+    const double expected[] = {0.98129, 0.99526};
+    for (int subdivisions : {2, 3}) {
+        for (double radius : {1.0, 3.5}) {
+            Membrane m(subdivisions, radius);
+            m.force->setBendingRigidity(KAPPA);
+            m.makeContext();
+            const double energy = m.energy();
+            const double sphere = 8 * M_PI * KAPPA;
+            const double areaRatio = meshArea(m.positions, m.triangles) / (4 * M_PI * radius * radius);
+            EXPECT_NEAR(energy / (sphere * areaRatio), 1.0, 2e-4) << "subdivisions " << subdivisions;
+            EXPECT_NEAR(energy / sphere, expected[subdivisions - 2], 1e-5);
+            EXPECT_NEAR(energy, bendingEnergyByBonds(m.positions, m.triangles, KAPPA), 1e-10 * energy);
+        }
+    }
+}
+
+TEST(MembraneForce, BendingEnergyOfPerturbedMeshMatchesBondFormula) {
+    Membrane m(3, RADIUS);
+    m.perturb(0.1, 1);
+    m.force->setBendingRigidity(KAPPA);
+    m.makeContext();
+    const double energy = m.energy();
+    EXPECT_NEAR(energy, bendingEnergyByBonds(m.positions, m.triangles, KAPPA), 1e-10 * energy);
+    MembraneMeasurements measured = m.force->getMeasurements(*m.context);
+    EXPECT_NEAR(measured.bendingEnergy, energy, 1e-10 * energy);
+}
+
+TEST(MembraneForce, AreaAndVolumeTermsMatchHandFormulas) {
+    // A regular octahedron of circumradius r: A = 4 sqrt(3) r^2, V = (4/3) r^3.
+    const double r = 1.3;
+    Membrane m(0, 1.0);
+    m.positions = {{r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {0, 0, r}, {0, 0, -r}};
+    m.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+    System system;
+    for (int i = 0; i < 6; i++)
+        system.addParticle(1.0);
+    MembraneForce* force = new MembraneForce();
+    for (const Triangle& t : m.triangles)
+        force->addTriangle(t[0], t[1], t[2]);
+    const double kA = 40, A0 = 10, kV = 25, V0 = 3;
+    force->setAreaConstraint(kA, A0);
+    force->setVolumeConstraint(kV, V0);
+    system.addForce(force);
+    loadPlugins();
+    VerletIntegrator integrator(0.001);
+    Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+    context.setPositions(m.positions);
+    const double A = 4 * std::sqrt(3.0) * r * r, V = 4.0 / 3.0 * r * r * r;
+    const double UA = kA * (A - A0) * (A - A0) / (2 * A0), UV = kV * (V - V0) * (V - V0) / (2 * V0);
+    MembraneMeasurements measured = force->getMeasurements(context);
+    EXPECT_NEAR(measured.area, A, 1e-12 * A);
+    EXPECT_NEAR(measured.volume, V, 1e-12 * V);
+    EXPECT_NEAR(measured.areaEnergy, UA, 1e-10 * UA);
+    EXPECT_NEAR(measured.volumeEnergy, UV, 1e-10 * UV);
+    EXPECT_NEAR(context.getState(State::Energy).getPotentialEnergy(), UA + UV, 1e-10 * (UA + UV));
+    // By symmetry the force on vertex 0 is radial: F = -(dU/dA dA/dr + dU/dV dV/dr)/6 per vertex, with
+    // A = 4 sqrt(3) r^2 and V = 4 r^3/3 shared among 6 equivalent vertices.
+    const double dUdr = kA * (A - A0) / A0 * 8 * std::sqrt(3.0) * r + kV * (V - V0) / V0 * 4 * r * r;
+    const Vec3 f0 = context.getState(State::Forces).getForces()[0];
+    EXPECT_NEAR(f0[0], -dUdr / 6, 1e-10 * std::abs(dUdr));
+    EXPECT_NEAR(f0[1], 0.0, 1e-10 * std::abs(dUdr));
+    EXPECT_NEAR(f0[2], 0.0, 1e-10 * std::abs(dUdr));
+}
+
+TEST(MembraneForce, TetherAndRepulsionMatchHandFormulas) {
+    // A tetrahedron whose bond 0-1 (1.28 nm) is beyond l_c0 and bond 2-3 (0.72 nm) below l_c1; the potentials
+    // are tiny (exp(-1/x)) except near their divergences.
+    std::vector<Vec3> x = {{0, 0, 0}, {1.28, 0, 0}, {0.64, 0.8, 0}, {0.64, 0.45, 0.63}};
+    std::vector<Triangle> tris = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+    System system;
+    for (int i = 0; i < 4; i++)
+        system.addParticle(1.0);
+    MembraneForce* force = new MembraneForce();
+    for (const Triangle& t : tris)
+        force->addTriangle(t[0], t[1], t[2]);
+    const double eps = 1.7;
+    force->setTetherParameters(eps);
+    system.addForce(force);
+    loadPlugins();
+    VerletIntegrator integrator(0.001);
+    Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+    context.setPositions(x);
+    double expected = 0;
+    for (int i = 0; i < 4; i++)
+        for (int j = i + 1; j < 4; j++) {
+            const Vec3 d = x[i] - x[j];
+            const double r = std::sqrt(d.dot(d)); // every pair of a tetrahedron is a bond
+            if (r > 1.15)
+                expected += eps * std::exp(1.0 / (1.15 - r)) / (1.33 - r);
+            if (r < 0.85)
+                expected += eps * std::exp(1.0 / (r - 0.85)) / (r - 0.67);
+        }
+    ASSERT_GT(expected, 1e-3); // the configuration must exercise the potentials
+    MembraneMeasurements measured = force->getMeasurements(context);
+    EXPECT_NEAR(measured.tetherEnergy + measured.repulsionEnergy, expected, 1e-12 * expected);
+    EXPECT_NEAR(context.getState(State::Energy).getPotentialEnergy(), expected, 1e-12 * expected);
+}
+
+TEST(MembraneForce, ForcesAreTheGradientOfTheEnergy) {
+    Membrane m(3, RADIUS);
+    m.perturb(0.08, 2);
+    m.switchOnEverything();
+    Context& context = m.makeContext();
+    MembraneMeasurements measured = m.force->getMeasurements(context);
+    ASSERT_GT(measured.tetherEnergy, 0.0); // some bonds beyond l_c0 or below l_c1: every term is active
+    ASSERT_GT(measured.repulsionEnergy, 0.0);
+    const std::vector<Vec3> forces = context.getState(State::Forces).getForces();
+    // Central differences: truncation error ~ h^2 U''' and round-off ~ 1e-16 U/h are both below 1e-6 here.
+    const double h = 1e-5;
+    std::mt19937 rng(3);
+    std::uniform_int_distribution<int> pick(0, (int) m.positions.size() - 1);
+    for (int trial = 0; trial < 40; trial++) {
+        const int i = pick(rng), d = trial % 3;
+        std::vector<Vec3> x = m.positions;
+        x[i][d] = m.positions[i][d] + h;
+        context.setPositions(x);
+        const double up = m.energy();
+        x[i][d] = m.positions[i][d] - h;
+        context.setPositions(x);
+        const double down = m.energy();
+        EXPECT_NEAR(forces[i][d], -(up - down) / (2 * h), 1e-6 * (1 + std::abs(forces[i][d])))
+            << "particle " << i << " component " << d;
+    }
+}
+
+TEST(MembraneForce, EnergyInvariantUnderRigidMotionAndNoNetForceOrTorque) {
+    Membrane m(3, RADIUS);
+    m.perturb(0.08, 4);
+    m.switchOnEverything();
+    Context& context = m.makeContext();
+    const double energy = m.energy();
+    State state = context.getState(State::Forces);
+    Vec3 net, torque;
+    double scale = 0;
+    for (size_t i = 0; i < m.positions.size(); i++) {
+        net += state.getForces()[i];
+        torque += m.positions[i].cross(state.getForces()[i]);
+        scale += std::sqrt(state.getForces()[i].dot(state.getForces()[i]));
+    }
+    EXPECT_LT(std::sqrt(net.dot(net)), 1e-11 * scale);
+    EXPECT_LT(std::sqrt(torque.dot(torque)), 1e-11 * scale * RADIUS);
+    // Rotate by 0.7 rad about (1, 2, 3) and translate by (3, -4, 5).
+    const Vec3 axis = Vec3(1, 2, 3) / std::sqrt(14.0);
+    const double c = std::cos(0.7), s = std::sin(0.7);
+    std::vector<Vec3> moved;
+    for (const Vec3& p : m.positions)
+        moved.push_back(p * c + axis.cross(p) * s + axis * (axis.dot(p) * (1 - c)) + Vec3(3, -4, 5));
+    context.setPositions(moved);
+    EXPECT_NEAR(m.energy(), energy, 1e-10 * energy);
+}
+
+TEST(MembraneForce, VerletConservesEnergyWithSecondOrderError) {
+    // Without solvent, velocity Verlet is symplectic: the energy error stays bounded and scales as dt^2.
+    // The excluded-volume wall is steep only within ~0.004 nm of l_min (U_rep = 0.27 kBT at r = 0.68 nm),
+    // so the step must keep thermal displacements below that: kBT = 0.2 kJ/mol and dt <= 0.002 ps.
+    auto fluctuation = [](double dt) {
+        Membrane m(2, 3.3); // 162 vertices, bonds about 1 nm
+        m.switchOnEverything();
+        m.makeContext();
+        m.integrator->setStepSize(dt);
+        m.context->setVelocitiesToTemperature(0.2 * 120.272, 5); // kBT = 0.2 kJ/mol
+        const double steps = 1.0 / dt; // 1 ps of dynamics
+        double e0 = 0, maxError = 0;
+        for (int i = 0; i <= steps; i++) {
+            State st = m.context->getState(State::Energy);
+            const double e = st.getPotentialEnergy() + st.getKineticEnergy();
+            if (i == 0)
+                e0 = e;
+            maxError = std::max(maxError, std::abs(e - e0));
+            m.integrator->step(1);
+        }
+        return maxError;
+    };
+    const double coarse = fluctuation(0.002), fine = fluctuation(0.001);
+    EXPECT_LT(coarse, 0.05) << "the kinetic energy is about 48 kJ/mol";
+    EXPECT_GT(coarse / fine, 3.0);
+    EXPECT_LT(coarse / fine, 5.5);
+}
+
+TEST(MembraneForce, UpdateParametersInContext) {
+    Membrane m(2, 3.3);
+    m.force->setBendingRigidity(KAPPA);
+    m.makeContext();
+    const double before = m.energy();
+    m.force->setBendingRigidity(2 * KAPPA);
+    EXPECT_NEAR(m.energy(), before, 1e-12 * before); // not yet pushed
+    m.force->updateParametersInContext(*m.context);
+    EXPECT_NEAR(m.energy(), 2 * before, 1e-10 * before);
+    m.force->setAreaConstraint(10.0, 100.0);
+    m.force->updateParametersInContext(*m.context);
+    const double A = meshArea(m.positions, m.triangles);
+    EXPECT_NEAR(m.energy(), 2 * before + 10.0 * (A - 100) * (A - 100) / 200, 1e-10 * before);
+}
+
+TEST(MembraneForce, TrianglesInContext) {
+    Membrane m(1, 1.0);
+    m.force->setBendingRigidity(KAPPA);
+    m.makeContext();
+    std::vector<int> tri = m.force->getTrianglesInContext(*m.context);
+    ASSERT_EQ(tri.size(), 3 * m.triangles.size());
+    for (size_t t = 0; t < m.triangles.size(); t++)
+        for (int k = 0; k < 3; k++)
+            EXPECT_EQ(tri[3 * t + k], m.triangles[t][k]);
+    // Rotating the corners of a triangle changes nothing; flipping one bond by hand changes the energy.
+    std::vector<int> rotated = tri;
+    std::swap(rotated[0], rotated[1]);
+    std::swap(rotated[1], rotated[2]);
+    const double energy = m.energy();
+    m.force->setTrianglesInContext(*m.context, rotated);
+    EXPECT_NEAR(m.energy(), energy, 1e-12 * energy);
+    std::vector<int> open = tri;
+    std::swap(open[0], open[1]); // reverses one triangle: inconsistent orientation
+    EXPECT_THROW(m.force->setTrianglesInContext(*m.context, open), OpenMMException);
+    EXPECT_NEAR(m.energy(), energy, 1e-12 * energy); // unchanged after the failed call
+}
+
+TEST(MembraneForce, TwoMembranes) {
+    std::vector<Vec3> x;
+    std::vector<Triangle> tris;
+    icosphere(2, x, tris);
+    System system;
+    MembraneForce* force = new MembraneForce();
+    std::vector<Vec3> positions;
+    for (int m = 0; m < 2; m++) {
+        for (const Vec3& p : x) {
+            system.addParticle(1.0);
+            positions.push_back(p * (m == 0 ? 3.3 : 4.0) + Vec3(20.0 * m, 0, 0));
+        }
+        for (const Triangle& t : tris)
+            force->addTriangle(t[0] + m * (int) x.size(), t[1] + m * (int) x.size(), t[2] + m * (int) x.size(), m);
+    }
+    force->setBendingRigidity(KAPPA);
+    force->setTetherParameters(1.0);
+    force->setVolumeConstraint(10.0, 150.0, 1);
+    system.addForce(force);
+    loadPlugins();
+    VerletIntegrator integrator(0.001);
+    Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+    context.setPositions(positions);
+    ASSERT_EQ(force->getNumMembranes(), 2);
+    MembraneMeasurements a = force->getMeasurements(context, 0), b = force->getMeasurements(context, 1);
+    EXPECT_NEAR(a.bendingEnergy, b.bendingEnergy, 1e-10 * a.bendingEnergy); // scale invariant
+    EXPECT_NEAR(b.volume / a.volume, std::pow(4.0 / 3.3, 3), 1e-12);
+    EXPECT_EQ(a.volumeEnergy, 0.0);
+    EXPECT_NEAR(b.volumeEnergy, 10.0 * (b.volume - 150) * (b.volume - 150) / 300, 1e-10 * b.volumeEnergy);
+    const double total = a.bendingEnergy + b.bendingEnergy + a.tetherEnergy + b.tetherEnergy + a.repulsionEnergy +
+                         b.repulsionEnergy + b.volumeEnergy;
+    EXPECT_NEAR(context.getState(State::Energy).getPotentialEnergy(), total, 1e-10 * total);
+    EXPECT_THROW(force->getMeasurements(context, 2), OpenMMException);
+}
+
+// ---- bad input: each raises an OpenMMException naming the problem ----
+
+namespace {
+
+std::string contextError(const std::vector<Triangle>& tris, int numParticles, const std::vector<Vec3>* positions = nullptr) {
+    loadPlugins();
+    System system;
+    for (int i = 0; i < numParticles; i++)
+        system.addParticle(1.0);
+    MembraneForce* force = new MembraneForce();
+    force->setBendingRigidity(KAPPA);
+    system.addForce(force);
+    try {
+        for (const Triangle& t : tris)
+            force->addTriangle(t[0], t[1], t[2]);
+        VerletIntegrator integrator(0.001);
+        Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+        if (positions) {
+            context.setPositions(*positions);
+            context.getState(State::Energy | State::Forces);
+        }
+    } catch (const OpenMMException& e) {
+        return e.what();
+    }
+    return "";
+}
+
+} // namespace
+
+TEST(MembraneForce, BadMeshesRaise) {
+    std::vector<Vec3> x;
+    std::vector<Triangle> tris;
+    icosphere(1, x, tris);
+    const int n = (int) x.size();
+    EXPECT_EQ(contextError(tris, n), "");
+
+    std::vector<Triangle> open(tris.begin() + 1, tris.end());
+    EXPECT_NE(contextError(open, n).find("not closed"), std::string::npos);
+
+    std::vector<Triangle> flipped = tris;
+    std::swap(flipped[3][0], flipped[3][1]);
+    EXPECT_NE(contextError(flipped, n).find("inconsistent orientation"), std::string::npos);
+
+    std::vector<Triangle> repeated = tris;
+    repeated[0][1] = repeated[0][0];
+    EXPECT_NE(contextError(repeated, n).find("repeats a particle"), std::string::npos);
+
+    std::vector<Triangle> outOfRange = tris;
+    outOfRange[2][2] = n + 5;
+    EXPECT_NE(contextError(outOfRange, n).find("out of range"), std::string::npos);
+
+    // Two spheres glued at one vertex: every bond is fine, the shared vertex is not a manifold point.
+    std::vector<Triangle> glued = tris;
+    for (const Triangle& t : tris) {
+        Triangle u;
+        for (int k = 0; k < 3; k++)
+            u[k] = t[k] == 0 ? 0 : t[k] + n;
+        glued.push_back(u);
+    }
+    EXPECT_NE(contextError(glued, 2 * n).find("not a manifold at particle 0"), std::string::npos);
+
+    // A bond shared by three triangles.
+    std::vector<Triangle> fin = tris;
+    fin.push_back({tris[0][0], tris[0][1], n});
+    EXPECT_NE(contextError(fin, n + 1).find("not"), std::string::npos);
+
+    // Triangles listed clockwise seen from outside: the volume is negative.
+    std::vector<Triangle> inward = tris;
+    for (Triangle& t : inward)
+        std::swap(t[0], t[1]);
+    EXPECT_NE(contextError(inward, n, &x).find("oriented inward"), std::string::npos);
+
+    std::vector<Vec3> nan = x;
+    nan[4][1] = std::nan("");
+    const std::string nanError = contextError(tris, n, &nan);
+    // The CPU platform checks coordinates itself ("Particle coordinate is nan"); the Reference platform does not.
+    EXPECT_TRUE(nanError.find("particle 4 is not finite") != std::string::npos ||
+                nanError.find("nan") != std::string::npos) << nanError;
+}
+
+TEST(MembraneForce, BadParametersRaise) {
+    MembraneForce force;
+    EXPECT_THROW(force.setBendingRigidity(-1.0), OpenMMException);
+    EXPECT_THROW(force.setBendingRigidity(std::nan("")), OpenMMException);
+    EXPECT_THROW(force.setAreaConstraint(-1.0, 10.0), OpenMMException);
+    EXPECT_THROW(force.setAreaConstraint(1.0, 0.0), OpenMMException);
+    EXPECT_THROW(force.setVolumeConstraint(-1.0, 10.0), OpenMMException);
+    EXPECT_THROW(force.setVolumeConstraint(1.0, -5.0), OpenMMException);
+    EXPECT_THROW(force.setAreaConstraint(1.0, 10.0, -1), OpenMMException);
+    EXPECT_THROW(force.setTetherParameters(-1.0), OpenMMException);
+    EXPECT_THROW(force.setTetherParameters(1.0, 0.9, 0.85), OpenMMException);
+    EXPECT_THROW(force.addTriangle(0, 1, 1), OpenMMException);
+    EXPECT_THROW(force.addTriangle(-1, 1, 2), OpenMMException);
+    EXPECT_EQ(force.getNumTriangles(), 0);
+    int p1, p2, p3, membrane;
+    EXPECT_THROW(force.getTriangleParameters(0, p1, p2, p3, membrane), OpenMMException);
+}
+
+TEST(MembraneForce, OverstretchedBondRaisesForForces) {
+    Membrane m(2, 3.3);
+    m.force->setTetherParameters(1.0);
+    m.positions[0] *= 1.5; // pulls vertex 0 about 1.6 nm outward: its bonds pass l_max
+    m.makeContext();
+    EXPECT_TRUE(std::isinf(m.force->getMeasurements(*m.context).tetherEnergy));
+    try {
+        m.context->getState(State::Energy); // OpenMM computes forces with every energy
+        FAIL() << "no exception";
+    } catch (const OpenMMException& e) {
+        EXPECT_NE(std::string(e.what()).find("lmax"), std::string::npos);
+    }
+}
