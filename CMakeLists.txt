@@ -18,6 +18,10 @@ option(VESICLE_BUILD_PYTHON "Build the Python wrapper" ON)
 option(VESICLE_BUILD_BENCHMARKS "Build the benchmarks" ON)
 
 include(cmake/FindOpenMMDebian.cmake)
+# Debian's interpreter, which sees python3-simtk and numpy (not a pyenv python3 first on PATH).
+if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
 
 # Build tree = install tree: lib/, lib/plugins/, lib/python3/dist-packages/openmmvesicle/.
 set(VESICLE_LIB_DIR lib)

@@ -1,0 +1,31 @@
+"""openmm-vesicle: Noguchi–Gompper vesicles and red blood cells in MPCD flow, as an OpenMM plugin.
+
+Importing this package imports ``openmm`` (which loads Debian's OpenMM plugins) and then loads this
+package's kernel plugins, so that ``openmm.Context`` finds the Reference and CPU kernels of
+:class:`MembraneForce`. Units are OpenMM's: nm, ps, amu, kJ/mol.
+"""
+import os as _os
+
+import openmm as _openmm
+
+_PLUGIN_DIR = _os.path.normpath(_os.path.join(_os.path.dirname(__file__), "..", "..", "..", "plugins"))
+
+
+def _load_plugins():
+    if not _os.path.isdir(_PLUGIN_DIR):
+        raise ImportError("openmmvesicle: plugin folder %s is missing (is the package installed?)" % _PLUGIN_DIR)
+    _openmm.Platform.loadPluginsFromDirectory(_PLUGIN_DIR)
+    failures = [f for f in _openmm.Platform.getPluginLoadFailures() if _PLUGIN_DIR in f]
+    if failures:
+        raise ImportError("openmmvesicle: could not load its plugins:\n" + "\n".join(failures))
+
+
+_load_plugins()
+
+from .vesicleplugin import MembraneForce, MembraneMeasurements  # noqa: E402
+from . import mesh  # noqa: E402
+
+PLUGIN_DIR = _PLUGIN_DIR
+"""The folder holding this package's kernel plugins (for ``OPENMM_PLUGIN_DIR`` or loadPluginsFromDirectory)."""
+
+__all__ = ["MembraneForce", "MembraneMeasurements", "mesh", "PLUGIN_DIR"]
