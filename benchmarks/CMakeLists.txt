@@ -1,1 +1,8 @@
-
+find_package(benchmark REQUIRED)
+add_executable(MembraneForceBenchmark MembraneForceBenchmark.cpp)
+target_include_directories(MembraneForceBenchmark PRIVATE ${CMAKE_SOURCE_DIR}/tests/cpp
+  ${CMAKE_SOURCE_DIR}/platforms/cpu/include ${CMAKE_SOURCE_DIR}/platforms/reference/include
+  ${OPENMM_INCLUDE_DIR}/openmm/reference ${OPENMM_INCLUDE_DIR}/openmm/cpu)
+target_compile_definitions(MembraneForceBenchmark PRIVATE VESICLE_PLUGIN_DIR="${CMAKE_BINARY_DIR}/${VESICLE_PLUGIN_DIR}")
+target_link_libraries(MembraneForceBenchmark PRIVATE VesiclePlugin benchmark::benchmark ${OPENMM_CPU_LIBRARY})
+set_target_properties(MembraneForceBenchmark PROPERTIES INSTALL_RPATH "$ORIGIN/../lib;${OPENMM_PLUGINS_DIR}")

@@ -55,6 +55,30 @@ namespace std {
 %apply double& OUTPUT { double& energy, double& lmin, double& lc1, double& lc0, double& lmax, double& b };
 %apply double& OUTPUT { double& kA, double& A0, double& kV, double& V0 };
 
+%pythonbegin %{
+def _value(x, unitName):
+    """The number of an openmm.unit.Quantity in the given OpenMM unit, or x itself if it is a plain number."""
+    if hasattr(x, "value_in_unit"):
+        import openmm.unit as u
+        return x.value_in_unit(eval(unitName, vars(u)))
+    return x
+%}
+
+// Quantities are accepted wherever a number with a unit is expected, as in OpenMM's own wrappers.
+%pythonprepend VesiclePlugin::MembraneForce::setBendingRigidity %{
+    kappa = _value(kappa, "kilojoule_per_mole")
+%}
+%pythonprepend VesiclePlugin::MembraneForce::setTetherParameters %{
+    energy = _value(energy, "kilojoule_per_mole")
+    lmin, lc1, lc0, lmax, b = (_value(x, "nanometer") for x in (lmin, lc1, lc0, lmax, b))
+%}
+%pythonprepend VesiclePlugin::MembraneForce::setAreaConstraint %{
+    kA, A0 = _value(kA, "kilojoule_per_mole/nanometer**2"), _value(A0, "nanometer**2")
+%}
+%pythonprepend VesiclePlugin::MembraneForce::setVolumeConstraint %{
+    kV, V0 = _value(kV, "kilojoule_per_mole/nanometer**3"), _value(V0, "nanometer**3")
+%}
+
 #define OPENMM_EXPORT
 %include "MembraneForce.h"
 

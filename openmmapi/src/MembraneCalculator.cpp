@@ -191,6 +191,30 @@ double MembraneCalculator::volumeEnergy(int m) const {
     return mp.volumeStiffness > 0 ? 0.5 * mp.volumeStiffness * d * d / mp.targetVolume : 0.0;
 }
 
+template <int k>
+inline void MembraneCalculator::bendingCorner(int t, const int* c, const Vec3* edge, const double* length2, double s,
+                                              double invS3, Vec3* grad) const {
+    constexpr int a = (k + 1) % 3, b = (k + 2) % 3;
+    const int ia = c[a], ib = c[b];
+    // The bond (a, b) opposite corner k enters G_t = cot_k Q_k (see the header).
+    const Vec3& e = edge[a]; // p_b - p_a
+    const Vec3 du = bendU[ia] - bendU[ib];
+    const double ss = bendS[ia] + bendS[ib];
+    const double cot = cotangent[3 * t + k];
+    const double Q = -0.5 * du.dot(e) + 0.125 * ss * length2[a];
+    const Vec3 gEdge = (du * 0.5 - e * (0.25 * ss)) * cot; // d(cot_k Q_k)/dp_a at fixed cot_k
+    // Gradient of cot_k = d/s, u = p_a - p_k, v = p_b - p_k, d = u.v = cot_k s:
+    // dcot/du = |v|^2 (|u|^2 v - d u)/s^3 and dcot/dv = |u|^2 (|v|^2 u - d v)/s^3.
+    const Vec3& u = edge[k];
+    const Vec3 v = -edge[b];
+    const double uu = length2[k], vv = length2[b], d = cot * s;
+    const Vec3 dCotdU = (v * uu - u * d) * (vv * invS3 * Q);
+    const Vec3 dCotdV = (u * vv - v * d) * (uu * invS3 * Q);
+    grad[a] += gEdge + dCotdU;
+    grad[b] += dCotdV - gEdge;
+    grad[k] -= dCotdU + dCotdV;
+}
+
 void MembraneCalculator::triangleForces(int t0, int t1, Vec3* force) const {
     const bool bending = params.kappa != 0;
     for (int t = t0; t < t1; t++) {
@@ -200,38 +224,23 @@ void MembraneCalculator::triangleForces(int t0, int t1, Vec3* force) const {
             continue;
         const int* c = &mesh.triangles[3 * t];
         const Vec3 p[3] = {pos[c[0]], pos[c[1]], pos[c[2]]};
+        // edge[k] runs from corner k to corner k+1; length2[k] is its squared length.
+        const Vec3 edge[3] = {p[1] - p[0], p[2] - p[1], p[0] - p[2]};
+        const double length2[3] = {edge[0].dot(edge[0]), edge[1].dot(edge[1]), edge[2].dot(edge[2])};
+        const double s = 2 * triangleArea[t]; // |u x v| for the two edges leaving any corner
         Vec3 grad[3];
-        const Vec3 normal = (p[1] - p[0]).cross(p[2] - p[0]);
-        const double s = std::sqrt(normal.dot(normal)); // |u x v| for every corner
         if (bending) {
-            const double invS = 1.0 / s, invS3 = invS * invS * invS;
-            for (int k = 0; k < 3; k++) {
-                const int a = (k + 1) % 3, b = (k + 2) % 3;
-                const int ia = c[a], ib = c[b];
-                const Vec3 e = p[a] - p[b];
-                const Vec3 du = bendU[ia] - bendU[ib];
-                const double ss = bendS[ia] + bendS[ib];
-                const double cot = cotangent[3 * t + k];
-                const double Q = 0.5 * du.dot(e) + 0.125 * ss * e.dot(e);
-                const Vec3 gEdge = (du * 0.5 + e * (0.25 * ss)) * cot;
-                grad[a] += gEdge;
-                grad[b] -= gEdge;
-                // Gradient of cot_k = d/s with u = p_a - p_k, v = p_b - p_k, d = u.v, s = |u x v|.
-                const Vec3 u = p[a] - p[k], v = p[b] - p[k];
-                const double d = u.dot(v), uu = u.dot(u), vv = v.dot(v);
-                const Vec3 dCotdU = v * invS - (u * vv - v * d) * (d * invS3);
-                const Vec3 dCotdV = u * invS - (v * uu - u * d) * (d * invS3);
-                grad[a] += dCotdU * Q;
-                grad[b] += dCotdV * Q;
-                grad[k] -= (dCotdU + dCotdV) * Q;
-            }
+            const double invS3 = 1.0 / (s * s * s);
+            bendingCorner<0>(t, c, edge, length2, s, invS3, grad);
+            bendingCorner<1>(t, c, edge, length2, s, invS3, grad);
+            bendingCorner<2>(t, c, edge, length2, s, invS3, grad);
         }
         if (fa != 0) {
-            // dA_t/dp_i = (1/2) n_hat x (p_{i+2} - p_{i+1}).
-            const Vec3 nHalf = normal * (0.5 * fa / s);
-            grad[0] += nHalf.cross(p[2] - p[1]);
-            grad[1] += nHalf.cross(p[0] - p[2]);
-            grad[2] += nHalf.cross(p[1] - p[0]);
+            // dA_t/dp_i = (1/2) n_hat x (p_{i+2} - p_{i+1}) = (1/2) n_hat x edge[i+1].
+            const Vec3 nHalf = edge[0].cross(-edge[2]) * (0.5 * fa / s);
+            grad[0] += nHalf.cross(edge[1]);
+            grad[1] += nHalf.cross(edge[2]);
+            grad[2] += nHalf.cross(edge[0]);
         }
         if (fv != 0) {
             // dV_t/dp_0 = p_1 x p_2 / 6, cyclically.

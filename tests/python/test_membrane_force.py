@@ -206,3 +206,17 @@ def test_bad_parameters_raise():
     with pytest.raises(openmm.OpenMMException, match="tether lengths"):
         f.setTetherParameters(1.0, 0.9, 0.8)
     assert f.getNumTriangles() == 0
+
+
+def test_quantities_are_accepted():
+    f = ov.MembraneForce()
+    f.setBendingRigidity(20.0 * unit.kilojoule_per_mole)
+    assert f.getBendingRigidity() == pytest.approx(20.0)
+    f.setBendingRigidity(1.0 * unit.kilocalorie_per_mole)
+    assert f.getBendingRigidity() == pytest.approx(4.184)
+    f.setAreaConstraint(1.0 * unit.kilojoule_per_mole / unit.angstrom ** 2, 400.0 * unit.angstrom ** 2)
+    assert f.getAreaConstraint(0) == pytest.approx([100.0, 4.0])
+    f.setVolumeConstraint(2.0, 3.0 * unit.nanometer ** 3)
+    assert f.getVolumeConstraint(0) == pytest.approx([2.0, 3.0])
+    f.setTetherParameters(1.0 * unit.kilojoule_per_mole, 6.7 * unit.angstrom)
+    assert f.getTetherParameters()[1] == pytest.approx(0.67)

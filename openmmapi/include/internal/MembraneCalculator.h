@@ -86,6 +86,9 @@ public:
 
 private:
     [[noreturn]] void failPair(long long pair, bool tether) const;
+    template <int k>
+    void bendingCorner(int t, const int* c, const OpenMM::Vec3* edge, const double* length2, double s, double invS3,
+                       OpenMM::Vec3* grad) const;
     MembraneMesh mesh;
     MembraneModelParameters params;
     // Per-evaluation scratch, sized once by setMesh.

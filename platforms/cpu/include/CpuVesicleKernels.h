@@ -12,6 +12,10 @@ public:
     explicit ThreadPoolExecutor(OpenMM::ThreadPool& pool) : pool(pool) {}
     int numThreads() const override { return pool.getNumThreads(); }
     void run(const std::function<void(int)>& fn) override {
+        if (pool.getNumThreads() == 1) {
+            fn(0); // no hand-off to a worker thread and back
+            return;
+        }
         pool.execute([&fn](OpenMM::ThreadPool&, int thread) { fn(thread); });
         pool.waitForThreads();
     }
