@@ -26,9 +26,12 @@ TEMPERATURE = KT / unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mo
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--steps", type=int, default=4000, help="Langevin steps of 0.002 ps (default 4000)")
+    parser.add_argument("--steps", type=int, default=5000, help="Langevin steps (default 5000)")
+    parser.add_argument("--dt", type=float, default=1e-4,
+                        help="time step in ps (default 1e-4: the tether walls at l_min and l_max are steep only within "
+                             "a few 1e-3 nm, and larger steps can jump across them)")
     parser.add_argument("--subdivisions", type=int, default=3, help="icosphere subdivisions (3: 642 vertices)")
-    parser.add_argument("--reduced-volume", type=float, default=0.9, help="target V* (default 0.9)")
+    parser.add_argument("--reduced-volume", type=float, default=0.97, help="target V* (default 0.97)")
     parser.add_argument("--kappa", type=float, default=20.0, help="bending rigidity in kBT (default 20)")
     parser.add_argument("--platform", default="CPU", help="OpenMM platform (default CPU)")
     args = parser.parse_args()
@@ -51,7 +54,7 @@ def main():
     force.setVolumeConstraint(1000.0 * KT, volume_sphere)
     system.addForce(force)
 
-    integrator = openmm.LangevinMiddleIntegrator(TEMPERATURE, 1.0, 0.002)
+    integrator = openmm.LangevinMiddleIntegrator(TEMPERATURE, 5.0, args.dt)
     integrator.setRandomNumberSeed(1)
     context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(args.platform))
     context.setPositions(positions)
@@ -60,7 +63,7 @@ def main():
     print("%d vertices, R0 = %.2f nm, target V* = %.2f on %s" % (len(positions), ov.analysis.equivalent_radius(area0),
                                                                   args.reduced_volume, args.platform))
     print("%8s %8s %8s %10s %12s %12s" % ("step", "V*", "dA/A0", "Ebend/8pk", "asphericity", "E (kJ/mol)"))
-    ramp = args.steps // 2
+    ramp = args.steps
     report = max(1, args.steps // 10)
     start = time.time()
     for step in range(0, args.steps + 1, report):
