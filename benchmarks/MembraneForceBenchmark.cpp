@@ -1,6 +1,7 @@
 // Time of one MembraneForce evaluation (energy and forces, all terms on at the paper's parameters) per
 // vertex, for icospheres of 642 and 10242 vertices at bond length ~1 nm:
 //  - KernelOnly/<N>: the shared physics (MembraneCalculator::compute), serial, without OpenMM around it;
+//  - KernelRebuild/<N>: the same with the excluded-volume pair list rebuilt at every call (worst case);
 //  - KernelThreads/<threads>/<N>: the same on an OpenMM ThreadPool, as the CPU kernel runs it;
 //  - Step/<platform>/<threads>/<N>: one VerletIntegrator step of a Context (one force evaluation plus
 //    OpenMM's bookkeeping), which is what a simulation pays;
@@ -69,6 +70,22 @@ void KernelOnly(benchmark::State& state) {
     reportPerVertex(state, v.positions.size());
 }
 
+void KernelRebuild(benchmark::State& state) {
+    // Worst case: vertex 0 jumps by 0.2 nm (more than half the pair-list skin) at every call.
+    Vesicle v(subdivisionsFor(state.range(0)));
+    MembraneCalculator calculator;
+    calculator.initialize(*v.force, (int) v.positions.size());
+    MembraneCalculator::Executor serial;
+    std::vector<Vec3> forces(v.positions.size()), moved = v.positions;
+    moved[0] += Vec3(0.2, 0, 0);
+    bool flip = false;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(calculator.compute(flip ? moved : v.positions, &forces, serial));
+        flip = !flip;
+    }
+    reportPerVertex(state, v.positions.size());
+}
+
 void KernelThreads(benchmark::State& state) {
     Vesicle v(subdivisionsFor(state.range(1)));
     MembraneCalculator calculator;
@@ -101,6 +118,7 @@ void Step(benchmark::State& state, const char* platform, bool withMembrane) {
 } // namespace
 
 BENCHMARK(KernelOnly)->Arg(642)->Arg(10242)->Unit(benchmark::kMicrosecond);
+BENCHMARK(KernelRebuild)->Arg(642)->Arg(10242)->Unit(benchmark::kMicrosecond);
 BENCHMARK(KernelThreads)->Args({1, 642})->Args({1, 10242})->Args({2, 642})->Args({2, 10242})
     ->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK_CAPTURE(Step, Reference, "Reference", true)->Args({1, 642})->Args({1, 10242})

@@ -13,6 +13,13 @@ namespace {
 
 const double INF = std::numeric_limits<double>::infinity();
 
+// Verlet skin of the excluded-volume pair list (nm): the list is rebuilt when a vertex has moved skin/2.
+const double NEIGHBOR_SKIN = 0.3;
+
+// Below this many vertices an evaluation runs on the calling thread: measured on 2 cores, a 642-vertex
+// membrane took longer on two ThreadPool threads than inline, a 10242-vertex one 1.35 times less.
+const int MIN_VERTICES_FOR_THREADS = 2000;
+
 // U_att(r) = eps exp[b/(lc0 - r)]/(lmax - r) for lc0 < r < lmax; returns U and sets dUdr.
 inline double tetherAttraction(double r, const MembraneModelParameters& p, double& dUdr) {
     const double x = p.lc0 - r, y = p.lmax - r;
@@ -92,6 +99,7 @@ void MembraneCalculator::setMesh(const MembraneMesh& newMesh) {
     grids.resize(nm);
     vertexCell.resize(nv);
     cellVertices.resize(nv);
+    neighborListValid = false;
 }
 
 void MembraneCalculator::setParameters(const MembraneModelParameters& newParams) {
@@ -99,6 +107,7 @@ void MembraneCalculator::setParameters(const MembraneModelParameters& newParams)
         throw OpenMMException("MembraneForce: the number of membranes has changed (" + std::to_string(mesh.numMembranes) +
                               " in the Context, " + std::to_string(newParams.membranes.size()) + " in the force)");
     params = newParams;
+    neighborListValid = false; // l_c1 may have changed
 }
 
 void MembraneCalculator::gatherPositions(const std::vector<Vec3>& positions) {
@@ -283,8 +292,21 @@ double MembraneCalculator::tetherTerms(int e0, int e1, Vec3* force, long long* o
     return energy;
 }
 
-void MembraneCalculator::buildCellList() {
+void MembraneCalculator::updateNeighborList() {
+    // Pairs closer than l_c1 + skin at the last build contain every pair closer than l_c1 now, as long as
+    // no vertex has moved more than skin/2 since.
     const int nv = mesh.numVertices();
+    const double skin = NEIGHBOR_SKIN;
+    if (neighborListValid) {
+        double maxMove2 = 0;
+        for (int v = 0; v < nv; v++) {
+            const Vec3 d = pos[v] - neighborReference[v];
+            maxMove2 = std::max(maxMove2, d.dot(d));
+        }
+        if (maxMove2 < 0.25 * skin * skin)
+            return;
+    }
+    const double range = params.lc1 + skin;
     int totalCells = 0;
     for (int m = 0; m < mesh.numMembranes; m++) {
         const int v0 = mesh.membraneVertexBegin[m], v1 = mesh.membraneVertexBegin[m + 1];
@@ -294,9 +316,9 @@ void MembraneCalculator::buildCellList() {
                 lo[d] = std::min(lo[d], pos[v][d]);
                 hi[d] = std::max(hi[d], pos[v][d]);
             }
-        // Cells no smaller than the repulsion range, and not many more than the vertices.
-        double size = params.lc1;
-        const long long maxCells = 32LL * (v1 - v0) + 1000;
+        // Cells no smaller than the range, and not many more than the vertices.
+        double size = range;
+        const long long maxCells = 8LL * (v1 - v0) + 1000;
         CellGrid& g = grids[m];
         while (true) {
             g.nx = (int) ((hi[0] - lo[0]) / size) + 1;
@@ -316,15 +338,40 @@ void MembraneCalculator::buildCellList() {
             vertexCell[v] = g.offset + (iz * g.ny + iy) * g.nx + ix;
         }
     }
+    // Counting sort of the vertices by cell, each cell listing its vertices in increasing order.
     cellStart.assign(totalCells + 1, 0);
     for (int v = 0; v < nv; v++)
         cellStart[vertexCell[v] + 1]++;
     for (int c = 0; c < totalCells; c++)
         cellStart[c + 1] += cellStart[c];
-    // Filled in vertex order, so each cell lists its vertices in increasing order.
     cellCursor.assign(cellStart.begin(), cellStart.end() - 1);
     for (int v = 0; v < nv; v++)
         cellVertices[cellCursor[vertexCell[v]]++] = v;
+    // The pairs (i, j > i) within range, by i.
+    const double range2 = range * range;
+    neighborStart.assign(nv + 1, 0);
+    neighbors.clear();
+    for (int i = 0; i < nv; i++) {
+        const CellGrid& g = grids[mesh.vertexMembrane[i]];
+        const int local = vertexCell[i] - g.offset;
+        const int ix = local % g.nx, iy = (local / g.nx) % g.ny, iz = local / (g.nx * g.ny);
+        for (int z = std::max(iz - 1, 0); z <= std::min(iz + 1, g.nz - 1); z++)
+            for (int y = std::max(iy - 1, 0); y <= std::min(iy + 1, g.ny - 1); y++) {
+                const int row = g.offset + (z * g.ny + y) * g.nx;
+                const int first = cellStart[row + std::max(ix - 1, 0)], last = cellStart[row + std::min(ix + 1, g.nx - 1) + 1];
+                for (int k = first; k < last; k++) {
+                    const int j = cellVertices[k];
+                    if (j > i) {
+                        const Vec3 d = pos[i] - pos[j];
+                        if (d.dot(d) < range2)
+                            neighbors.push_back(j);
+                    }
+                }
+            }
+        neighborStart[i + 1] = (int) neighbors.size();
+    }
+    neighborReference = pos;
+    neighborListValid = true;
 }
 
 double MembraneCalculator::repulsionTerms(int v0, int v1, Vec3* force, long long* overlapping) const {
@@ -333,39 +380,29 @@ double MembraneCalculator::repulsionTerms(int v0, int v1, Vec3* force, long long
     const double lc1Squared = params.lc1 * params.lc1;
     double energy = 0;
     for (int i = v0; i < v1; i++) {
-        const CellGrid& g = grids[mesh.vertexMembrane[i]];
-        const int local = vertexCell[i] - g.offset;
-        const int ix = local % g.nx, iy = (local / g.nx) % g.ny, iz = local / (g.nx * g.ny);
         const Vec3 pi = pos[i];
         Vec3 fi;
-        for (int z = std::max(iz - 1, 0); z <= std::min(iz + 1, g.nz - 1); z++)
-            for (int y = std::max(iy - 1, 0); y <= std::min(iy + 1, g.ny - 1); y++) {
-                const int row = g.offset + (z * g.ny + y) * g.nx;
-                const int first = cellStart[row + std::max(ix - 1, 0)], last = cellStart[row + std::min(ix + 1, g.nx - 1) + 1];
-                for (int k = first; k < last; k++) {
-                    const int j = cellVertices[k];
-                    if (j <= i)
-                        continue;
-                    const Vec3 d = pi - pos[j];
-                    const double r2 = d.dot(d);
-                    if (r2 >= lc1Squared)
-                        continue;
-                    const double r = std::sqrt(r2);
-                    if (r <= params.lmin) {
-                        if (*overlapping < 0)
-                            *overlapping = (long long) i * mesh.numVertices() + j;
-                        energy = INF;
-                        continue;
-                    }
-                    double dUdr;
-                    energy += tetherRepulsion(r, params, dUdr);
-                    if (force) {
-                        const Vec3 f = d * (-dUdr / r);
-                        fi += f;
-                        force[j] -= f;
-                    }
-                }
+        for (int k = neighborStart[i]; k < neighborStart[i + 1]; k++) {
+            const int j = neighbors[k];
+            const Vec3 d = pi - pos[j];
+            const double r2 = d.dot(d);
+            if (r2 >= lc1Squared)
+                continue;
+            const double r = std::sqrt(r2);
+            if (r <= params.lmin) {
+                if (*overlapping < 0)
+                    *overlapping = (long long) i * mesh.numVertices() + j;
+                energy = INF;
+                continue;
             }
+            double dUdr;
+            energy += tetherRepulsion(r, params, dUdr);
+            if (force) {
+                const Vec3 f = d * (-dUdr / r);
+                fi += f;
+                force[j] -= f;
+            }
+        }
         if (force)
             force[i] += fi;
     }
@@ -385,8 +422,11 @@ void MembraneCalculator::failPair(long long pair, bool tether) const {
     throw OpenMMException(s.str());
 }
 
-double MembraneCalculator::compute(const std::vector<Vec3>& positions, std::vector<Vec3>* forces, Executor& executor) {
+double MembraneCalculator::compute(const std::vector<Vec3>& positions, std::vector<Vec3>* forces, Executor& threads) {
     gatherPositions(positions);
+    // Handing work to threads and waiting costs tens of microseconds per stage: small membranes run inline.
+    Executor serial;
+    Executor& executor = mesh.numVertices() >= MIN_VERTICES_FOR_THREADS ? threads : serial;
     const int numThreads = executor.numThreads();
     const int nv = mesh.numVertices(), nt = mesh.numTriangles(), ne = mesh.numEdges();
     executor.run([&](int k) {
@@ -402,7 +442,7 @@ double MembraneCalculator::compute(const std::vector<Vec3>& positions, std::vect
     });
     finishTotals();
     if (params.tetherEnergy != 0)
-        buildCellList();
+        updateNeighborList();
     if (forces && (int) threadForces.size() < numThreads)
         threadForces.resize(numThreads);
     std::vector<long long> overstretched(numThreads, -1), overlapping(numThreads, -1);
@@ -447,7 +487,7 @@ std::vector<MembraneMeasurements> MembraneCalculator::measure(const std::vector<
     triangleStage(0, mesh.numTriangles());
     finishTotals();
     if (params.tetherEnergy != 0)
-        buildCellList();
+        updateNeighborList();
     std::vector<MembraneMeasurements> result(mesh.numMembranes);
     for (int m = 0; m < mesh.numMembranes; m++) {
         MembraneMeasurements& r = result[m];

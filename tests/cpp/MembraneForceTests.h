@@ -249,6 +249,52 @@ TEST(MembraneForce, VerletConservesEnergyWithSecondOrderError) {
     EXPECT_LT(coarse / fine, 5.5);
 }
 
+TEST(MembraneForce, PairListFollowsMovingVertices) {
+    // The excluded-volume pair list is kept between evaluations: after small and large moves the energy must
+    // equal that of a fresh Context at the same positions.
+    Membrane m(3, RADIUS);
+    m.perturb(0.08, 7);
+    m.force->setTetherParameters(1.0);
+    m.makeContext();
+    m.energy();
+    std::mt19937 rng(8);
+    std::uniform_real_distribution<double> u(-0.02, 0.02);
+    // Translations beyond half the skin (0.15 nm) force a rebuild; small ones reuse the list.
+    for (double shift : {0.0, 0.5, 0.05, 1.0, 0.1}) {
+        std::vector<Vec3> x = m.positions;
+        for (Vec3& p : x)
+            p += Vec3(u(rng) + shift, u(rng), u(rng));
+        m.context->setPositions(x);
+        const double moved = m.energy();
+        VerletIntegrator integrator(0.001);
+        Context fresh(m.system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+        fresh.setPositions(x);
+        EXPECT_NEAR(moved, fresh.getState(State::Energy).getPotentialEnergy(), 1e-12 * std::abs(moved));
+        EXPECT_GT(m.force->getMeasurements(*m.context).repulsionEnergy, 0.0);
+    }
+}
+
+TEST(MembraneForce, PairListFindsNewPairs) {
+    // A short repulsion range (l_c1 = 0.3 nm) and long tethers (l_max = 10 nm) on a 42-vertex sphere of
+    // radius 3 nm: no pair repels until vertex 0 is carried next to a distant vertex, which only a rebuilt
+    // pair list sees.
+    Membrane m(1, 3.0);
+    m.force->setTetherParameters(1.0, 0.1, 0.3, 5.0, 10.0);
+    m.makeContext();
+    EXPECT_EQ(m.force->getMeasurements(*m.context).repulsionEnergy, 0.0);
+    int far = 1;
+    for (int j = 1; j < (int) m.positions.size(); j++)
+        if ((m.positions[j] - m.positions[0]).dot(m.positions[j] - m.positions[0]) >
+            (m.positions[far] - m.positions[0]).dot(m.positions[far] - m.positions[0]))
+            far = j;
+    std::vector<Vec3> x = m.positions;
+    x[0] = x[far] * 0.93; // 0.21 nm inside the opposite vertex
+    m.context->setPositions(x);
+    const double r = 0.07 * 3.0;
+    const double expected = std::exp(1.0 / (r - 0.3)) / (r - 0.1);
+    EXPECT_NEAR(m.force->getMeasurements(*m.context).repulsionEnergy, expected, 1e-10 * expected);
+}
+
 TEST(MembraneForce, UpdateParametersInContext) {
     Membrane m(2, 3.3);
     m.force->setBendingRigidity(KAPPA);

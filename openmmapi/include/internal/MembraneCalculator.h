@@ -32,7 +32,7 @@ struct MembraneModelParameters {
  *  4. finishTotals(): per membrane, A and V and the constraint prefactors (serial, cheap);
  *  5. forceStage(...): the gradients, into a force buffer of the caller (one per thread):
  *     per triangle the bending, area and volume terms, per bond the tether, per vertex the excluded
- *     volume with a cell list built by buildCellList() (serial).
+ *     volume over a Verlet pair list that updateNeighborList() rebuilds with a cell list when needed (serial).
  *
  * Bending gradient. With u_i = kappa L_i/sigma_i and s_i = -kappa |L_i|^2/(2 sigma_i^2) held fixed,
  * dU_bend = sum_i (u_i . dL_i + s_i dsigma_i); both L_i and sigma_i are sums of per-triangle terms, so
@@ -74,7 +74,8 @@ public:
     void triangleForces(int t0, int t1, OpenMM::Vec3* force) const;
     /** Tether energy of bonds [e0, e1); adds forces if force is not null. */
     double tetherTerms(int e0, int e1, OpenMM::Vec3* force, long long* overstretched) const;
-    void buildCellList();
+    /** Rebuild the excluded-volume pair list if a vertex has moved more than half the skin since the last build. */
+    void updateNeighborList();
     /** Excluded-volume energy of the pairs (i, j > i) with i in [v0, v1); adds forces if force is not null. */
     double repulsionTerms(int v0, int v1, OpenMM::Vec3* force, long long* overlapping) const;
     /** The area and volume constraint energies of membrane m (after finishTotals()). */
@@ -106,6 +107,10 @@ private:
     };
     std::vector<CellGrid> grids;
     std::vector<int> vertexCell, cellStart, cellVertices, cellCursor;
+    // Verlet list of the pairs (i, j > i) within l_c1 + skin: neighbors[neighborStart[i] .. [i+1]).
+    std::vector<int> neighborStart, neighbors;
+    std::vector<OpenMM::Vec3> neighborReference;
+    bool neighborListValid = false;
     std::vector<std::vector<OpenMM::Vec3>> threadForces;
 };
 
