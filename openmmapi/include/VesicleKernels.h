@@ -1,6 +1,7 @@
 #ifndef VESICLE_KERNELS_H_
 #define VESICLE_KERNELS_H_
 
+#include "MPCDIntegrator.h"
 #include "MembraneForce.h"
 #include "openmm/KernelImpl.h"
 #include "openmm/System.h"
@@ -33,6 +34,33 @@ public:
     virtual std::vector<int> getTriangles() const = 0;
     /** Replace the current triangles (same layout as getTriangles()). */
     virtual void setTriangles(const std::vector<int>& triangles) = 0;
+};
+
+/**
+ * The kernel of MPCDIntegrator: it owns the solvent, moves the System's particles by velocity Verlet and runs
+ * the streaming and collisions.
+ */
+class IntegrateMPCDStepKernel : public OpenMM::KernelImpl {
+public:
+    static std::string Name() { return "IntegrateMPCDStep"; }
+    IntegrateMPCDStepKernel(std::string name, const OpenMM::Platform& platform) : OpenMM::KernelImpl(name, platform) {}
+    /** Check the System and the integrator's parameters against each other and fill the solvent. */
+    virtual void initialize(const OpenMM::System& system, const MPCDIntegrator& integrator,
+                            const std::vector<double>& positions, const std::vector<double>& velocities) = 0;
+    /** One velocity-Verlet step, followed by streaming and a collision when one is due. */
+    virtual void execute(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator, bool& forcesValid) = 0;
+    /** The kinetic energy of the System's particles (kJ/mol). */
+    virtual double computeKineticEnergy(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) = 0;
+    virtual int getNumSolventParticles() const = 0;
+    virtual std::vector<double> getSolventPositions() const = 0;
+    virtual std::vector<double> getSolventVelocities() const = 0;
+    virtual void setSolventPositions(const std::vector<double>& positions) = 0;
+    virtual void setSolventVelocities(const std::vector<double>& velocities) = 0;
+    virtual double getSolventKineticEnergy() const = 0;
+    virtual long long getNumCollisions() const = 0;
+    virtual double getShearOffset() const = 0;
+    virtual void createCheckpoint(std::ostream& stream) const = 0;
+    virtual void loadCheckpoint(std::istream& stream) = 0;
 };
 
 } // namespace VesiclePlugin

@@ -67,11 +67,6 @@ MembraneModelParameters MembraneModelParameters::fromForce(const MembraneForce& 
     return p;
 }
 
-void MembraneCalculator::splitRange(int n, int numThreads, int k, int& begin, int& end) {
-    begin = (int) ((long long) n * k / numThreads);
-    end = (int) ((long long) n * (k + 1) / numThreads);
-}
-
 void MembraneCalculator::initialize(const MembraneForce& force, int numParticles) {
     std::vector<int> corners(3 * force.getNumTriangles()), membranes(force.getNumTriangles());
     for (int t = 0; t < force.getNumTriangles(); t++)
@@ -431,13 +426,13 @@ double MembraneCalculator::compute(const std::vector<Vec3>& positions, std::vect
     const int nv = mesh.numVertices(), nt = mesh.numTriangles(), ne = mesh.numEdges();
     executor.run([&](int k) {
         int begin, end;
-        splitRange(nt, numThreads, k, begin, end);
+        Executor::splitRange(nt, numThreads, k, begin, end);
         triangleStage(begin, end);
     });
     std::vector<double> bending(numThreads, 0), tether(numThreads, 0), repulsion(numThreads, 0);
     executor.run([&](int k) {
         int begin, end;
-        splitRange(nv, numThreads, k, begin, end);
+        Executor::splitRange(nv, numThreads, k, begin, end);
         bending[k] = vertexStage(begin, end);
     });
     finishTotals();
@@ -452,12 +447,12 @@ double MembraneCalculator::compute(const std::vector<Vec3>& positions, std::vect
         if (forces) {
             threadForces[k].assign(nv, Vec3());
             buffer = threadForces[k].data();
-            splitRange(nt, numThreads, k, begin, end);
+            Executor::splitRange(nt, numThreads, k, begin, end);
             triangleForces(begin, end, buffer);
         }
-        splitRange(ne, numThreads, k, begin, end);
+        Executor::splitRange(ne, numThreads, k, begin, end);
         tether[k] = tetherTerms(begin, end, buffer, &overstretched[k]);
-        splitRange(nv, numThreads, k, begin, end);
+        Executor::splitRange(nv, numThreads, k, begin, end);
         repulsion[k] = repulsionTerms(begin, end, buffer, &overlapping[k]);
     });
     double energy = 0;

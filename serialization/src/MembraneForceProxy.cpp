@@ -1,4 +1,6 @@
 #include "MembraneForceProxy.h"
+#include "MPCDIntegrator.h"
+#include "MPCDIntegratorProxy.h"
 #include "MembraneForce.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/serialization/SerializationNode.h"
@@ -62,4 +64,5 @@ void* MembraneForceProxy::deserialize(const SerializationNode& node) const {
 // any program that has loaded the plugin folder.
 extern "C" __attribute__((constructor)) void registerVesicleSerializationProxies() {
     SerializationProxy::registerProxy(typeid(MembraneForce), new MembraneForceProxy());
+    SerializationProxy::registerProxy(typeid(MPCDIntegrator), new MPCDIntegratorProxy());
 }

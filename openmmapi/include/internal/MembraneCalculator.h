@@ -2,6 +2,7 @@
 #define VESICLE_MEMBRANE_CALCULATOR_H_
 
 #include "MembraneForce.h"
+#include "internal/Executor.h"
 #include "internal/MembraneMesh.h"
 #include "openmm/Vec3.h"
 #include <functional>
@@ -41,12 +42,7 @@ struct MembraneModelParameters {
  */
 class OPENMM_EXPORT MembraneCalculator {
 public:
-    /** Runs fn(threadIndex) on each of numThreads() threads and waits; the Reference platform runs it inline. */
-    struct Executor {
-        virtual ~Executor() {}
-        virtual int numThreads() const { return 1; }
-        virtual void run(const std::function<void(int)>& fn) { fn(0); }
-    };
+    typedef VesiclePlugin::Executor Executor;
 
     /** Check and take the triangulation and parameters of a force whose System has numParticles particles. */
     void initialize(const MembraneForce& force, int numParticles);
@@ -82,8 +78,6 @@ public:
     double areaEnergy(int m) const;
     double volumeEnergy(int m) const;
 
-    /** Split [0, n) into numThreads() nearly equal ranges and return range k. */
-    static void splitRange(int n, int numThreads, int k, int& begin, int& end);
 
 private:
     [[noreturn]] void failPair(long long pair, bool tether) const;

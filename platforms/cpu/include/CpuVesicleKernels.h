@@ -7,7 +7,7 @@
 namespace VesiclePlugin {
 
 /** Runs MembraneCalculator stages on the CPU platform's ThreadPool (its "Threads" property). */
-class ThreadPoolExecutor : public MembraneCalculator::Executor {
+class ThreadPoolExecutor : public Executor {
 public:
     explicit ThreadPoolExecutor(OpenMM::ThreadPool& pool) : pool(pool) {}
     int numThreads() const override { return pool.getNumThreads(); }
@@ -32,7 +32,23 @@ public:
           threads(OpenMM::CpuPlatform::getPlatformData(context).threads) {}
 
 protected:
-    MembraneCalculator::Executor& executor(OpenMM::ContextImpl& context) override {
+    Executor& executor(OpenMM::ContextImpl& context) override {
+        return threads;
+    }
+
+private:
+    ThreadPoolExecutor threads;
+};
+
+/** MPCDIntegrator on the CPU platform: the Reference kernel's streaming and collisions, split over threads. */
+class CpuIntegrateMPCDStepKernel : public ReferenceIntegrateMPCDStepKernel {
+public:
+    CpuIntegrateMPCDStepKernel(std::string name, const OpenMM::Platform& platform, OpenMM::ContextImpl& context)
+        : ReferenceIntegrateMPCDStepKernel(name, platform),
+          threads(OpenMM::CpuPlatform::getPlatformData(context).threads) {}
+
+protected:
+    Executor& executor(OpenMM::ContextImpl& context) override {
         return threads;
     }
 

@@ -12,6 +12,8 @@ public:
     KernelImpl* createKernelImpl(std::string name, const Platform& platform, ContextImpl& context) const {
         if (name == CalcMembraneForceKernel::Name())
             return new CpuCalcMembraneForceKernel(name, platform, context);
+        if (name == IntegrateMPCDStepKernel::Name())
+            return new CpuIntegrateMPCDStepKernel(name, platform, context);
         throw OpenMMException("openmm-vesicle: the CPU plugin has no kernel '" + name + "'");
     }
 };
@@ -25,6 +27,7 @@ extern "C" OPENMM_EXPORT void registerVesicleCpuKernelFactories() {
         if (dynamic_cast<CpuPlatform*>(&platform) != nullptr) {
             CpuVesicleKernelFactory* factory = new CpuVesicleKernelFactory();
             platform.registerKernelFactory(CalcMembraneForceKernel::Name(), factory);
+            platform.registerKernelFactory(IntegrateMPCDStepKernel::Name(), factory);
         }
     }
 }

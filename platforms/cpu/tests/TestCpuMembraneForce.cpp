@@ -1,5 +1,6 @@
 #define PLATFORM_NAME "CPU"
 #include "MembraneForceTests.h"
+#include "MPCDIntegratorTests.h"
 
 TEST(CpuMembraneForce, AgreesWithReference) {
     // Same mesh, all terms on, 2 and 1 threads against the Reference platform: equal to round-off.
@@ -25,4 +26,35 @@ TEST(CpuMembraneForce, AgreesWithReference) {
         }
         EXPECT_LT(maxDiff, 1e-10 * maxForce);
     }
+}
+
+TEST(CpuMPCDIntegrator, AgreesWithReferenceBitForBit) {
+    // All random numbers are functions of (seed, collision, cell): the CPU platform's threads must give the
+    // Reference platform's run exactly.
+    std::vector<double> x[2], v[2];
+    const char* names[2] = {"Reference", "CPU"};
+    for (int p = 0; p < 2; p++) {
+        VesicleTest::loadPlugins();
+        System system;
+        system.setDefaultPeriodicBoxVectors(Vec3(6, 0, 0), Vec3(0, 6, 0), Vec3(0, 0, 6));
+        for (int i = 0; i < 10; i++)
+            system.addParticle(3.0);
+        MPCDIntegrator integrator(1.0, 0.1, ALPHA, 0.05);
+        integrator.setRandomNumberSeed(7);
+        integrator.setShearRate(0.1);
+        integrator.setThermostat(true);
+        std::map<std::string, std::string> properties;
+        if (p == 1)
+            properties["Threads"] = "2";
+        Context context(system, integrator, Platform::getPlatformByName(names[p]), properties);
+        std::vector<Vec3> positions;
+        for (int i = 0; i < 10; i++)
+            positions.push_back(Vec3(0.5 * i, 0.3 * i, 0.55 * i));
+        context.setPositions(positions);
+        integrator.step(40);
+        x[p] = integrator.getSolventPositions();
+        v[p] = integrator.getSolventVelocities();
+    }
+    EXPECT_EQ(x[0], x[1]);
+    EXPECT_EQ(v[0], v[1]);
 }

@@ -2,7 +2,11 @@
 #define VESICLE_REFERENCE_KERNELS_H_
 
 #include "VesicleKernels.h"
+#include "internal/MPCDSolvent.h"
 #include "internal/MembraneCalculator.h"
+#include "openmm/OpenMMException.h"
+#include <istream>
+#include <ostream>
 #include "openmm/internal/ContextImpl.h"
 #include "ReferencePlatform.h"
 
@@ -45,13 +49,109 @@ public:
 
 protected:
     /** How the stages run: inline, one thread. */
-    virtual MembraneCalculator::Executor& executor(OpenMM::ContextImpl& context) {
+    virtual Executor& executor(OpenMM::ContextImpl& context) {
         return serial;
     }
     MembraneCalculator calculator;
 
 private:
-    MembraneCalculator::Executor serial;
+    Executor serial;
+};
+
+/**
+ * MPCDIntegrator on the Reference platform: velocity Verlet for the System's particles and the MPCDSolvent's
+ * streaming and collisions, run serially. The CPU kernel derives from it and only replaces the executor.
+ */
+class ReferenceIntegrateMPCDStepKernel : public IntegrateMPCDStepKernel {
+public:
+    ReferenceIntegrateMPCDStepKernel(std::string name, const OpenMM::Platform& platform)
+        : IntegrateMPCDStepKernel(name, platform) {}
+    void initialize(const OpenMM::System& system, const MPCDIntegrator& integrator, const std::vector<double>& positions,
+                    const std::vector<double>& velocities) override {
+        if (system.getNumConstraints() > 0)
+            throw OpenMM::OpenMMException("MPCDIntegrator: constraints are not supported");
+        masses.resize(system.getNumParticles());
+        for (int i = 0; i < system.getNumParticles(); i++) {
+            if (system.isVirtualSite(i))
+                throw OpenMM::OpenMMException("MPCDIntegrator: virtual sites are not supported");
+            masses[i] = system.getParticleMass(i);
+        }
+        OpenMM::Vec3 a, b, c;
+        system.getDefaultPeriodicBoxVectors(a, b, c);
+        box = checkedBox(a, b, c);
+        solvent.initialize(MPCDSettings::fromIntegrator(integrator), box, positions, velocities);
+        stepsPerCollision = integrator.getStepsPerCollision();
+        stepsSinceCollision = 0;
+    }
+    void execute(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator, bool& forcesValid) override {
+        auto& data = referenceData(context);
+        if (checkedBox(data.periodicBoxVectors[0], data.periodicBoxVectors[1], data.periodicBoxVectors[2]) != box)
+            throw OpenMM::OpenMMException("MPCDIntegrator: the periodic box cannot change during a run");
+        solvent.updateSettings(MPCDSettings::fromIntegrator(integrator));
+        const int groups = integrator.getIntegrationForceGroups();
+        std::vector<OpenMM::Vec3>& x = *data.positions;
+        std::vector<OpenMM::Vec3>& v = *data.velocities;
+        std::vector<OpenMM::Vec3>& f = *data.forces;
+        const double dt = integrator.getStepSize();
+        if (!forcesValid)
+            context.calcForcesAndEnergy(true, false, groups);
+        // Velocity Verlet: half kick, drift, new forces, half kick.
+        for (size_t i = 0; i < masses.size(); i++)
+            if (masses[i] > 0) {
+                v[i] += f[i] * (0.5 * dt / masses[i]);
+                x[i] += v[i] * dt;
+            }
+        context.calcForcesAndEnergy(true, false, groups);
+        for (size_t i = 0; i < masses.size(); i++)
+            if (masses[i] > 0)
+                v[i] += f[i] * (0.5 * dt / masses[i]);
+        forcesValid = true;
+        data.time += dt;
+        data.stepCount++;
+        if (++stepsSinceCollision == stepsPerCollision) {
+            solvent.streamAndCollide(x, v, masses, executor(context));
+            stepsSinceCollision = 0;
+        }
+    }
+    double computeKineticEnergy(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) override {
+        const std::vector<OpenMM::Vec3>& v = *referenceData(context).velocities;
+        double energy = 0;
+        for (size_t i = 0; i < masses.size(); i++)
+            energy += 0.5 * masses[i] * v[i].dot(v[i]);
+        return energy;
+    }
+    int getNumSolventParticles() const override { return solvent.numParticles(); }
+    std::vector<double> getSolventPositions() const override { return solvent.getPositions(); }
+    std::vector<double> getSolventVelocities() const override { return solvent.getVelocities(); }
+    void setSolventPositions(const std::vector<double>& positions) override { solvent.setPositions(positions); }
+    void setSolventVelocities(const std::vector<double>& velocities) override { solvent.setVelocities(velocities); }
+    double getSolventKineticEnergy() const override { return solvent.kineticEnergy(); }
+    long long getNumCollisions() const override { return solvent.numCollisions(); }
+    double getShearOffset() const override { return solvent.shearOffset(); }
+    void createCheckpoint(std::ostream& stream) const override {
+        stream.write(reinterpret_cast<const char*>(&stepsSinceCollision), sizeof(stepsSinceCollision));
+        solvent.writeCheckpoint(stream);
+    }
+    void loadCheckpoint(std::istream& stream) override {
+        stream.read(reinterpret_cast<char*>(&stepsSinceCollision), sizeof(stepsSinceCollision));
+        solvent.readCheckpoint(stream);
+    }
+
+protected:
+    /** How streaming and collisions run: inline, one thread. */
+    virtual Executor& executor(OpenMM::ContextImpl& context) { return serial; }
+
+private:
+    static OpenMM::Vec3 checkedBox(const OpenMM::Vec3& a, const OpenMM::Vec3& b, const OpenMM::Vec3& c) {
+        if (a[1] != 0 || a[2] != 0 || b[0] != 0 || b[2] != 0 || c[0] != 0 || c[1] != 0)
+            throw OpenMM::OpenMMException("MPCDIntegrator: the periodic box must be rectangular (orthorhombic)");
+        return OpenMM::Vec3(a[0], b[1], c[2]);
+    }
+    MPCDSolvent solvent;
+    std::vector<double> masses;
+    OpenMM::Vec3 box;
+    int stepsPerCollision = 1, stepsSinceCollision = 0;
+    Executor serial;
 };
 
 } // namespace VesiclePlugin

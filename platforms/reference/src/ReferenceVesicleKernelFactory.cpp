@@ -13,6 +13,8 @@ public:
     KernelImpl* createKernelImpl(std::string name, const Platform& platform, ContextImpl& context) const {
         if (name == CalcMembraneForceKernel::Name())
             return new ReferenceCalcMembraneForceKernel(name, platform);
+        if (name == IntegrateMPCDStepKernel::Name())
+            return new ReferenceIntegrateMPCDStepKernel(name, platform);
         throw OpenMMException("openmm-vesicle: the Reference plugin has no kernel '" + name + "'");
     }
 };
@@ -23,7 +25,7 @@ public:
 // dynamic_cast<ReferencePlatform*> also matches the CPU platform; the CPU plugin, if loaded first, has
 // registered its own kernels there, which supportsKernels() detects.
 extern "C" OPENMM_EXPORT void registerVesicleReferenceKernelFactories() {
-    const std::vector<std::string> names = {CalcMembraneForceKernel::Name()};
+    const std::vector<std::string> names = {CalcMembraneForceKernel::Name(), IntegrateMPCDStepKernel::Name()};
     for (int i = 0; i < Platform::getNumPlatforms(); i++) {
         Platform& platform = Platform::getPlatform(i);
         if (dynamic_cast<ReferencePlatform*>(&platform) != nullptr && !platform.supportsKernels(names)) {

@@ -1,2 +1,3 @@
 #define PLATFORM_NAME "Reference"
 #include "MembraneForceTests.h"
+#include "MPCDIntegratorTests.h"

@@ -1,0 +1,147 @@
+#ifndef VESICLE_MPCD_INTEGRATOR_H_
+#define VESICLE_MPCD_INTEGRATOR_H_
+
+#include "openmm/Integrator.h"
+#include "openmm/Kernel.h"
+#include "openmm/State.h"
+#include "openmm/Vec3.h"
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace VesiclePlugin {
+
+/**
+ * Multi-particle collision dynamics (MPCD) in its stochastic-rotation (SRD) form, with the System's particles
+ * moved by velocity Verlet between collisions (physics.md sections 3 to 5).
+ *
+ * The solvent belongs to this integrator, not to the System: n point particles of mass m per cubic cell of
+ * size a, filled at Context creation uniformly in the free volume with Maxwell–Boltzmann velocities at kT
+ * (or set explicitly). Every step() advances the System's particles by one velocity-Verlet step dt
+ * (getStepSize()); every collision time h = N dt the solvent streams for h, r <- r + v h (with a constant
+ * body acceleration if set, exactly integrated), then the SRD collision acts: the cell grid is shifted by a
+ * random vector with components uniform in [-a/2, a/2], particles are sorted into cells, and in each cell
+ * the velocities relative to the cell's mass-weighted mean velocity are rotated by the angle alpha about a
+ * random axis. The System's particles (mass > 0) take part in the collisions with their own mass.
+ * The viscosity is eta = eta_kin + eta_coll (Kikuchi et al., JCP 119, 6388 (2003)); n = 10, alpha = 130
+ * degrees, h = 0.1 give eta = 8.70 in reduced units.
+ *
+ * Geometries: a periodic box (optionally sheared, Lees–Edwards: flow x, gradient z, v = shearRate (z - Lz/2)),
+ * a capillary (cylinder of radius R along z through the box centre) or a slit (plates at Lz/2 -+ H), both
+ * no-slip by bounce-back plus virtual particles in the cells cut by the wall (Lamura et al., EPL 56, 319
+ * (2001)). An optional cell thermostat keeps the temperature at kT in flow.
+ *
+ * Units are OpenMM's: nm, ps, amu, kJ/mol. With a = 1 nm, m = 1 amu and kT = 1 kJ/mol the reduced numbers of
+ * the literature are the numbers to pass. The random numbers are a function of the seed and the collision
+ * index, so a run is deterministic for a seed, and a checkpoint restarts it bit for bit.
+ */
+class OPENMM_EXPORT MPCDIntegrator : public OpenMM::Integrator {
+public:
+    /** Confining geometries of the solvent. */
+    enum Geometry { Periodic = 0, Capillary = 1, Slit = 2 };
+
+    /**
+     * @param kT             the thermal energy of the solvent (kJ/mol)
+     * @param collisionTime  h, the time between collisions (ps): an integer multiple of stepSize
+     * @param rotationAngle  alpha, the SRD rotation angle (radians), in (0, pi]
+     * @param stepSize       dt, the velocity-Verlet step of the System's particles (ps)
+     */
+    MPCDIntegrator(double kT, double collisionTime, double rotationAngle, double stepSize);
+
+    double getKT() const { return kT; }
+    /** Thermal energy of the solvent (kJ/mol), used by the filling, the thermostat and virtual particles. */
+    void setKT(double kT);
+    /** h, the time between collisions (ps). */
+    double getCollisionTime() const { return collisionTime; }
+    void setCollisionTime(double h);
+    /** alpha, the rotation angle (radians). */
+    double getRotationAngle() const { return rotationAngle; }
+    void setRotationAngle(double alpha);
+    /** The number of velocity-Verlet steps per collision, h/dt. */
+    int getStepsPerCollision() const;
+
+    /** The collision cell size a (nm, default 1); the box edges must be integer multiples of it. */
+    double getCellSize() const { return cellSize; }
+    void setCellSize(double a);
+    /** The mean number of solvent particles per cell, n (default 10), used when the Context is created. */
+    double getSolventDensity() const { return density; }
+    void setSolventDensity(double n);
+    /** The mass of a solvent particle (amu, default 1). */
+    double getSolventMass() const { return solventMass; }
+    void setSolventMass(double m);
+    /** Whether the cell thermostat (Maxwell–Boltzmann scaling of the relative velocities per cell) is on. */
+    bool getThermostat() const { return thermostat; }
+    void setThermostat(bool on);
+    /** The constant body acceleration of the solvent (nm/ps^2), e.g. gravity driving a Poiseuille flow. */
+    void getBodyAcceleration(double& ax, double& ay, double& az) const;
+    void setBodyAcceleration(double ax, double ay, double az);
+    /** The Lees–Edwards shear rate (1/ps): flow along x, gradient along z; 0 for no shear. */
+    double getShearRate() const { return shearRate; }
+    void setShearRate(double rate);
+    /** The geometry and its size (the capillary radius or the slit half-width, nm; 0 for Periodic). */
+    Geometry getGeometry() const { return geometry; }
+    double getWallSize() const { return wallSize; }
+    /** A capillary of radius R (nm) along z through the box centre. */
+    void setCapillary(double radius);
+    /** A slit between plates at z = Lz/2 - H and Lz/2 + H (nm). */
+    void setSlit(double halfWidth);
+    /** A periodic box (the default). */
+    void setPeriodic();
+    /** The random number seed (0: chosen from the clock when the Context is created). */
+    int getRandomNumberSeed() const { return seed; }
+    void setRandomNumberSeed(int seed);
+
+    /** The number of solvent particles (0 before a Context exists). */
+    int getNumSolventParticles() const;
+    /** The solvent positions (nm), wrapped into the box: 3 numbers per particle. */
+    std::vector<double> getSolventPositions() const;
+    /** The solvent velocities (nm/ps): 3 numbers per particle. */
+    std::vector<double> getSolventVelocities() const;
+    /**
+     * Set the solvent positions (nm): 3 numbers per particle. Before the Context exists, this replaces the
+     * filling (velocities then come from setSolventVelocities or Maxwell–Boltzmann). After, the number of
+     * particles may change only together with setSolventVelocities (positions first).
+     */
+    void setSolventPositions(const std::vector<double>& positions);
+    /** Set the solvent velocities (nm/ps): 3 numbers per particle, as many as there are positions. */
+    void setSolventVelocities(const std::vector<double>& velocities);
+    /** The kinetic energy of the solvent (kJ/mol). */
+    double getSolventKineticEnergy() const;
+    /** The number of collisions done so far. */
+    long long getNumCollisions() const;
+    /** The current Lees–Edwards offset of the image above the box along x (nm). */
+    double getShearOffset() const;
+
+    /** Advance by steps velocity-Verlet steps, with a streaming and collision every getStepsPerCollision(). */
+    void step(int steps);
+
+protected:
+    void initialize(OpenMM::ContextImpl& context);
+    void cleanup();
+    std::vector<std::string> getKernelNames();
+    double computeKineticEnergy();
+    bool kineticEnergyRequiresForce() const { return false; }
+    void stateChanged(OpenMM::State::DataType changed);
+    void createCheckpoint(std::ostream& stream) const;
+    void loadCheckpoint(std::istream& stream);
+
+private:
+    void requireNoContext(const char* what) const;
+    double kT, collisionTime, rotationAngle;
+    double cellSize = 1.0, density = 10.0, solventMass = 1.0;
+    bool thermostat = false;
+    double acceleration[3] = {0, 0, 0};
+    double shearRate = 0;
+    Geometry geometry = Periodic;
+    double wallSize = 0;
+    int seed = 0;
+    std::vector<double> pendingPositions, pendingVelocities;
+    bool forcesValid = false;
+    OpenMM::Kernel kernel;
+    friend class MPCDIntegratorProxy;
+};
+
+} // namespace VesiclePlugin
+
+#endif

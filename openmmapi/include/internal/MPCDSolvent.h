@@ -1,0 +1,98 @@
+#ifndef VESICLE_MPCD_SOLVENT_H_
+#define VESICLE_MPCD_SOLVENT_H_
+
+#include "MPCDIntegrator.h"
+#include "internal/Executor.h"
+#include "internal/mpcd/CellList.h"
+#include "internal/mpcd/Geometry.h"
+#include "internal/mpcd/LeesEdwards.h"
+#include "internal/mpcd/Particles.h"
+#include "internal/mpcd/SRDCollision.h"
+#include "internal/mpcd/Streaming.h"
+#include "openmm/Vec3.h"
+#include <cstdint>
+#include <iosfwd>
+#include <vector>
+
+namespace VesiclePlugin {
+
+/** The parameters of an MPCDIntegrator as the solvent uses them, checked. */
+struct MPCDSettings {
+    double kT, h, alpha, cellSize, density, mass;
+    bool thermostat;
+    double acceleration[3];
+    double shearRate;
+    MPCDIntegrator::Geometry geometry;
+    double wallSize;
+    uint64_t seed;
+    /** Read and check an integrator's parameters (OpenMMException naming what is wrong). */
+    static MPCDSettings fromIntegrator(const MPCDIntegrator& integrator);
+};
+
+/**
+ * The MPCD solvent of one Context and the collision step that couples it to the System's particles.
+ *
+ * It strings the pieces of internal/mpcd together in the order of physics.md section 3: stream for h
+ * (walls, body force; mpcd/Streaming.h) and wrap (Lees–Edwards), draw the grid shift, bin solvent and
+ * solutes (mpcd/CellList.h), collide (mpcd/SRDCollision.h). Streaming is split over particle ranges and the
+ * collision over cell ranges among the executor's threads; all random numbers are functions of
+ * (seed, collision index, cell), so the result does not depend on the number of threads.
+ *
+ * Solutes are the System's particles with mass > 0: their mass enters the cell means and their relative
+ * velocities are rotated like the solvent's. Their positions are not changed (velocity Verlet moves them).
+ */
+class OPENMM_EXPORT MPCDSolvent {
+public:
+    /**
+     * Create the solvent in an orthorhombic box: filled uniformly in the free volume with Maxwell–Boltzmann
+     * velocities (plus the shear profile), or from the given positions and velocities (3 numbers each).
+     */
+    void initialize(const MPCDSettings& settings, const OpenMM::Vec3& box, const std::vector<double>& positions,
+                    const std::vector<double>& velocities);
+    /** Take the parameters that may change during a run: kT, alpha, thermostat, acceleration, shear rate. */
+    void updateSettings(const MPCDSettings& settings);
+    /**
+     * One collision step: stream the solvent for h, then collide solvent and solutes.
+     *
+     * @param positions   the System's positions (nm), as in the Context (not wrapped)
+     * @param velocities  the System's velocities (nm/ps), changed by the collision
+     * @param masses      the System's masses (amu); particles of mass 0 do not take part
+     */
+    void streamAndCollide(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities,
+                          const std::vector<double>& masses, Executor& executor);
+
+    int numParticles() const { return solvent.size(); }
+    std::vector<double> getPositions() const;
+    std::vector<double> getVelocities() const;
+    /** Positions must be finite and in the free volume; they are wrapped into the box. */
+    void setPositions(const std::vector<double>& positions);
+    void setVelocities(const std::vector<double>& velocities);
+    double kineticEnergy() const;
+    long long numCollisions() const { return (long long) collisions; }
+    double shearOffset() const { return le.offset(box, time); }
+    const mpcd::Box& getBox() const { return box; }
+    void writeCheckpoint(std::ostream& stream) const;
+    void readCheckpoint(std::istream& stream);
+
+private:
+    template <class G>
+    void step(const G& geometry, const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities,
+              const std::vector<double>& masses, Executor& executor);
+    bool isOutside(const double* r) const;
+    MPCDSettings settings;
+    mpcd::Box box;
+    mpcd::LeesEdwards le;
+    mpcd::SRDParameters srd;
+    mpcd::Slit slit{mpcd::Box(), 0.25};          // replaced in initialize()
+    mpcd::Cylinder cylinder{mpcd::Box(), 0.25};
+    double time = 0;          // solvent time (ps): collisions * h
+    uint64_t collisions = 0;  // collisions done
+    mpcd::ParticleStorage solvent, solutes;
+    std::vector<int> soluteIndex; // System particle of each solute
+    std::vector<int> soluteWrap;  // how many Lz the solute's z was moved by to wrap it
+    mpcd::CellList cells, soluteCells;
+};
+
+} // namespace VesiclePlugin
+
+#endif

@@ -1,0 +1,246 @@
+#include "MPCDIntegrator.h"
+#include "VesicleKernels.h"
+#include "openmm/Context.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/internal/ContextImpl.h"
+#include <cmath>
+#include <ctime>
+#include <string>
+
+using namespace VesiclePlugin;
+using namespace OpenMM;
+
+namespace {
+
+void requirePositive(double value, const std::string& what) {
+    if (!(value > 0 && std::isfinite(value)))
+        throw OpenMMException("MPCDIntegrator: " + what + " must be positive and finite (got " + std::to_string(value) + ")");
+}
+
+} // namespace
+
+MPCDIntegrator::MPCDIntegrator(double kT, double collisionTime, double rotationAngle, double stepSize) {
+    setKT(kT);
+    setCollisionTime(collisionTime);
+    setRotationAngle(rotationAngle);
+    requirePositive(stepSize, "the step size");
+    setStepSize(stepSize);
+    getStepsPerCollision(); // checks that h is a multiple of the step
+}
+
+void MPCDIntegrator::requireNoContext(const char* what) const {
+    if (context != nullptr)
+        throw OpenMMException(std::string("MPCDIntegrator: ") + what +
+                              " cannot change once a Context exists (create a new Context)");
+}
+
+void MPCDIntegrator::setKT(double value) {
+    requirePositive(value, "kT");
+    kT = value;
+}
+
+void MPCDIntegrator::setCollisionTime(double h) {
+    requireNoContext("the collision time");
+    requirePositive(h, "the collision time");
+    collisionTime = h;
+}
+
+void MPCDIntegrator::setRotationAngle(double alpha) {
+    if (!(alpha > 0 && alpha <= M_PI))
+        throw OpenMMException("MPCDIntegrator: the rotation angle must be in (0, pi] radians (got " +
+                              std::to_string(alpha) + ")");
+    rotationAngle = alpha;
+}
+
+int MPCDIntegrator::getStepsPerCollision() const {
+    const double ratio = collisionTime / getStepSize();
+    const double n = std::round(ratio);
+    if (n < 1 || std::abs(ratio - n) > 1e-9 * ratio)
+        throw OpenMMException("MPCDIntegrator: the collision time " + std::to_string(collisionTime) +
+                              " ps is not an integer multiple of the step size " + std::to_string(getStepSize()) + " ps");
+    return (int) n;
+}
+
+void MPCDIntegrator::setCellSize(double a) {
+    requireNoContext("the cell size");
+    requirePositive(a, "the cell size");
+    cellSize = a;
+}
+
+void MPCDIntegrator::setSolventDensity(double n) {
+    requireNoContext("the solvent density");
+    requirePositive(n, "the solvent density");
+    density = n;
+}
+
+void MPCDIntegrator::setSolventMass(double m) {
+    requireNoContext("the solvent mass");
+    requirePositive(m, "the solvent mass");
+    solventMass = m;
+}
+
+void MPCDIntegrator::setThermostat(bool on) {
+    thermostat = on;
+}
+
+void MPCDIntegrator::getBodyAcceleration(double& ax, double& ay, double& az) const {
+    ax = acceleration[0];
+    ay = acceleration[1];
+    az = acceleration[2];
+}
+
+void MPCDIntegrator::setBodyAcceleration(double ax, double ay, double az) {
+    if (!(std::isfinite(ax) && std::isfinite(ay) && std::isfinite(az)))
+        throw OpenMMException("MPCDIntegrator: the body acceleration must be finite");
+    acceleration[0] = ax;
+    acceleration[1] = ay;
+    acceleration[2] = az;
+}
+
+void MPCDIntegrator::setShearRate(double rate) {
+    if (!std::isfinite(rate))
+        throw OpenMMException("MPCDIntegrator: the shear rate must be finite");
+    if (rate != 0 && geometry != Periodic)
+        throw OpenMMException("MPCDIntegrator: Lees-Edwards shear needs the periodic geometry (no walls)");
+    shearRate = rate;
+}
+
+void MPCDIntegrator::setCapillary(double radius) {
+    requireNoContext("the geometry");
+    requirePositive(radius, "the capillary radius");
+    if (shearRate != 0)
+        throw OpenMMException("MPCDIntegrator: a capillary cannot be sheared (set the shear rate to 0 first)");
+    geometry = Capillary;
+    wallSize = radius;
+}
+
+void MPCDIntegrator::setSlit(double halfWidth) {
+    requireNoContext("the geometry");
+    requirePositive(halfWidth, "the slit half-width");
+    if (shearRate != 0)
+        throw OpenMMException("MPCDIntegrator: a slit cannot be sheared (set the shear rate to 0 first)");
+    geometry = Slit;
+    wallSize = halfWidth;
+}
+
+void MPCDIntegrator::setPeriodic() {
+    requireNoContext("the geometry");
+    geometry = Periodic;
+    wallSize = 0;
+}
+
+void MPCDIntegrator::setRandomNumberSeed(int value) {
+    requireNoContext("the random number seed");
+    seed = value;
+}
+
+int MPCDIntegrator::getNumSolventParticles() const {
+    if (context == nullptr)
+        return (int) pendingPositions.size() / 3;
+    return kernel.getAs<const IntegrateMPCDStepKernel>().getNumSolventParticles();
+}
+
+std::vector<double> MPCDIntegrator::getSolventPositions() const {
+    if (context == nullptr)
+        return pendingPositions;
+    return kernel.getAs<const IntegrateMPCDStepKernel>().getSolventPositions();
+}
+
+std::vector<double> MPCDIntegrator::getSolventVelocities() const {
+    if (context == nullptr)
+        return pendingVelocities;
+    return kernel.getAs<const IntegrateMPCDStepKernel>().getSolventVelocities();
+}
+
+void MPCDIntegrator::setSolventPositions(const std::vector<double>& positions) {
+    if (positions.size() % 3 != 0)
+        throw OpenMMException("MPCDIntegrator: solvent positions must have 3 numbers per particle");
+    for (double x : positions)
+        if (!std::isfinite(x))
+            throw OpenMMException("MPCDIntegrator: a solvent position is not finite");
+    if (context == nullptr) {
+        pendingPositions = positions;
+        if (pendingVelocities.size() != positions.size())
+            pendingVelocities.clear();
+        return;
+    }
+    kernel.getAs<IntegrateMPCDStepKernel>().setSolventPositions(positions);
+}
+
+void MPCDIntegrator::setSolventVelocities(const std::vector<double>& velocities) {
+    if (context == nullptr) {
+        if (velocities.size() != pendingPositions.size())
+            throw OpenMMException("MPCDIntegrator: set as many solvent velocities as positions (" +
+                                  std::to_string(pendingPositions.size() / 3) + " particles), positions first");
+        for (double v : velocities)
+            if (!std::isfinite(v))
+                throw OpenMMException("MPCDIntegrator: a solvent velocity is not finite");
+        pendingVelocities = velocities;
+        return;
+    }
+    kernel.getAs<IntegrateMPCDStepKernel>().setSolventVelocities(velocities);
+}
+
+double MPCDIntegrator::getSolventKineticEnergy() const {
+    if (context == nullptr)
+        return 0.0;
+    return kernel.getAs<const IntegrateMPCDStepKernel>().getSolventKineticEnergy();
+}
+
+long long MPCDIntegrator::getNumCollisions() const {
+    return context == nullptr ? 0 : kernel.getAs<const IntegrateMPCDStepKernel>().getNumCollisions();
+}
+
+double MPCDIntegrator::getShearOffset() const {
+    return context == nullptr ? 0.0 : kernel.getAs<const IntegrateMPCDStepKernel>().getShearOffset();
+}
+
+void MPCDIntegrator::initialize(ContextImpl& contextRef) {
+    if (owner != nullptr && &contextRef.getOwner() != owner)
+        throw OpenMMException("MPCDIntegrator: this integrator is already bound to a Context");
+    getStepsPerCollision();
+    if (seed == 0)
+        seed = (int) (std::time(nullptr) & 0x7fffffff) | 1;
+    context = &contextRef;
+    owner = &contextRef.getOwner();
+    kernel = context->getPlatform().createKernel(IntegrateMPCDStepKernel::Name(), contextRef);
+    kernel.getAs<IntegrateMPCDStepKernel>().initialize(contextRef.getSystem(), *this, pendingPositions, pendingVelocities);
+    pendingPositions.clear();
+    pendingVelocities.clear();
+    forcesValid = false;
+}
+
+void MPCDIntegrator::cleanup() {
+    kernel = Kernel();
+}
+
+std::vector<std::string> MPCDIntegrator::getKernelNames() {
+    return {IntegrateMPCDStepKernel::Name()};
+}
+
+double MPCDIntegrator::computeKineticEnergy() {
+    return kernel.getAs<IntegrateMPCDStepKernel>().computeKineticEnergy(*context, *this);
+}
+
+void MPCDIntegrator::stateChanged(State::DataType changed) {
+    forcesValid = false;
+}
+
+void MPCDIntegrator::step(int steps) {
+    if (context == nullptr)
+        throw OpenMMException("MPCDIntegrator: this integrator is not bound to a Context");
+    for (int i = 0; i < steps; i++) {
+        if (context->updateContextState())
+            forcesValid = false;
+        kernel.getAs<IntegrateMPCDStepKernel>().execute(*context, *this, forcesValid);
+    }
+}
+
+void MPCDIntegrator::createCheckpoint(std::ostream& stream) const {
+    kernel.getAs<const IntegrateMPCDStepKernel>().createCheckpoint(stream);
+}
+
+void MPCDIntegrator::loadCheckpoint(std::istream& stream) {
+    kernel.getAs<IntegrateMPCDStepKernel>().loadCheckpoint(stream);
+    forcesValid = false;
+}

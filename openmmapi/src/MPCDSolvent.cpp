@@ -1,0 +1,408 @@
+#include "internal/MPCDSolvent.h"
+#include "internal/mpcd/Random.h"
+#include "openmm/OpenMMException.h"
+#include <cmath>
+#include <istream>
+#include <ostream>
+#include <sstream>
+
+using namespace VesiclePlugin;
+using OpenMM::OpenMMException;
+using OpenMM::Vec3;
+
+namespace {
+
+[[noreturn]] void fail(const std::string& message) {
+    throw OpenMMException("MPCDIntegrator: " + message);
+}
+
+bool isMultiple(double length, double unit) {
+    const double ratio = length / unit;
+    return std::abs(ratio - std::round(ratio)) <= 1e-9 * std::max(1.0, ratio);
+}
+
+template <class T>
+void writeValue(std::ostream& out, const T& value) {
+    out.write(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+template <class T>
+void readValue(std::istream& in, T& value) {
+    in.read(reinterpret_cast<char*>(&value), sizeof(T));
+    if (!in)
+        fail("the checkpoint is truncated or not an MPCDIntegrator checkpoint");
+}
+
+void writeArray(std::ostream& out, const std::vector<double>& a) {
+    writeValue(out, (int64_t) a.size());
+    out.write(reinterpret_cast<const char*>(a.data()), a.size() * sizeof(double));
+}
+
+void readArray(std::istream& in, std::vector<double>& a) {
+    int64_t n;
+    readValue(in, n);
+    if (n < 0 || n > (int64_t(1) << 34))
+        fail("the checkpoint is corrupt");
+    a.resize(n);
+    in.read(reinterpret_cast<char*>(a.data()), n * sizeof(double));
+    if (!in)
+        fail("the checkpoint is truncated");
+}
+
+const int64_t CHECKPOINT_MAGIC = 0x4d504344766573; // "MPCDves"
+
+} // namespace
+
+MPCDSettings MPCDSettings::fromIntegrator(const MPCDIntegrator& integrator) {
+    MPCDSettings s;
+    s.kT = integrator.getKT();
+    s.h = integrator.getCollisionTime();
+    s.alpha = integrator.getRotationAngle();
+    s.cellSize = integrator.getCellSize();
+    s.density = integrator.getSolventDensity();
+    s.mass = integrator.getSolventMass();
+    s.thermostat = integrator.getThermostat();
+    integrator.getBodyAcceleration(s.acceleration[0], s.acceleration[1], s.acceleration[2]);
+    s.shearRate = integrator.getShearRate();
+    s.geometry = integrator.getGeometry();
+    s.wallSize = integrator.getWallSize();
+    s.seed = (uint64_t) (uint32_t) integrator.getRandomNumberSeed();
+    const double dt = integrator.getStepSize();
+    if (!(s.kT > 0 && std::isfinite(s.kT)))
+        fail("kT must be positive");
+    if (!(s.h > 0 && std::isfinite(s.h)))
+        fail("the collision time must be positive");
+    if (!(dt > 0 && std::isfinite(dt)))
+        fail("the step size must be positive");
+    if (!isMultiple(s.h, dt) || std::round(s.h / dt) < 1) {
+        std::stringstream m;
+        m << "the collision time " << s.h << " ps is not an integer multiple of the step size " << dt << " ps";
+        fail(m.str());
+    }
+    if (!(s.alpha > 0 && s.alpha <= M_PI))
+        fail("the rotation angle must be in (0, pi] radians, got " + std::to_string(s.alpha));
+    if (!(s.cellSize > 0 && std::isfinite(s.cellSize)))
+        fail("the cell size must be positive");
+    if (!(s.density > 0 && std::isfinite(s.density)))
+        fail("the solvent density must be positive");
+    if (!(s.mass > 0 && std::isfinite(s.mass)))
+        fail("the solvent mass must be positive");
+    for (double g : s.acceleration)
+        if (!std::isfinite(g))
+            fail("the body acceleration must be finite");
+    if (!std::isfinite(s.shearRate))
+        fail("the shear rate must be finite");
+    if (s.geometry != MPCDIntegrator::Periodic && s.shearRate != 0)
+        fail("Lees-Edwards shear needs the periodic geometry (no walls)");
+    if (s.geometry == MPCDIntegrator::Capillary && (s.acceleration[0] != 0 || s.acceleration[1] != 0))
+        fail("in a capillary the body acceleration must be along its axis (z)");
+    return s;
+}
+
+void MPCDSolvent::initialize(const MPCDSettings& newSettings, const Vec3& boxLengths, const std::vector<double>& positions,
+                             const std::vector<double>& velocities) {
+    settings = newSettings;
+    const double a = settings.cellSize;
+    for (int d = 0; d < 3; d++) {
+        if (!isMultiple(boxLengths[d], a)) {
+            std::stringstream m;
+            m << "the box edge " << "xyz"[d] << " = " << boxLengths[d] << " nm is not an integer multiple of the cell size "
+              << a << " nm";
+            fail(m.str());
+        }
+        if (std::round(boxLengths[d] / a) < 3)
+            fail(std::string("the box is too small: at least 3 cells along ") + "xyz"[d] + " are needed");
+    }
+    box = mpcd::Box(boxLengths[0], boxLengths[1], boxLengths[2]);
+    const double cellVolume = a * a * a;
+    double freeVolume = box.L[0] * box.L[1] * box.L[2];
+    if (settings.geometry == MPCDIntegrator::Capillary) {
+        const double R = settings.wallSize;
+        if (!(R > 0) || R > 0.5 * (std::min(box.L[0], box.L[1]) - a))
+            fail("the capillary radius " + std::to_string(R) + " nm must be positive and leave at least one cell between "
+                 "the capillary and the box edges (radius <= (min(Lx, Ly) - a)/2)");
+        cylinder = mpcd::Cylinder(box, R);
+        freeVolume = M_PI * R * R * box.L[2];
+    }
+    else if (settings.geometry == MPCDIntegrator::Slit) {
+        const double H = settings.wallSize;
+        if (!(H > 0) || H > 0.5 * (box.L[2] - a))
+            fail("the slit half-width " + std::to_string(H) + " nm must be positive and at most (Lz - a)/2");
+        slit = mpcd::Slit(box, H);
+        freeVolume = 2 * H * box.L[0] * box.L[1];
+    }
+    le = mpcd::LeesEdwards(settings.shearRate);
+    srd = mpcd::SRDParameters();
+    updateSettings(settings);
+    srd.virtualDensity = settings.geometry == MPCDIntegrator::Periodic ? 0 : (int) std::lround(settings.density);
+    if (settings.geometry != MPCDIntegrator::Periodic && std::abs(settings.density - srd.virtualDensity) > 1e-9)
+        fail("with walls the solvent density must be an integer (the number of virtual particles per cut cell)");
+    time = 0;
+    collisions = 0;
+    solvent = mpcd::ParticleStorage();
+    solvent.uniformMass = settings.mass;
+    cells.setGrid(box, a);
+    soluteCells.setGrid(box, a);
+    if (!positions.empty()) {
+        setPositions(positions);
+        if (!velocities.empty())
+            setVelocities(velocities);
+        else {
+            mpcd::Xoshiro256ss rng(settings.seed ^ 0x9E3779B97F4A7C15ULL);
+            const double sigma = std::sqrt(settings.kT / settings.mass);
+            for (int i = 0; i < solvent.size(); i++) {
+                solvent.vx[i] = sigma * rng.gaussian() + le.meanVx(box, solvent.z[i]);
+                solvent.vy[i] = sigma * rng.gaussian();
+                solvent.vz[i] = sigma * rng.gaussian();
+            }
+        }
+        return;
+    }
+    if (!velocities.empty())
+        fail("solvent velocities were set without positions");
+    // Fill: uniform in the free volume, Maxwell–Boltzmann velocities without net momentum, plus the shear profile.
+    const long long count = std::llround(settings.density * freeVolume / cellVolume);
+    if (count > (1LL << 31) - 1)
+        fail("too many solvent particles");
+    solvent.resize((int) count);
+    mpcd::Xoshiro256ss rng(settings.seed ^ 0x5DEECE66DULL);
+    const double sigma = std::sqrt(settings.kT / settings.mass);
+    double mean[3] = {0, 0, 0};
+    for (int i = 0; i < count; i++) {
+        double r[3];
+        do {
+            for (int d = 0; d < 3; d++)
+                r[d] = rng.uniform() * box.L[d];
+        } while (isOutside(r));
+        solvent.x[i] = r[0];
+        solvent.y[i] = r[1];
+        solvent.z[i] = r[2];
+        solvent.vx[i] = sigma * rng.gaussian();
+        solvent.vy[i] = sigma * rng.gaussian();
+        solvent.vz[i] = sigma * rng.gaussian();
+        mean[0] += solvent.vx[i];
+        mean[1] += solvent.vy[i];
+        mean[2] += solvent.vz[i];
+    }
+    for (int i = 0; i < count; i++) {
+        solvent.vx[i] += le.meanVx(box, solvent.z[i]) - mean[0] / count;
+        solvent.vy[i] -= mean[1] / count;
+        solvent.vz[i] -= mean[2] / count;
+    }
+    cells.reserve((int) count);
+}
+
+void MPCDSolvent::updateSettings(const MPCDSettings& s) {
+    srd.alpha = s.alpha;
+    srd.kT = s.kT;
+    srd.solventMass = s.mass;
+    srd.thermostat = s.thermostat ? mpcd::Thermostat::MaxwellBoltzmann : mpcd::Thermostat::None;
+    if (s.shearRate != le.shearRate)
+        le.changeRate(box, s.shearRate, time);
+    for (int d = 0; d < 3; d++)
+        settings.acceleration[d] = s.acceleration[d];
+    settings.kT = s.kT;
+    settings.alpha = s.alpha;
+    settings.thermostat = s.thermostat;
+    settings.shearRate = s.shearRate;
+}
+
+bool MPCDSolvent::isOutside(const double* r) const {
+    switch (settings.geometry) {
+    case MPCDIntegrator::Capillary:
+        return cylinder.isOutside(r);
+    case MPCDIntegrator::Slit:
+        return slit.isOutside(r);
+    default:
+        return false;
+    }
+}
+
+void MPCDSolvent::streamAndCollide(const std::vector<Vec3>& positions, std::vector<Vec3>& velocities,
+                                   const std::vector<double>& masses, Executor& executor) {
+    switch (settings.geometry) {
+    case MPCDIntegrator::Capillary:
+        step(cylinder, positions, velocities, masses, executor);
+        break;
+    case MPCDIntegrator::Slit:
+        step(slit, positions, velocities, masses, executor);
+        break;
+    default:
+        step(mpcd::Bulk(), positions, velocities, masses, executor);
+    }
+}
+
+template <class G>
+void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, std::vector<Vec3>& velocities,
+                       const std::vector<double>& masses, Executor& executor) {
+    const int numThreads = executor.numThreads();
+    mpcd::ParticleArrays p = solvent.view();
+    const double* g = nullptr;
+    if (settings.acceleration[0] != 0 || settings.acceleration[1] != 0 || settings.acceleration[2] != 0)
+        g = settings.acceleration;
+    const double tEnd = time + settings.h;
+    executor.run([&](int k) {
+        int begin, end;
+        Executor::splitRange(p.count, numThreads, k, begin, end);
+        mpcd::stream(geometry, box, le, tEnd, p, begin, end, settings.h, g);
+    });
+    time = tEnd;
+
+    // The System's particles that move (mass > 0) join the collision, wrapped into the box like the solvent.
+    const double offset = le.offset(box, time), jump = le.velocityJump(box);
+    solutes.uniformMass = 1.0;
+    soluteIndex.clear();
+    for (int i = 0; i < (int) masses.size(); i++)
+        if (masses[i] > 0)
+            soluteIndex.push_back(i);
+    const int ns = (int) soluteIndex.size();
+    solutes.resize(ns);
+    solutes.mass.resize(ns);
+    soluteWrap.resize(ns);
+    for (int k = 0; k < ns; k++) {
+        const int i = soluteIndex[k];
+        double x = positions[i][0], y = positions[i][1], z = positions[i][2], vx = velocities[i][0];
+        if (!(std::isfinite(x) && std::isfinite(y) && std::isfinite(z)))
+            fail("the position of particle " + std::to_string(i) + " is not finite");
+        const double nz = std::floor(z * box.invL[2]);
+        mpcd::wrapParticle(box, offset, jump, x, y, z, vx);
+        solutes.x[k] = x;
+        solutes.y[k] = y;
+        solutes.z[k] = z;
+        solutes.vx[k] = vx;
+        solutes.vy[k] = velocities[i][1];
+        solutes.vz[k] = velocities[i][2];
+        solutes.mass[k] = masses[i];
+        soluteWrap[k] = (int) nz;
+    }
+    double shift[3];
+    mpcd::CellList::drawShift(settings.seed, collisions, settings.cellSize, shift);
+    cells.build(p, offset, shift);
+    mpcd::ParticleArrays sv = solutes.view();
+    if (ns > 0)
+        soluteCells.build(sv, offset, shift);
+    const int numCells = cells.numCells();
+    executor.run([&](int k) {
+        int begin, end;
+        Executor::splitRange(numCells, numThreads, k, begin, end);
+        mpcd::collide(srd, geometry, le, time, cells, p, ns > 0 ? &soluteCells : nullptr, ns > 0 ? &sv : nullptr,
+                      settings.seed, collisions, begin, end);
+    });
+    // Back to the System's frame: undo the velocity jump of the Lees–Edwards image.
+    for (int k = 0; k < ns; k++)
+        velocities[soluteIndex[k]] = Vec3(solutes.vx[k] + soluteWrap[k] * jump, solutes.vy[k], solutes.vz[k]);
+    collisions++;
+}
+
+std::vector<double> MPCDSolvent::getPositions() const {
+    std::vector<double> r(3 * solvent.size());
+    for (int i = 0; i < solvent.size(); i++) {
+        r[3 * i] = solvent.x[i];
+        r[3 * i + 1] = solvent.y[i];
+        r[3 * i + 2] = solvent.z[i];
+    }
+    return r;
+}
+
+std::vector<double> MPCDSolvent::getVelocities() const {
+    std::vector<double> v(3 * solvent.size());
+    for (int i = 0; i < solvent.size(); i++) {
+        v[3 * i] = solvent.vx[i];
+        v[3 * i + 1] = solvent.vy[i];
+        v[3 * i + 2] = solvent.vz[i];
+    }
+    return v;
+}
+
+void MPCDSolvent::setPositions(const std::vector<double>& r) {
+    if (r.size() % 3 != 0)
+        fail("solvent positions must have 3 numbers per particle, got " + std::to_string(r.size()) + " numbers");
+    const int n = (int) (r.size() / 3);
+    mpcd::ParticleStorage s;
+    s.uniformMass = settings.mass;
+    s.resize(n);
+    const double offset = le.offset(box, time), jump = le.velocityJump(box);
+    for (int i = 0; i < n; i++) {
+        double x = r[3 * i], y = r[3 * i + 1], z = r[3 * i + 2], vx = 0;
+        if (!(std::isfinite(x) && std::isfinite(y) && std::isfinite(z)))
+            fail("solvent particle " + std::to_string(i) + " has a position that is not finite");
+        mpcd::wrapParticle(box, offset, jump, x, y, z, vx);
+        const double w[3] = {x, y, z};
+        if (isOutside(w))
+            fail("solvent particle " + std::to_string(i) + " is outside the walls");
+        s.x[i] = x;
+        s.y[i] = y;
+        s.z[i] = z;
+    }
+    if (n == solvent.size()) {
+        s.vx = solvent.vx;
+        s.vy = solvent.vy;
+        s.vz = solvent.vz;
+    }
+    solvent = std::move(s);
+    cells.reserve(n);
+}
+
+void MPCDSolvent::setVelocities(const std::vector<double>& v) {
+    if (v.size() != 3 * (size_t) solvent.size())
+        fail("solvent velocities must have 3 numbers for each of the " + std::to_string(solvent.size()) +
+             " solvent particles, got " + std::to_string(v.size()) + " numbers");
+    for (int i = 0; i < solvent.size(); i++) {
+        if (!(std::isfinite(v[3 * i]) && std::isfinite(v[3 * i + 1]) && std::isfinite(v[3 * i + 2])))
+            fail("solvent particle " + std::to_string(i) + " has a velocity that is not finite");
+        solvent.vx[i] = v[3 * i];
+        solvent.vy[i] = v[3 * i + 1];
+        solvent.vz[i] = v[3 * i + 2];
+    }
+}
+
+double MPCDSolvent::kineticEnergy() const {
+    double sum = 0;
+    for (int i = 0; i < solvent.size(); i++)
+        sum += solvent.vx[i] * solvent.vx[i] + solvent.vy[i] * solvent.vy[i] + solvent.vz[i] * solvent.vz[i];
+    return 0.5 * settings.mass * sum;
+}
+
+void MPCDSolvent::writeCheckpoint(std::ostream& out) const {
+    writeValue(out, CHECKPOINT_MAGIC);
+    writeValue(out, (int64_t) 1); // version
+    writeValue(out, collisions);
+    writeValue(out, time);
+    writeValue(out, le.shearRate);
+    writeValue(out, le.originOffset);
+    writeValue(out, le.originTime);
+    writeArray(out, solvent.x);
+    writeArray(out, solvent.y);
+    writeArray(out, solvent.z);
+    writeArray(out, solvent.vx);
+    writeArray(out, solvent.vy);
+    writeArray(out, solvent.vz);
+}
+
+void MPCDSolvent::readCheckpoint(std::istream& in) {
+    int64_t magic, version;
+    readValue(in, magic);
+    if (magic != CHECKPOINT_MAGIC)
+        fail("not an MPCDIntegrator checkpoint");
+    readValue(in, version);
+    if (version != 1)
+        fail("unsupported checkpoint version " + std::to_string(version));
+    readValue(in, collisions);
+    readValue(in, time);
+    readValue(in, le.shearRate);
+    readValue(in, le.originOffset);
+    readValue(in, le.originTime);
+    mpcd::ParticleStorage s;
+    s.uniformMass = settings.mass;
+    readArray(in, s.x);
+    readArray(in, s.y);
+    readArray(in, s.z);
+    readArray(in, s.vx);
+    readArray(in, s.vy);
+    readArray(in, s.vz);
+    const size_t n = s.x.size();
+    if (s.y.size() != n || s.z.size() != n || s.vx.size() != n || s.vy.size() != n || s.vz.size() != n)
+        fail("the checkpoint is corrupt");
+    solvent = std::move(s);
+    cells.reserve((int) n);
+}

@@ -1,0 +1,290 @@
+// The physics tests of MPCDIntegrator, compiled once per platform: the including file defines PLATFORM_NAME.
+
+#include "MPCDIntegrator.h"
+#include "MembraneTestUtilities.h"
+#include "openmm/Context.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/State.h"
+#include "openmm/System.h"
+#include <gtest/gtest.h>
+#include <cmath>
+#include <memory>
+#include <sstream>
+
+using namespace OpenMM;
+using namespace VesiclePlugin;
+
+namespace {
+
+const double ALPHA = 130.0 * M_PI / 180.0;
+
+/** A solvent box of L^3 cells with the paper's parameters (n = 10, h = 0.1, alpha = 130 deg, kT = 1). */
+struct Fluid {
+    System system;
+    std::unique_ptr<MPCDIntegrator> integrator;
+    std::unique_ptr<Context> context;
+    Fluid(double L, int stepsPerCollision = 1, int numSolutes = 0, double soluteMass = 5.0) {
+        VesicleTest::loadPlugins();
+        system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
+        system.addParticle(0.0); // a fixed particle: a System needs one
+        for (int i = 0; i < numSolutes; i++)
+            system.addParticle(soluteMass);
+        integrator.reset(new MPCDIntegrator(1.0, 0.1, ALPHA, 0.1 / stepsPerCollision));
+        integrator->setRandomNumberSeed(12345);
+    }
+    Context& make() {
+        context.reset(new Context(system, *integrator, Platform::getPlatformByName(PLATFORM_NAME)));
+        std::vector<Vec3> x(system.getNumParticles());
+        for (size_t i = 0; i < x.size(); i++)
+            x[i] = Vec3(0.37 * i, 0.61 * i + 1.1, 0.23 * i + 2.3);
+        context->setPositions(x);
+        std::vector<Vec3> v(system.getNumParticles());
+        for (size_t i = 1; i < v.size(); i++)
+            v[i] = Vec3(std::sin(1.0 * i), std::cos(2.0 * i), std::sin(3.0 * i + 1));
+        context->setVelocities(v);
+        return *context;
+    }
+    Vec3 totalMomentum() {
+        std::vector<double> v = integrator->getSolventVelocities();
+        Vec3 p;
+        for (size_t i = 0; i < v.size(); i += 3)
+            p += Vec3(v[i], v[i + 1], v[i + 2]) * integrator->getSolventMass();
+        State st = context->getState(State::Velocities);
+        for (int i = 0; i < system.getNumParticles(); i++)
+            p += st.getVelocities()[i] * system.getParticleMass(i);
+        return p;
+    }
+    /** Temperature from the solvent's velocities relative to a mean flow vx = rate (z - Lz/2). */
+    double temperature(double rate = 0) {
+        std::vector<double> x = integrator->getSolventPositions(), v = integrator->getSolventVelocities();
+        Vec3 a, b, c;
+        system.getDefaultPeriodicBoxVectors(a, b, c);
+        const int n = (int) v.size() / 3;
+        double sum = 0;
+        Vec3 mean;
+        for (int i = 0; i < n; i++)
+            mean += Vec3(v[3 * i] - rate * (x[3 * i + 2] - 0.5 * c[2]), v[3 * i + 1], v[3 * i + 2]);
+        mean /= n;
+        for (int i = 0; i < n; i++) {
+            Vec3 u(v[3 * i] - rate * (x[3 * i + 2] - 0.5 * c[2]), v[3 * i + 1], v[3 * i + 2]);
+            u -= mean;
+            sum += u.dot(u);
+        }
+        return integrator->getSolventMass() * sum / (3.0 * (n - 1));
+    }
+};
+
+} // namespace
+
+TEST(MPCDIntegrator, FillsTheBoxAtContextCreation) {
+    Fluid f(6.0);
+    EXPECT_EQ(f.integrator->getNumSolventParticles(), 0);
+    f.make();
+    ASSERT_EQ(f.integrator->getNumSolventParticles(), 2160); // n L^3
+    std::vector<double> x = f.integrator->getSolventPositions();
+    for (double xi : x) {
+        EXPECT_GE(xi, 0.0);
+        EXPECT_LT(xi, 6.0);
+    }
+    Vec3 p = f.totalMomentum();
+    EXPECT_LT(std::sqrt(p.dot(p)), 1e-10); // the filling removes the net momentum (the solutes are at rest)
+    // Maxwell–Boltzmann at kT = 1: the temperature estimate has a relative error sqrt(2/(3N)) = 1.8 %.
+    EXPECT_NEAR(f.temperature(), 1.0, 5 * std::sqrt(2.0 / (3 * 2160)));
+}
+
+TEST(MPCDIntegrator, CollisionsConserveMomentumAndEnergy) {
+    // Streaming and SRD collisions without thermostat, with 20 solutes of mass 5 taking part: the total
+    // momentum and kinetic energy of solvent plus solutes are conserved to round-off.
+    Fluid f(5.0, 1, 20);
+    Context& context = f.make();
+    const Vec3 p0 = f.totalMomentum();
+    const double e0 = f.integrator->getSolventKineticEnergy() + context.getState(State::Energy).getKineticEnergy();
+    f.integrator->step(50);
+    EXPECT_EQ(f.integrator->getNumCollisions(), 50);
+    const Vec3 p1 = f.totalMomentum();
+    const double e1 = f.integrator->getSolventKineticEnergy() + context.getState(State::Energy).getKineticEnergy();
+    EXPECT_LT(std::sqrt((p1 - p0).dot(p1 - p0)), 1e-9);
+    EXPECT_NEAR(e1, e0, 1e-10 * e0);
+    // The solutes took part: their velocities changed.
+    EXPECT_NE(context.getState(State::Velocities).getVelocities()[1][0], std::sin(1.0));
+}
+
+TEST(MPCDIntegrator, RelaxesToMaxwellBoltzmann) {
+    // Start with every solvent speed equal (a delta distribution at kT = 1): collisions make each velocity
+    // component Gaussian, <v^4>/<v^2>^2 = 3, while the energy is conserved.
+    Fluid f(6.0);
+    f.make();
+    std::vector<double> v = f.integrator->getSolventVelocities();
+    for (size_t i = 0; i < v.size(); i += 3) {
+        const double s = std::sqrt(v[i] * v[i] + v[i + 1] * v[i + 1] + v[i + 2] * v[i + 2]);
+        for (int d = 0; d < 3; d++)
+            v[i + d] *= std::sqrt(3.0) / s;
+    }
+    f.integrator->setSolventVelocities(v);
+    f.integrator->step(100);
+    v = f.integrator->getSolventVelocities();
+    double m2 = 0, m4 = 0;
+    for (double vi : v) {
+        m2 += vi * vi;
+        m4 += vi * vi * vi * vi;
+    }
+    m2 /= v.size();
+    m4 /= v.size();
+    // Standard error of the kurtosis estimate for N Gaussian samples: sqrt(24/N) = 0.06.
+    EXPECT_NEAR(m4 / (m2 * m2), 3.0, 4 * std::sqrt(24.0 / v.size()));
+    EXPECT_NEAR(m2, 1.0, 1e-9); // no thermostat: energy conserved
+}
+
+TEST(MPCDIntegrator, ThermostatHoldsTemperatureInShear) {
+    // Viscous heating at a shear rate of 0.1/ps; the cell thermostat keeps the temperature at kT.
+    Fluid f(8.0);
+    f.integrator->setShearRate(0.1);
+    f.integrator->setThermostat(true);
+    f.make();
+    double sum = 0;
+    const int samples = 20;
+    f.integrator->step(100);
+    for (int i = 0; i < samples; i++) {
+        f.integrator->step(10);
+        sum += f.temperature(0.1);
+    }
+    // 5120 particles: each estimate has a relative error of 1.1 %; 20 correlated samples, tolerance 3 %.
+    EXPECT_NEAR(sum / samples, 1.0, 0.03);
+}
+
+TEST(MPCDIntegrator, LeesEdwardsGivesLinearProfile) {
+    // Simple shear: <vx>(z) = rate (z - Lz/2), slope and zero at the box centre.
+    const double L = 8.0, rate = 0.2;
+    Fluid f(L);
+    f.integrator->setShearRate(rate);
+    f.integrator->setThermostat(true);
+    f.make();
+    f.integrator->step(200);
+    const int bins = 8;
+    std::vector<double> sum(bins, 0), count(bins, 0);
+    for (int i = 0; i < 100; i++) {
+        f.integrator->step(5);
+        std::vector<double> x = f.integrator->getSolventPositions(), v = f.integrator->getSolventVelocities();
+        for (size_t k = 0; k < x.size(); k += 3) {
+            const int b = std::min(bins - 1, (int) (x[k + 2] / L * bins));
+            sum[b] += v[k];
+            count[b]++;
+        }
+    }
+    // Least-squares line through the bin means.
+    double sz = 0, sv = 0, szz = 0, szv = 0;
+    for (int b = 0; b < bins; b++) {
+        const double z = (b + 0.5) * L / bins - 0.5 * L, u = sum[b] / count[b];
+        sz += z;
+        sv += u;
+        szz += z * z;
+        szv += z * u;
+    }
+    const double slope = (bins * szv - sz * sv) / (bins * szz - sz * sz), intercept = (sv - slope * sz) / bins;
+    // Each bin mean averages ~64000 (correlated) samples of unit variance: errors of order 0.01 nm/ps.
+    EXPECT_NEAR(slope, rate, 0.1 * rate);
+    EXPECT_NEAR(intercept, 0.0, 0.02);
+    EXPECT_GT(f.integrator->getShearOffset(), 0.0);
+}
+
+TEST(MPCDIntegrator, WallsKeepEveryParticleInside) {
+    for (int geometry : {MPCDIntegrator::Capillary, MPCDIntegrator::Slit}) {
+        Fluid f(8.0);
+        if (geometry == MPCDIntegrator::Capillary)
+            f.integrator->setCapillary(3.0);
+        else
+            f.integrator->setSlit(3.0);
+        f.integrator->setBodyAcceleration(0, 0, 0.5);
+        if (geometry == MPCDIntegrator::Slit)
+            f.integrator->setBodyAcceleration(0.5, 0, 0);
+        f.make();
+        const int n = f.integrator->getNumSolventParticles();
+        EXPECT_NEAR(n, geometry == MPCDIntegrator::Capillary ? 10 * M_PI * 9 * 8 : 10 * 6 * 64, 1.0);
+        for (int i = 0; i < 20; i++) {
+            f.integrator->step(10);
+            std::vector<double> x = f.integrator->getSolventPositions();
+            for (size_t k = 0; k < x.size(); k += 3) {
+                if (geometry == MPCDIntegrator::Capillary) {
+                    const double dx = x[k] - 4.0, dy = x[k + 1] - 4.0;
+                    ASSERT_LE(dx * dx + dy * dy, 9.0 * (1 + 1e-12));
+                }
+                else
+                    ASSERT_LE(std::abs(x[k + 2] - 4.0), 3.0 * (1 + 1e-12));
+            }
+        }
+        EXPECT_EQ(f.integrator->getNumSolventParticles(), n);
+    }
+}
+
+TEST(MPCDIntegrator, CheckpointRestartsBitForBit) {
+    Fluid f(5.0, 4, 5);
+    f.integrator->setShearRate(0.05);
+    f.integrator->setThermostat(true);
+    Context& context = f.make();
+    f.integrator->step(22); // stops between collisions
+    std::stringstream checkpoint;
+    context.createCheckpoint(checkpoint);
+    f.integrator->step(37);
+    const std::vector<double> x1 = f.integrator->getSolventPositions(), v1 = f.integrator->getSolventVelocities();
+    const State s1 = context.getState(State::Positions | State::Velocities);
+    context.loadCheckpoint(checkpoint);
+    f.integrator->step(37);
+    EXPECT_EQ(f.integrator->getSolventPositions(), x1);
+    EXPECT_EQ(f.integrator->getSolventVelocities(), v1);
+    const State s2 = context.getState(State::Positions | State::Velocities);
+    for (int i = 0; i < f.system.getNumParticles(); i++) {
+        EXPECT_EQ(s2.getPositions()[i], s1.getPositions()[i]);
+        EXPECT_EQ(s2.getVelocities()[i], s1.getVelocities()[i]);
+    }
+}
+
+TEST(MPCDIntegrator, SameSeedSameRun) {
+    std::vector<double> runs[2];
+    for (int r = 0; r < 2; r++) {
+        Fluid f(4.0);
+        f.make();
+        f.integrator->step(10);
+        runs[r] = f.integrator->getSolventVelocities();
+    }
+    EXPECT_EQ(runs[0], runs[1]);
+}
+
+TEST(MPCDIntegrator, BadInputRaises) {
+    EXPECT_THROW(MPCDIntegrator(1.0, 0.1, ALPHA, 0.03), OpenMMException);  // h not a multiple of dt
+    EXPECT_THROW(MPCDIntegrator(1.0, 0.1, 0.0, 0.01), OpenMMException);   // alpha outside (0, pi]
+    EXPECT_THROW(MPCDIntegrator(1.0, 0.1, 3.5, 0.01), OpenMMException);
+    EXPECT_THROW(MPCDIntegrator(-1.0, 0.1, ALPHA, 0.01), OpenMMException);
+    EXPECT_THROW(MPCDIntegrator(std::nan(""), 0.1, ALPHA, 0.01), OpenMMException);
+    MPCDIntegrator integrator(1.0, 0.1, ALPHA, 0.01);
+    EXPECT_THROW(integrator.setSolventDensity(-1), OpenMMException);
+    EXPECT_THROW(integrator.setBodyAcceleration(std::nan(""), 0, 0), OpenMMException);
+    EXPECT_THROW(integrator.setSolventPositions({1.0, 2.0}), OpenMMException);
+    integrator.setSolventPositions({1.0, 2.0, 3.0});
+    EXPECT_THROW(integrator.setSolventVelocities({1.0, 2.0, 3.0, 4.0, 5.0, 6.0}), OpenMMException);
+    integrator.setShearRate(0.1);
+    EXPECT_THROW(integrator.setCapillary(2.0), OpenMMException); // shear with walls
+
+    auto contextError = [](double L, std::function<void(MPCDIntegrator&)> configure, Vec3 b = Vec3()) {
+        VesicleTest::loadPlugins();
+        System system;
+        system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), b == Vec3() ? Vec3(0, L, 0) : b, Vec3(0, 0, L));
+        system.addParticle(1.0);
+        MPCDIntegrator integrator(1.0, 0.1, ALPHA, 0.01);
+        try {
+            configure(integrator);
+            Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+        } catch (const OpenMMException& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    EXPECT_NE(contextError(5.5, [](MPCDIntegrator&) {}).find("integer multiple of the cell size"), std::string::npos);
+    EXPECT_NE(contextError(2.0, [](MPCDIntegrator&) {}).find("too small"), std::string::npos);
+    EXPECT_NE(contextError(8.0, [](MPCDIntegrator& i) { i.setCapillary(4.0); }).find("capillary radius"), std::string::npos);
+    EXPECT_NE(contextError(8.0, [](MPCDIntegrator& i) { i.setSlit(5.0); }).find("half-width"), std::string::npos);
+    EXPECT_NE(contextError(8.0, [](MPCDIntegrator& i) {}, Vec3(1, 8, 0)).find("rectangular"), std::string::npos);
+    EXPECT_NE(contextError(8.0, [](MPCDIntegrator& i) { i.setSolventPositions({1, 2, std::nan("")}); }), "");
+    EXPECT_NE(contextError(8.0, [](MPCDIntegrator& i) { i.setCapillary(2.0); i.setSolventPositions({0.5, 0.5, 1}); })
+                  .find("outside the walls"), std::string::npos);
+    EXPECT_EQ(contextError(8.0, [](MPCDIntegrator& i) { i.setSolventPositions({1, 2, 3, 4, 5, 6}); }), "");
+}
