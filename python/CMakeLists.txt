@@ -6,8 +6,12 @@ include(UseSWIG)
 
 set(PACKAGE_DIR ${CMAKE_BINARY_DIR}/${VESICLE_PYTHON_DIR}/openmmvesicle)
 set_property(SOURCE vesicleplugin.i PROPERTY CPLUSPLUS ON)
+execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy; print(numpy.get_include())"
+  OUTPUT_VARIABLE NUMPY_INCLUDE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+find_file(NUMPY_SWIG_FILE numpy.i PATHS ${NUMPY_INCLUDE_DIR}/numpy NO_DEFAULT_PATH REQUIRED)
+get_filename_component(NUMPY_SWIG_DIR ${NUMPY_SWIG_FILE} DIRECTORY)
 set_property(SOURCE vesicleplugin.i PROPERTY INCLUDE_DIRECTORIES
-  ${CMAKE_SOURCE_DIR}/openmmapi/include ${CMAKE_CURRENT_SOURCE_DIR})
+  ${CMAKE_SOURCE_DIR}/openmmapi/include ${CMAKE_CURRENT_SOURCE_DIR} ${NUMPY_SWIG_DIR})
 swig_add_library(vesicleplugin_python TYPE MODULE LANGUAGE python
   OUTPUT_DIR ${PACKAGE_DIR} OUTFILE_DIR ${CMAKE_CURRENT_BINARY_DIR}
   SOURCES vesicleplugin.i)
@@ -17,7 +21,7 @@ set_target_properties(vesicleplugin_python PROPERTIES
   OUTPUT_NAME _vesicleplugin PREFIX ""
   LIBRARY_OUTPUT_DIRECTORY ${PACKAGE_DIR}
   INSTALL_RPATH "$ORIGIN/../../..")
-target_include_directories(vesicleplugin_python PRIVATE ${Python3_INCLUDE_DIRS})
+target_include_directories(vesicleplugin_python PRIVATE ${Python3_INCLUDE_DIRS} ${NUMPY_INCLUDE_DIR})
 target_link_libraries(vesicleplugin_python PRIVATE VesiclePlugin)
 target_compile_options(vesicleplugin_python PRIVATE -Wno-unused-parameter -Wno-missing-field-initializers)
 

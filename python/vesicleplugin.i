@@ -12,7 +12,10 @@
 %include "typemaps.i"
 
 %{
+#define SWIG_FILE_WITH_INIT
+#include "MPCDIntegrator.h"
 #include "MembraneForce.h"
+#include <cstring>
 #include "openmm/OpenMMException.h"
 #include <stdexcept>
 
@@ -46,6 +49,11 @@ static PyObject* vesicleExceptionClass() {
 namespace std {
 %template(IntVector) vector<int>;
 }
+
+%include "numpy.i"
+%init %{
+    import_array();
+%}
 
 %ignore VesiclePlugin::MembraneForce::MembraneParameters;
 %ignore VesiclePlugin::MembraneForce::TriangleInfo;
@@ -121,5 +129,110 @@ def _value(x, unitName):
 
     def __repr__(self):
         return "MembraneMeasurements(%s)" % ", ".join("%s=%g" % item for item in self.asdict().items())
+    %}
+}
+
+// ---- MPCDIntegrator: solvent arrays as numpy (N, 3) arrays ----
+
+%pythonprepend VesiclePlugin::MPCDIntegrator::MPCDIntegrator %{
+    kT = _value(kT, "kilojoule_per_mole")
+    collisionTime = _value(collisionTime, "picosecond")
+    rotationAngle = _value(rotationAngle, "radian")
+    stepSize = _value(stepSize, "picosecond")
+%}
+%pythonprepend VesiclePlugin::MPCDIntegrator::setShearRate %{
+    rate = _value(rate, "picosecond**-1")
+%}
+%pythonprepend VesiclePlugin::MPCDIntegrator::setCapillary %{
+    radius = _value(radius, "nanometer")
+%}
+%pythonprepend VesiclePlugin::MPCDIntegrator::setSlit %{
+    halfWidth = _value(halfWidth, "nanometer")
+%}
+%pythonprepend VesiclePlugin::MPCDIntegrator::setBodyAcceleration %{
+    ax, ay, az = (_value(a, "nanometer/picosecond**2") for a in (ax, ay, az))
+%}
+%pythonprepend VesiclePlugin::MPCDIntegrator::setKT %{
+    kT = _value(kT, "kilojoule_per_mole")
+%}
+
+%apply double& OUTPUT { double& ax, double& ay, double& az };
+%ignore VesiclePlugin::MPCDIntegrator::getSolventPositions;
+%ignore VesiclePlugin::MPCDIntegrator::getSolventVelocities;
+%ignore VesiclePlugin::MPCDIntegrator::setSolventPositions;
+%ignore VesiclePlugin::MPCDIntegrator::setSolventVelocities;
+%apply (double* INPLACE_ARRAY2, int DIM1, int DIM2) { (double* out, int n, int three) };
+%apply (double* IN_ARRAY2, int DIM1, int DIM2) { (const double* in, int n, int three) };
+%include "MPCDIntegrator.h"
+
+%extend VesiclePlugin::MPCDIntegrator {
+    static VesiclePlugin::MPCDIntegrator& _cast(OpenMM::Integrator& integrator) {
+        VesiclePlugin::MPCDIntegrator* i = dynamic_cast<VesiclePlugin::MPCDIntegrator*>(&integrator);
+        if (i == nullptr)
+            throw OpenMM::OpenMMException("MPCDIntegrator.cast: this Integrator is not an MPCDIntegrator");
+        return *i;
+    }
+    static bool isinstance(OpenMM::Integrator& integrator) {
+        return dynamic_cast<VesiclePlugin::MPCDIntegrator*>(&integrator) != nullptr;
+    }
+    void _fill(int which, double* out, int n, int three) {
+        std::vector<double> data = which == 0 ? $self->getSolventPositions() : $self->getSolventVelocities();
+        if (three != 3 || (size_t) n * 3 != data.size())
+            throw OpenMM::OpenMMException("MPCDIntegrator: internal error, array of the wrong size");
+        std::memcpy(out, data.data(), data.size() * sizeof(double));
+    }
+    void _set(int which, const double* in, int n, int three) {
+        if (three != 3)
+            throw OpenMM::OpenMMException("MPCDIntegrator: solvent arrays must have shape (N, 3)");
+        std::vector<double> data(in, in + 3 * (size_t) n);
+        if (which == 0)
+            $self->setSolventPositions(data);
+        else
+            $self->setSolventVelocities(data);
+    }
+    %pythoncode %{
+    @staticmethod
+    def cast(integrator):
+        """Cast an openmm.Integrator (e.g. from XmlSerializer.deserialize) to an MPCDIntegrator.
+
+        The result refers to the same C++ object and keeps the given Python object alive."""
+        result = MPCDIntegrator._cast(integrator)
+        result._castFrom = integrator
+        return result
+
+    def getSolventPositions(self):
+        """The solvent positions (nm), wrapped into the box, as a numpy (N, 3) array."""
+        import numpy
+        a = numpy.empty((self.getNumSolventParticles(), 3))
+        self._fill(0, a)
+        return a
+
+    def getSolventVelocities(self):
+        """The solvent velocities (nm/ps) as a numpy (N, 3) array."""
+        import numpy
+        a = numpy.empty((self.getNumSolventParticles(), 3))
+        self._fill(1, a)
+        return a
+
+    def setSolventPositions(self, positions):
+        """Set the solvent positions (nm) from an (N, 3) array (or Quantity). Before the Context exists, this
+        replaces the filling; after, N may change only if setSolventVelocities follows."""
+        import numpy
+        a = numpy.ascontiguousarray(_value(positions, "nanometer"), dtype=float)
+        if a.ndim != 2 or a.shape[1] != 3:
+            raise ValueError("MPCDIntegrator.setSolventPositions: expected an (N, 3) array, got shape %s" % (a.shape,))
+        self._set(0, a)
+
+    def setSolventVelocities(self, velocities):
+        """Set the solvent velocities (nm/ps) from an (N, 3) array (or Quantity), N as for the positions."""
+        import numpy
+        a = numpy.ascontiguousarray(_value(velocities, "nanometer/picosecond"), dtype=float)
+        if a.ndim != 2 or a.shape[1] != 3:
+            raise ValueError("MPCDIntegrator.setSolventVelocities: expected an (N, 3) array, got shape %s" % (a.shape,))
+        self._set(1, a)
+
+    def __deepcopy__(self, memo):
+        import openmm
+        return MPCDIntegrator.cast(openmm.XmlSerializer.deserialize(openmm.XmlSerializer.serialize(self)))
     %}
 }

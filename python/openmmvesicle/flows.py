@@ -1,0 +1,75 @@
+"""Flow measurements on the MPCD solvent and the SRD theory they are compared with (physics.md sections 3, 5).
+
+Arrays are numpy (N, 3) in nm and nm/ps, as MPCDIntegrator.getSolventPositions/Velocities return them.
+"""
+import math
+
+import numpy as np
+
+__all__ = ["srd_viscosity", "srd_self_diffusion", "poiseuille_velocity", "velocity_profile", "radial_profile",
+           "temperature"]
+
+
+def srd_viscosity(density, kT, mass, collision_time, rotation_angle, cell_size=1.0):
+    """Shear viscosity of SRD with random grid shift (Kikuchi et al., JCP 119, 6388 (2003)).
+
+    With E = n - 1 + exp(-n):
+    eta_kin = (n kT h / a^3) [5n / (E (4 - 2 cos a - 2 cos 2a)) - 1/2],
+    eta_coll = (m / (18 a h)) (1 - cos a) E. Returns (eta_kin, eta_coll, eta) in amu/(nm ps).
+    n = 10, h = 0.1, alpha = 130 degrees (reduced units) give 0.486 + 8.214 = 8.700.
+    """
+    n, h, a, alpha = density, collision_time, cell_size, rotation_angle
+    e = n - 1 + math.exp(-n)
+    kinetic = n * kT * h / a ** 3 * (5 * n / (e * (4 - 2 * math.cos(alpha) - 2 * math.cos(2 * alpha))) - 0.5)
+    collisional = mass / (18 * a * h) * (1 - math.cos(alpha)) * e
+    return kinetic, collisional, kinetic + collisional
+
+
+def srd_self_diffusion(density, kT, mass, collision_time, rotation_angle):
+    """Self-diffusion coefficient D = (kT h / 2m) [3n / (E (1 - cos alpha)) - 1] (nm^2/ps)."""
+    n = density
+    e = n - 1 + math.exp(-n)
+    return kT * collision_time / (2 * mass) * (3 * n / (e * (1 - math.cos(rotation_angle))) - 1)
+
+
+def poiseuille_velocity(r, radius, density, mass, acceleration, viscosity, cell_size=1.0):
+    """v_z(r) = n m g (R^2 - r^2) / (4 eta) in a capillary of radius R (n per cell of size a)."""
+    rho = density * mass / cell_size ** 3
+    return rho * acceleration * (radius ** 2 - np.asarray(r) ** 2) / (4 * viscosity)
+
+
+def velocity_profile(positions, velocities, box_length, axis=2, component=0, bins=10):
+    """Mean velocity component `component` in `bins` slabs along `axis`.
+
+    Returns (slab centres, mean velocity, counts); the centres run from 0 to box_length.
+    """
+    x = np.asarray(positions)[:, axis]
+    v = np.asarray(velocities)[:, component]
+    index = np.clip((x / box_length * bins).astype(int), 0, bins - 1)
+    counts = np.bincount(index, minlength=bins)
+    sums = np.bincount(index, weights=v, minlength=bins)
+    centres = (np.arange(bins) + 0.5) * box_length / bins
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return centres, sums / counts, counts
+
+
+def radial_profile(positions, velocities, centre, radius, bins=8, component=2):
+    """Mean velocity component in rings of equal width around an axis along z through centre (x, y).
+
+    Returns (ring mid-radii, mean velocity, counts).
+    """
+    p = np.asarray(positions)
+    r = np.hypot(p[:, 0] - centre[0], p[:, 1] - centre[1])
+    index = np.clip((r / radius * bins).astype(int), 0, bins - 1)
+    counts = np.bincount(index, minlength=bins)
+    sums = np.bincount(index, weights=np.asarray(velocities)[:, component], minlength=bins)
+    mids = (np.arange(bins) + 0.5) * radius / bins
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return mids, sums / counts, counts
+
+
+def temperature(velocities, mass=1.0, mean_flow=None):
+    """kT (kJ/mol) from the velocities relative to the mean flow (an (N, 3) array or None for the mean)."""
+    v = np.asarray(velocities, dtype=float)
+    u = v - (v.mean(axis=0) if mean_flow is None else np.asarray(mean_flow))
+    return mass * np.einsum("ij,ij->", u, u) / (3 * (len(v) - 1))

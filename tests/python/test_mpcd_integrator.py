@@ -1,0 +1,131 @@
+import math
+
+import numpy as np
+import openmm
+import pytest
+from openmm import unit
+
+import openmmvesicle as ov
+from openmmvesicle import flows
+
+ALPHA = math.radians(130)
+
+
+def fluid(L=6.0, platform="Reference", solutes=0, configure=None):
+    system = openmm.System()
+    system.setDefaultPeriodicBoxVectors(openmm.Vec3(L, 0, 0), openmm.Vec3(0, L, 0), openmm.Vec3(0, 0, L))
+    system.addParticle(0.0)
+    for _ in range(solutes):
+        system.addParticle(5.0)
+    integrator = ov.MPCDIntegrator(1.0, 0.1, ALPHA, 0.01)
+    integrator.setRandomNumberSeed(3)
+    integrator.setSolventDensity(10)
+    if configure:
+        configure(integrator)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(platform))
+    context.setPositions(np.random.default_rng(1).uniform(0, L, (system.getNumParticles(), 3)))
+    return system, integrator, context
+
+
+def test_srd_viscosity_formula_matches_physics_md():
+    kin, coll, eta = flows.srd_viscosity(10, 1.0, 1.0, 0.1, ALPHA)
+    assert kin == pytest.approx(0.486, abs=5e-4)
+    assert coll == pytest.approx(8.214, abs=5e-4)
+    assert eta == pytest.approx(8.700, abs=5e-4)
+    assert flows.srd_viscosity(10, 1.0, 1.0, 0.1, math.radians(90))[2] == pytest.approx(5.426, abs=5e-4)
+
+
+@pytest.mark.parametrize("platform", ["Reference", "CPU"])
+def test_solvent_arrays_are_numpy(platform):
+    system, integrator, context = fluid(platform=platform)
+    n = integrator.getNumSolventParticles()
+    assert n == 2160
+    x = integrator.getSolventPositions()
+    v = integrator.getSolventVelocities()
+    assert x.shape == (n, 3) and v.shape == (n, 3)
+    assert x.min() >= 0 and x.max() < 6.0
+    assert flows.temperature(v) == pytest.approx(1.0, abs=5 * math.sqrt(2 / (3 * n)))
+    integrator.step(10 * 5)  # 5 collisions of h = 0.1 ps at dt = 0.01 ps
+    assert integrator.getNumCollisions() == 5
+    v2 = np.zeros_like(v)
+    integrator.setSolventVelocities(v2)
+    np.testing.assert_array_equal(integrator.getSolventVelocities(), v2)
+    x2 = x[:100] + 12.5  # wrapped into the box on the way in
+    integrator.setSolventPositions(x2)
+    integrator.setSolventVelocities(np.ones((100, 3)))
+    assert integrator.getNumSolventParticles() == 100
+    np.testing.assert_allclose(integrator.getSolventPositions(), np.mod(x2, 6.0), atol=1e-12)
+
+
+def test_wrong_shapes_and_values_raise():
+    system, integrator, context = fluid()
+    with pytest.raises(ValueError, match=r"\(N, 3\)"):
+        integrator.setSolventPositions(np.zeros((5, 2)))
+    with pytest.raises(openmm.OpenMMException, match="solvent velocities"):
+        integrator.setSolventVelocities(np.zeros((5, 3)))
+    bad = integrator.getSolventVelocities()
+    bad[3, 1] = np.nan
+    with pytest.raises(openmm.OpenMMException, match="not finite"):
+        integrator.setSolventVelocities(bad)
+    with pytest.raises(openmm.OpenMMException, match="integer multiple"):
+        ov.MPCDIntegrator(1.0, 0.1, ALPHA, 0.03)
+    with pytest.raises(openmm.OpenMMException, match="rotation angle"):
+        ov.MPCDIntegrator(1.0, 0.1, 4.0, 0.01)
+    with pytest.raises(openmm.OpenMMException, match="capillary radius"):
+        fluid(L=6.0, configure=lambda i: i.setCapillary(3.0))
+    with pytest.raises(openmm.OpenMMException, match="cannot change once a Context exists"):
+        integrator.setCapillary(2.0)
+
+
+def test_quantities_and_parameters():
+    i = ov.MPCDIntegrator(1.0 * unit.kilojoule_per_mole, 100 * unit.femtosecond, 130 * unit.degree, 5 * unit.femtosecond)
+    assert i.getCollisionTime() == pytest.approx(0.1)
+    assert i.getStepSize().value_in_unit(unit.picosecond) == pytest.approx(0.005)  # openmm.Integrator's getter
+    assert i.getRotationAngle() == pytest.approx(ALPHA)
+    assert i.getStepsPerCollision() == 20
+    i.setBodyAcceleration(0, 0, 0.01)
+    assert i.getBodyAcceleration() == [0, 0, 0.01]
+    i.setShearRate(0.05 / unit.picosecond)
+    assert i.getShearRate() == pytest.approx(0.05)
+    i.setThermostat(True)
+    assert i.getThermostat()
+
+
+def test_xml_round_trip():
+    i = ov.MPCDIntegrator(1.5, 0.1, ALPHA, 0.005)
+    i.setCapillary(4.0)
+    i.setBodyAcceleration(0, 0, 0.02)
+    i.setThermostat(True)
+    i.setRandomNumberSeed(99)
+    i.setSolventDensity(5)
+    copy = ov.MPCDIntegrator.cast(openmm.XmlSerializer.deserialize(openmm.XmlSerializer.serialize(i)))
+    assert copy.getKT() == 1.5 and copy.getGeometry() == ov.MPCDIntegrator.Capillary and copy.getWallSize() == 4.0
+    assert copy.getBodyAcceleration() == [0, 0, 0.02] and copy.getThermostat() and copy.getRandomNumberSeed() == 99
+    assert copy.getSolventDensity() == 5
+
+
+def test_checkpoint_restart_is_exact():
+    system, integrator, context = fluid(solutes=3, configure=lambda i: i.setShearRate(0.05))
+    integrator.step(35)
+    checkpoint = context.createCheckpoint()
+    integrator.step(40)
+    x, v = integrator.getSolventPositions(), integrator.getSolventVelocities()
+    context.loadCheckpoint(checkpoint)
+    integrator.step(40)
+    np.testing.assert_array_equal(integrator.getSolventPositions(), x)
+    np.testing.assert_array_equal(integrator.getSolventVelocities(), v)
+
+
+def test_shear_profile_with_numpy_helpers():
+    L, rate = 8.0, 0.2
+    system, integrator, context = fluid(L=L, configure=lambda i: (i.setShearRate(rate), i.setThermostat(True)))
+    integrator.step(10 * 200)
+    profiles = []
+    for _ in range(40):
+        integrator.step(10 * 5)
+        z, u, c = flows.velocity_profile(integrator.getSolventPositions(), integrator.getSolventVelocities(), L, bins=8)
+        profiles.append(u)
+    u = np.mean(profiles, axis=0)
+    slope, intercept = np.polyfit(z - L / 2, u, 1)
+    assert slope == pytest.approx(rate, rel=0.1)
+    assert abs(intercept) < 0.03
