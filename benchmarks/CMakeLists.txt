@@ -6,3 +6,9 @@ target_include_directories(MembraneForceBenchmark PRIVATE ${CMAKE_SOURCE_DIR}/te
 target_compile_definitions(MembraneForceBenchmark PRIVATE VESICLE_PLUGIN_DIR="${CMAKE_BINARY_DIR}/${VESICLE_PLUGIN_DIR}")
 target_link_libraries(MembraneForceBenchmark PRIVATE VesiclePlugin benchmark::benchmark ${OPENMM_CPU_LIBRARY})
 set_target_properties(MembraneForceBenchmark PROPERTIES INSTALL_RPATH "$ORIGIN/../lib;${OPENMM_PLUGINS_DIR}")
+
+add_executable(MPCDBenchmark MPCDBenchmark.cpp)
+target_include_directories(MPCDBenchmark PRIVATE ${CMAKE_SOURCE_DIR}/tests/cpp)
+target_compile_definitions(MPCDBenchmark PRIVATE VESICLE_PLUGIN_DIR="${CMAKE_BINARY_DIR}/${VESICLE_PLUGIN_DIR}")
+target_link_libraries(MPCDBenchmark PRIVATE VesiclePlugin benchmark::benchmark)
+set_target_properties(MPCDBenchmark PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")

@@ -157,6 +157,7 @@ def _value(x, unitName):
 %}
 
 %apply double& OUTPUT { double& ax, double& ay, double& az };
+%apply double& OUTPUT { double& kinetic, double& collisional };
 %ignore VesiclePlugin::MPCDIntegrator::getSolventPositions;
 %ignore VesiclePlugin::MPCDIntegrator::getSolventVelocities;
 %ignore VesiclePlugin::MPCDIntegrator::setSolventPositions;

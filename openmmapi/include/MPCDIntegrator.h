@@ -113,6 +113,18 @@ public:
     /** The current Lees–Edwards offset of the image above the box along x (nm). */
     double getShearOffset() const;
 
+    /**
+     * The xz shear stress of the solvent (kJ/mol/nm^3) averaged over the collision steps since the Context was
+     * created or resetShearStress() was called, in a sheared periodic box; the viscosity is stress/shearRate.
+     * It is the x-momentum flux along z with the opposite sign, a kinetic part (momentum carried by streaming,
+     * with the Lees–Edwards jump of v_x at a crossing) plus a collisional part (momentum moved within cells).
+     */
+    double getShearStress() const;
+    /** The kinetic and collisional parts of getShearStress(); returns the number of steps averaged. */
+    long long getShearStressParts(double& kinetic, double& collisional) const;
+    /** Restart the average of getShearStress(). */
+    void resetShearStress();
+
     /** Advance by steps velocity-Verlet steps, with a streaming and collision every getStepsPerCollision(). */
     void step(int steps);
 

@@ -195,6 +195,22 @@ double MPCDIntegrator::getShearOffset() const {
     return context == nullptr ? 0.0 : kernel.getAs<const IntegrateMPCDStepKernel>().getShearOffset();
 }
 
+double MPCDIntegrator::getShearStress() const {
+    double kinetic, collisional;
+    getShearStressParts(kinetic, collisional);
+    return kinetic + collisional;
+}
+
+long long MPCDIntegrator::getShearStressParts(double& kinetic, double& collisional) const {
+    kinetic = collisional = 0;
+    return context == nullptr ? 0 : kernel.getAs<const IntegrateMPCDStepKernel>().getShearStress(kinetic, collisional);
+}
+
+void MPCDIntegrator::resetShearStress() {
+    if (context != nullptr)
+        kernel.getAs<IntegrateMPCDStepKernel>().resetShearStress();
+}
+
 void MPCDIntegrator::initialize(ContextImpl& contextRef) {
     if (owner != nullptr && &contextRef.getOwner() != owner)
         throw OpenMMException("MPCDIntegrator: this integrator is already bound to a Context");

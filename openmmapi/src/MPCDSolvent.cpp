@@ -241,9 +241,13 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
     if (settings.acceleration[0] != 0 || settings.acceleration[1] != 0 || settings.acceleration[2] != 0)
         g = settings.acceleration;
     const double tEnd = time + settings.h;
+    const bool measureStress = !G::hasWalls && le.shearRate != 0;
+    std::vector<double> flux(numThreads, 0.0);
     executor.run([&](int k) {
         int begin, end;
         Executor::splitRange(p.count, numThreads, k, begin, end);
+        if (measureStress)
+            flux[k] = kineticFlux(begin, end);
         mpcd::stream(geometry, box, le, tEnd, p, begin, end, settings.h, g);
     });
     time = tEnd;
@@ -282,16 +286,54 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
     if (ns > 0)
         soluteCells.build(sv, offset, shift);
     const int numCells = cells.numCells();
+    std::vector<mpcd::CollisionStats> stats(numThreads);
     executor.run([&](int k) {
         int begin, end;
         Executor::splitRange(numCells, numThreads, k, begin, end);
+        stats[k].wantMoment = measureStress;
         mpcd::collide(srd, geometry, le, time, cells, p, ns > 0 ? &soluteCells : nullptr, ns > 0 ? &sv : nullptr,
-                      settings.seed, collisions, begin, end);
+                      settings.seed, collisions, begin, end, &stats[k]);
     });
+    if (measureStress) {
+        const double volume = box.L[0] * box.L[1] * box.L[2];
+        for (int k = 0; k < numThreads; k++) {
+            stressKinetic += -flux[k];
+            stressCollisional += -stats[k].collisionMoment[0][2] / (volume * settings.h);
+        }
+        stressSteps++;
+    }
     // Back to the System's frame: undo the velocity jump of the Lees–Edwards image.
     for (int k = 0; k < ns; k++)
         velocities[soluteIndex[k]] = Vec3(solutes.vx[k] + soluteWrap[k] * jump, solutes.vy[k], solutes.vz[k]);
     collisions++;
+}
+
+double MPCDSolvent::kineticFlux(int begin, int end) const {
+    // (1/(V h)) sum_i m v_iz int_0^h v_ix(t) dt over the coming streaming step; v_x jumps by -+ rate Lz when the
+    // particle crosses the Lees–Edwards boundary (dropping the jump would bias eta_kin by -n kT h/(2 a^3)).
+    const double J = le.velocityJump(box), Lz = box.L[2], h = settings.h;
+    double sum = 0;
+    for (int i = begin; i < end; i++) {
+        const double z = solvent.z[i], vz = solvent.vz[i], zEnd = z + vz * h;
+        double integral = solvent.vx[i] * h;
+        if (zEnd >= Lz)
+            integral -= J * (h - (Lz - z) / vz);
+        else if (zEnd < 0.0)
+            integral += J * (h + z / vz);
+        sum += vz * integral;
+    }
+    return settings.mass * sum / (box.L[0] * box.L[1] * box.L[2] * h);
+}
+
+long long MPCDSolvent::shearStress(double& kinetic, double& collisional) const {
+    kinetic = stressSteps > 0 ? stressKinetic / stressSteps : 0.0;
+    collisional = stressSteps > 0 ? stressCollisional / stressSteps : 0.0;
+    return stressSteps;
+}
+
+void MPCDSolvent::resetShearStress() {
+    stressKinetic = stressCollisional = 0;
+    stressSteps = 0;
 }
 
 std::vector<double> MPCDSolvent::getPositions() const {

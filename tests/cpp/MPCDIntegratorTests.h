@@ -187,6 +187,34 @@ TEST(MPCDIntegrator, LeesEdwardsGivesLinearProfile) {
     EXPECT_GT(f.integrator->getShearOffset(), 0.0);
 }
 
+TEST(MPCDIntegrator, ShearStressGivesTheViscosity) {
+    // physics.md: n = 10, alpha = 130 deg, h = 0.1 give eta = 0.486 + 8.214 = 8.700 (Kikuchi et al. 2003).
+    // 10^3 cells at shear rate 0.1: 600 collisions of equilibration, 8000 measured; the standard error of
+    // the mean stress, from 20 block means, is about 1 % of eta.
+    const double rate = 0.1;
+    Fluid f(10.0);
+    f.integrator->setShearRate(rate);
+    f.integrator->setThermostat(true);
+    f.make();
+    f.integrator->step(600);
+    std::vector<double> blocks;
+    for (int b = 0; b < 20; b++) {
+        f.integrator->resetShearStress();
+        f.integrator->step(400);
+        blocks.push_back(f.integrator->getShearStress() / rate);
+    }
+    double mean = 0, var = 0;
+    for (double x : blocks)
+        mean += x / blocks.size();
+    for (double x : blocks)
+        var += (x - mean) * (x - mean) / (blocks.size() - 1);
+    const double error = std::sqrt(var / blocks.size());
+    EXPECT_LT(error, 0.015 * 8.700) << "too noisy to test";
+    EXPECT_NEAR(mean, 8.700, 0.03 * 8.700 + 2 * error);
+    double kinetic, collisional;
+    EXPECT_EQ(f.integrator->getShearStressParts(kinetic, collisional), 400);
+}
+
 TEST(MPCDIntegrator, WallsKeepEveryParticleInside) {
     for (int geometry : {MPCDIntegrator::Capillary, MPCDIntegrator::Slit}) {
         Fluid f(8.0);

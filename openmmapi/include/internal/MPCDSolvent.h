@@ -70,6 +70,15 @@ public:
     double kineticEnergy() const;
     long long numCollisions() const { return (long long) collisions; }
     double shearOffset() const { return le.offset(box, time); }
+    /**
+     * The xz shear stress averaged over the collision steps since the last reset (kJ/mol/nm^3), measured in a
+     * sheared periodic box: the x-momentum flux along z, kinetic part (1/(V h)) sum m v_z int v_x dt over each
+     * streaming step (with the Lees–Edwards jump of v_x at a crossing) and collisional part
+     * (1/(V h)) sum Delta p_x r_z (R. G. Winkler, C.-C. Huang, JCP 130, 074907 (2009)). The viscosity is
+     * stress / shear rate. Returns the number of steps averaged (0 if none).
+     */
+    long long shearStress(double& kinetic, double& collisional) const;
+    void resetShearStress();
     const mpcd::Box& getBox() const { return box; }
     void writeCheckpoint(std::ostream& stream) const;
     void readCheckpoint(std::istream& stream);
@@ -90,6 +99,9 @@ private:
     mpcd::ParticleStorage solvent, solutes;
     std::vector<int> soluteIndex; // System particle of each solute
     std::vector<int> soluteWrap;  // how many Lz the solute's z was moved by to wrap it
+    double kineticFlux(int begin, int end) const;
+    double stressKinetic = 0, stressCollisional = 0;
+    long long stressSteps = 0;
     mpcd::CellList cells, soluteCells;
 };
 

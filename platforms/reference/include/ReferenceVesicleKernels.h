@@ -128,6 +128,10 @@ public:
     double getSolventKineticEnergy() const override { return solvent.kineticEnergy(); }
     long long getNumCollisions() const override { return solvent.numCollisions(); }
     double getShearOffset() const override { return solvent.shearOffset(); }
+    long long getShearStress(double& kinetic, double& collisional) const override {
+        return solvent.shearStress(kinetic, collisional);
+    }
+    void resetShearStress() override { solvent.resetShearStress(); }
     void createCheckpoint(std::ostream& stream) const override {
         stream.write(reinterpret_cast<const char*>(&stepsSinceCollision), sizeof(stepsSinceCollision));
         solvent.writeCheckpoint(stream);

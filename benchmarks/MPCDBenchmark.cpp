@@ -1,0 +1,81 @@
+// MPCD solvent speed and the independence of a membrane MD sub-step from the solvent size.
+//  - Collision/<platform>/<threads>/<cells per edge>: one streaming + SRD collision per step (h = dt), n = 10,
+//    thermostat on; reports particle updates per second (one update = one particle streamed and collided once).
+//  - SubStep/<solvent particles>: one velocity-Verlet step of a 642-vertex membrane between collisions
+//    (h = 10^4 dt, so no collision happens while timing), with ~10^3 or ~10^6 solvent particles.
+// Run: build/bin/MPCDBenchmark
+
+#include "MPCDIntegrator.h"
+#include "MembraneTestUtilities.h"
+#include "openmm/Context.h"
+#include "openmm/System.h"
+#include <benchmark/benchmark.h>
+#include <cmath>
+#include <memory>
+
+using namespace OpenMM;
+using namespace VesiclePlugin;
+using namespace VesicleTest;
+
+namespace {
+
+void Collision(benchmark::State& state, const char* platform) {
+    loadPlugins();
+    const int threads = (int) state.range(0);
+    const double L = (double) state.range(1);
+    System system;
+    system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
+    system.addParticle(0.0);
+    MPCDIntegrator integrator(1.0, 0.1, 130.0 * M_PI / 180.0, 0.1);
+    integrator.setThermostat(true);
+    integrator.setRandomNumberSeed(1);
+    std::map<std::string, std::string> properties;
+    if (std::string(platform) == "CPU")
+        properties["Threads"] = std::to_string(threads);
+    Context context(system, integrator, Platform::getPlatformByName(platform), properties);
+    context.setPositions(std::vector<Vec3>(1));
+    integrator.step(2);
+    for (auto _ : state)
+        integrator.step(1);
+    state.counters["updates_per_s"] = benchmark::Counter((double) integrator.getNumSolventParticles(),
+                                                         benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void SubStep(benchmark::State& state) {
+    loadPlugins();
+    std::vector<Vec3> vertices;
+    std::vector<Triangle> triangles;
+    icosphere(3, vertices, triangles);
+    // Box of L^3 cells with n = 1 or 1000 per cell... chosen to give ~10^3 or ~10^6 solvent particles.
+    const double L = 40.0;
+    const double density = state.range(0) / (L * L * L);
+    System system;
+    system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
+    MembraneForce* force = new MembraneForce();
+    std::vector<Vec3> positions;
+    for (const Vec3& v : vertices) {
+        system.addParticle(1.0);
+        positions.push_back(v * 6.64 + Vec3(L / 2, L / 2, L / 2));
+    }
+    for (const Triangle& t : triangles)
+        force->addTriangle(t[0], t[1], t[2]);
+    force->setBendingRigidity(20.0);
+    force->setTetherParameters(1.0);
+    system.addForce(force);
+    MPCDIntegrator integrator(1.0, 100.0, 130.0 * M_PI / 180.0, 1e-5);
+    integrator.setSolventDensity(density);
+    integrator.setRandomNumberSeed(1);
+    Context context(system, integrator, Platform::getPlatformByName("CPU"), {{"Threads", "1"}});
+    context.setPositions(positions);
+    integrator.step(1);
+    for (auto _ : state)
+        integrator.step(1);
+    state.counters["solvent"] = integrator.getNumSolventParticles();
+}
+
+} // namespace
+
+BENCHMARK_CAPTURE(Collision, Reference, "Reference")->Args({1, 32})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(Collision, CPU, "CPU")->Args({1, 32})->Args({2, 32})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(SubStep)->Arg(1000)->Arg(1000000)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK_MAIN();
