@@ -25,7 +25,8 @@ MPCDIntegrator::MPCDIntegrator(double kT, double collisionTime, double rotationA
     setRotationAngle(rotationAngle);
     requirePositive(stepSize, "the step size");
     setStepSize(stepSize);
-    getStepsPerCollision(); // checks that h is a multiple of the step
+    setConstraintTolerance(1e-5); // unused (no constraints), but serialized: the base class leaves it unset
+    getStepsPerCollision();       // checks that h is a multiple of the step
 }
 
 void MPCDIntegrator::requireNoContext(const char* what) const {
