@@ -40,6 +40,17 @@ class OPENMM_EXPORT MPCDIntegrator : public OpenMM::Integrator {
 public:
     /** Confining geometries of the solvent. */
     enum Geometry { Periodic = 0, Capillary = 1, Slit = 2 };
+    /**
+     * How cells cut by a wall are completed with virtual particles (both with bounce-back at the wall).
+     * - MirrorImages (default): every real particle within one cell (sqrt(2) cells in a capillary) of the wall
+     *   has an image mirrored through the wall with velocity -v (in a capillary with mass factor r'/r so that
+     *   the images have the fluid's density); the images enter the cell means only.
+     * - Lamura: a cut cell with n_c < n real particles gets n - n_c virtual ones whose total momentum is
+     *   Gaussian with mean zero and variance (n - n_c) m kT per component (Lamura et al., EPL 56, 319 (2001)).
+     *   Measured at n = 10, alpha = 130 deg, h = 0.1, this leaves a wall slip of 3 % (R = 8) to 7 % (R = 4) of
+     *   the centre velocity in Poiseuille flow; MirrorImages gives none within 0.4 %.
+     */
+    enum WallScheme { MirrorImages = 0, Lamura = 1 };
 
     /**
      * @param kT             the thermal energy of the solvent (kJ/mol)
@@ -88,6 +99,9 @@ public:
     void setSlit(double halfWidth);
     /** A periodic box (the default). */
     void setPeriodic();
+    /** The virtual particles of cells cut by a wall (default MirrorImages). */
+    WallScheme getWallScheme() const { return wallScheme; }
+    void setWallScheme(WallScheme scheme);
     /** The random number seed (0: chosen from the clock when the Context is created). */
     int getRandomNumberSeed() const { return seed; }
     void setRandomNumberSeed(int seed);
@@ -147,6 +161,7 @@ private:
     double shearRate = 0;
     Geometry geometry = Periodic;
     double wallSize = 0;
+    WallScheme wallScheme = MirrorImages;
     int seed = 0;
     std::vector<double> pendingPositions, pendingVelocities;
     bool forcesValid = false;

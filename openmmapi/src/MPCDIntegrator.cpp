@@ -130,6 +130,13 @@ void MPCDIntegrator::setPeriodic() {
     wallSize = 0;
 }
 
+void MPCDIntegrator::setWallScheme(WallScheme scheme) {
+    requireNoContext("the wall scheme");
+    if (scheme != MirrorImages && scheme != Lamura)
+        throw OpenMMException("MPCDIntegrator: unknown wall scheme " + std::to_string((int) scheme));
+    wallScheme = scheme;
+}
+
 void MPCDIntegrator::setRandomNumberSeed(int value) {
     requireNoContext("the random number seed");
     seed = value;

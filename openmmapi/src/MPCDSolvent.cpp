@@ -51,6 +51,16 @@ void readArray(std::istream& in, std::vector<double>& a) {
 
 const int64_t CHECKPOINT_MAGIC = 0x4d504344766573; // "MPCDves"
 
+// The solvent storage is permuted into cell order every this many collisions, for memory locality in the
+// collision (the user sees the particles in their own order: see ids).
+const int SORT_INTERVAL = 20;
+
+void resetIds(std::vector<int>& ids, int n) {
+    ids.resize(n);
+    for (int i = 0; i < n; i++)
+        ids[i] = i;
+}
+
 } // namespace
 
 MPCDSettings MPCDSettings::fromIntegrator(const MPCDIntegrator& integrator) {
@@ -66,6 +76,7 @@ MPCDSettings MPCDSettings::fromIntegrator(const MPCDIntegrator& integrator) {
     s.shearRate = integrator.getShearRate();
     s.geometry = integrator.getGeometry();
     s.wallSize = integrator.getWallSize();
+    s.wallScheme = integrator.getWallScheme();
     s.seed = (uint64_t) (uint32_t) integrator.getRandomNumberSeed();
     const double dt = integrator.getStepSize();
     if (!(s.kT > 0 && std::isfinite(s.kT)))
@@ -123,6 +134,9 @@ void MPCDSolvent::initialize(const MPCDSettings& newSettings, const Vec3& boxLen
                  "the capillary and the box edges (radius <= (min(Lx, Ly) - a)/2)");
         cylinder = mpcd::Cylinder(box, R);
         freeVolume = M_PI * R * R * box.L[2];
+        if (settings.wallScheme == MPCDIntegrator::MirrorImages && R + std::sqrt(2.0) * a > 0.5 * std::min(box.L[0], box.L[1]))
+            fail("the capillary radius " + std::to_string(R) + " nm leaves no room for the wall images: radius + "
+                 "sqrt(2) a must be at most min(Lx, Ly)/2");
     }
     else if (settings.geometry == MPCDIntegrator::Slit) {
         const double H = settings.wallSize;
@@ -130,11 +144,16 @@ void MPCDSolvent::initialize(const MPCDSettings& newSettings, const Vec3& boxLen
             fail("the slit half-width " + std::to_string(H) + " nm must be positive and at most (Lz - a)/2");
         slit = mpcd::Slit(box, H);
         freeVolume = 2 * H * box.L[0] * box.L[1];
+        if (settings.wallScheme == MPCDIntegrator::MirrorImages && H + a > 0.5 * box.L[2])
+            fail("the slit half-width " + std::to_string(H) + " nm leaves no room for the wall images: H + a must be "
+                 "at most Lz/2");
     }
     le = mpcd::LeesEdwards(settings.shearRate);
     srd = mpcd::SRDParameters();
     updateSettings(settings);
     srd.virtualDensity = settings.geometry == MPCDIntegrator::Periodic ? 0 : (int) std::lround(settings.density);
+    srd.wallScheme = settings.wallScheme == MPCDIntegrator::Lamura ? mpcd::WallScheme::Lamura : mpcd::WallScheme::Images;
+    imageCells.setGrid(box, a);
     if (settings.geometry != MPCDIntegrator::Periodic && std::abs(settings.density - srd.virtualDensity) > 1e-9)
         fail("with walls the solvent density must be an integer (the number of virtual particles per cut cell)");
     time = 0;
@@ -189,6 +208,7 @@ void MPCDSolvent::initialize(const MPCDSettings& newSettings, const Vec3& boxLen
         solvent.vy[i] -= mean[1] / count;
         solvent.vz[i] -= mean[2] / count;
     }
+    resetIds(ids, (int) count);
     cells.reserve((int) count);
 }
 
@@ -281,10 +301,27 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
     }
     double shift[3];
     mpcd::CellList::drawShift(settings.seed, collisions, settings.cellSize, shift);
-    cells.build(p, offset, shift);
+    cells.setShift(shift);
+    cells.reserve(p.count);
+    executor.run([&](int k) {
+        int begin, end;
+        Executor::splitRange(p.count, numThreads, k, begin, end);
+        cells.assign(p, offset, begin, end);
+    });
+    cells.sort(p.count);
+    if (collisions % SORT_INTERVAL == 0)
+        cells.reorderParticles(p, ids.data());
     mpcd::ParticleArrays sv = solutes.view();
     if (ns > 0)
         soluteCells.build(sv, offset, shift);
+    // Virtual particles of the cut cells as mirror images of the real ones (see MPCDIntegrator::WallScheme).
+    const bool useImages = G::hasWalls && srd.wallScheme == mpcd::WallScheme::Images;
+    mpcd::ParticleArrays iv;
+    if (useImages) {
+        mpcd::buildWallImages(geometry, settings.cellSize, p, images);
+        iv = images.view();
+        imageCells.build(iv, offset, shift);
+    }
     const int numCells = cells.numCells();
     std::vector<mpcd::CollisionStats> stats(numThreads);
     executor.run([&](int k) {
@@ -292,7 +329,8 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         Executor::splitRange(numCells, numThreads, k, begin, end);
         stats[k].wantMoment = measureStress;
         mpcd::collide(srd, geometry, le, time, cells, p, ns > 0 ? &soluteCells : nullptr, ns > 0 ? &sv : nullptr,
-                      settings.seed, collisions, begin, end, &stats[k]);
+                      settings.seed, collisions, begin, end, &stats[k], useImages ? &imageCells : nullptr,
+                      useImages ? &iv : nullptr);
     });
     if (measureStress) {
         const double volume = box.L[0] * box.L[1] * box.L[2];
@@ -339,9 +377,9 @@ void MPCDSolvent::resetShearStress() {
 std::vector<double> MPCDSolvent::getPositions() const {
     std::vector<double> r(3 * solvent.size());
     for (int i = 0; i < solvent.size(); i++) {
-        r[3 * i] = solvent.x[i];
-        r[3 * i + 1] = solvent.y[i];
-        r[3 * i + 2] = solvent.z[i];
+        r[3 * ids[i]] = solvent.x[i];
+        r[3 * ids[i] + 1] = solvent.y[i];
+        r[3 * ids[i] + 2] = solvent.z[i];
     }
     return r;
 }
@@ -349,9 +387,9 @@ std::vector<double> MPCDSolvent::getPositions() const {
 std::vector<double> MPCDSolvent::getVelocities() const {
     std::vector<double> v(3 * solvent.size());
     for (int i = 0; i < solvent.size(); i++) {
-        v[3 * i] = solvent.vx[i];
-        v[3 * i + 1] = solvent.vy[i];
-        v[3 * i + 2] = solvent.vz[i];
+        v[3 * ids[i]] = solvent.vx[i];
+        v[3 * ids[i] + 1] = solvent.vy[i];
+        v[3 * ids[i] + 2] = solvent.vz[i];
     }
     return v;
 }
@@ -377,11 +415,15 @@ void MPCDSolvent::setPositions(const std::vector<double>& r) {
         s.z[i] = z;
     }
     if (n == solvent.size()) {
-        s.vx = solvent.vx;
-        s.vy = solvent.vy;
-        s.vz = solvent.vz;
+        // Keep each particle's velocity: bring the stored velocities back to the user's order.
+        for (int i = 0; i < n; i++) {
+            s.vx[ids[i]] = solvent.vx[i];
+            s.vy[ids[i]] = solvent.vy[i];
+            s.vz[ids[i]] = solvent.vz[i];
+        }
     }
     solvent = std::move(s);
+    resetIds(ids, n);
     cells.reserve(n);
 }
 
@@ -392,9 +434,9 @@ void MPCDSolvent::setVelocities(const std::vector<double>& v) {
     for (int i = 0; i < solvent.size(); i++) {
         if (!(std::isfinite(v[3 * i]) && std::isfinite(v[3 * i + 1]) && std::isfinite(v[3 * i + 2])))
             fail("solvent particle " + std::to_string(i) + " has a velocity that is not finite");
-        solvent.vx[i] = v[3 * i];
-        solvent.vy[i] = v[3 * i + 1];
-        solvent.vz[i] = v[3 * i + 2];
+        solvent.vx[i] = v[3 * ids[i]];
+        solvent.vy[i] = v[3 * ids[i] + 1];
+        solvent.vz[i] = v[3 * ids[i] + 2];
     }
 }
 
@@ -419,6 +461,8 @@ void MPCDSolvent::writeCheckpoint(std::ostream& out) const {
     writeArray(out, solvent.vx);
     writeArray(out, solvent.vy);
     writeArray(out, solvent.vz);
+    writeValue(out, (int64_t) ids.size());
+    out.write(reinterpret_cast<const char*>(ids.data()), ids.size() * sizeof(int));
 }
 
 void MPCDSolvent::readCheckpoint(std::istream& in) {
@@ -445,6 +489,15 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     const size_t n = s.x.size();
     if (s.y.size() != n || s.z.size() != n || s.vx.size() != n || s.vy.size() != n || s.vz.size() != n)
         fail("the checkpoint is corrupt");
+    int64_t numIds;
+    readValue(in, numIds);
+    if (numIds != (int64_t) n)
+        fail("the checkpoint is corrupt");
+    std::vector<int> newIds(n);
+    in.read(reinterpret_cast<char*>(newIds.data()), n * sizeof(int));
+    if (!in)
+        fail("the checkpoint is truncated");
     solvent = std::move(s);
+    ids = std::move(newIds);
     cells.reserve((int) n);
 }

@@ -29,6 +29,7 @@ void MPCDIntegratorProxy::serialize(const void* object, SerializationNode& node)
     node.setIntProperty("geometry", integrator.getGeometry());
     node.setDoubleProperty("wallSize", integrator.getWallSize());
     node.setIntProperty("randomSeed", integrator.getRandomNumberSeed());
+    node.setIntProperty("wallScheme", integrator.getWallScheme());
 }
 
 void* MPCDIntegratorProxy::deserialize(const SerializationNode& node) const {
@@ -50,5 +51,6 @@ void* MPCDIntegratorProxy::deserialize(const SerializationNode& node) const {
         integrator->setSlit(node.getDoubleProperty("wallSize"));
     integrator->setShearRate(node.getDoubleProperty("shearRate"));
     integrator->setRandomNumberSeed(node.getIntProperty("randomSeed"));
+    integrator->setWallScheme((MPCDIntegrator::WallScheme) node.getIntProperty("wallScheme", MPCDIntegrator::MirrorImages));
     return integrator.release();
 }

@@ -219,7 +219,7 @@ TEST(MPCDIntegrator, WallsKeepEveryParticleInside) {
     for (int geometry : {MPCDIntegrator::Capillary, MPCDIntegrator::Slit}) {
         Fluid f(8.0);
         if (geometry == MPCDIntegrator::Capillary)
-            f.integrator->setCapillary(3.0);
+            f.integrator->setCapillary(2.5);
         else
             f.integrator->setSlit(3.0);
         f.integrator->setBodyAcceleration(0, 0, 0.5);
@@ -227,14 +227,14 @@ TEST(MPCDIntegrator, WallsKeepEveryParticleInside) {
             f.integrator->setBodyAcceleration(0.5, 0, 0);
         f.make();
         const int n = f.integrator->getNumSolventParticles();
-        EXPECT_NEAR(n, geometry == MPCDIntegrator::Capillary ? 10 * M_PI * 9 * 8 : 10 * 6 * 64, 1.0);
+        EXPECT_NEAR(n, geometry == MPCDIntegrator::Capillary ? 10 * M_PI * 6.25 * 8 : 10 * 6 * 64, 1.0);
         for (int i = 0; i < 20; i++) {
             f.integrator->step(10);
             std::vector<double> x = f.integrator->getSolventPositions();
             for (size_t k = 0; k < x.size(); k += 3) {
                 if (geometry == MPCDIntegrator::Capillary) {
                     const double dx = x[k] - 4.0, dy = x[k + 1] - 4.0;
-                    ASSERT_LE(dx * dx + dy * dy, 9.0 * (1 + 1e-12));
+                    ASSERT_LE(dx * dx + dy * dy, 6.25 * (1 + 1e-12));
                 }
                 else
                     ASSERT_LE(std::abs(x[k + 2] - 4.0), 3.0 * (1 + 1e-12));

@@ -9,6 +9,7 @@
 #include "internal/mpcd/Particles.h"
 #include "internal/mpcd/SRDCollision.h"
 #include "internal/mpcd/Streaming.h"
+#include "internal/mpcd/WallImages.h"
 #include "openmm/Vec3.h"
 #include <cstdint>
 #include <iosfwd>
@@ -24,6 +25,7 @@ struct MPCDSettings {
     double shearRate;
     MPCDIntegrator::Geometry geometry;
     double wallSize;
+    MPCDIntegrator::WallScheme wallScheme;
     uint64_t seed;
     /** Read and check an integrator's parameters (OpenMMException naming what is wrong). */
     static MPCDSettings fromIntegrator(const MPCDIntegrator& integrator);
@@ -97,12 +99,14 @@ private:
     double time = 0;          // solvent time (ps): collisions * h
     uint64_t collisions = 0;  // collisions done
     mpcd::ParticleStorage solvent, solutes;
+    std::vector<int> ids;         // the user's index of each stored solvent particle (storage is sorted by cell)
     std::vector<int> soluteIndex; // System particle of each solute
     std::vector<int> soluteWrap;  // how many Lz the solute's z was moved by to wrap it
     double kineticFlux(int begin, int end) const;
     double stressKinetic = 0, stressCollisional = 0;
     long long stressSteps = 0;
-    mpcd::CellList cells, soluteCells;
+    mpcd::CellList cells, soluteCells, imageCells;
+    mpcd::ParticleStorage images; // wall images (virtual particles) of the current collision
 };
 
 } // namespace VesiclePlugin

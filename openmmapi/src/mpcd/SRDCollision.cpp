@@ -111,7 +111,7 @@ template <class Geometry>
 void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le, double t,
              const CellList& cells, ParticleArrays& solvent, const CellList* soluteCells,
              ParticleArrays* solute, uint64_t seed, uint64_t step, int cellBegin, int cellEnd,
-             CollisionStats* stats) {
+             CollisionStats* stats, const CellList* imageCells, const ParticleArrays* images) {
     const Box& box = cells.box();
     const double a = cells.cellSize();
     const double jump = le.velocityJump(box);
@@ -126,6 +126,12 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
     const bool haveSolute = soluteCells != nullptr && solute != nullptr && solute->count > 0;
     const bool wantMoment = stats != nullptr && stats->wantMoment;
     const double mv = p.solventMass;
+    const bool haveImages = Geometry::hasWalls && p.virtualDensity > 0 && p.wallScheme == WallScheme::Images &&
+                            imageCells != nullptr && images != nullptr && images->count > 0;
+    const bool lamura = p.virtualDensity > 0 && p.wallScheme == WallScheme::Lamura;
+    const int* istart = haveImages ? imageCells->cellStart() : nullptr;
+    const int* iorder = haveImages ? imageCells->order() : nullptr;
+    const int8_t* iimg = haveImages ? imageCells->slotImage() : nullptr;
 
     // Software prefetch of the velocities of the cell kPrefetch cells ahead: the
     // particles of one cell are scattered (the grid shift changes every step),
@@ -145,13 +151,24 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
         const int nReal = (s1 - s0) + (u1 - u0);
         if (nReal == 0) continue;
         bool virt = false;
-        int nv = 0;
+        double nv = 0;
         CounterRNG rng(seed, step, uint32_t(c), PurposeCollision);
-        if (Geometry::hasWalls && p.virtualDensity > nReal) {
+        const int i0 = haveImages ? istart[c] : 0, i1 = haveImages ? istart[c + 1] : 0;
+        if (i1 > i0) {
+            virt = true;
+            nv = i1 - i0;
+        } else if (Geometry::hasWalls && lamura &&
+                   (p.virtualCount == VirtualCount::Volume || p.virtualDensity > nReal)) {
             double lo[3];
             cells.cellLower(c, lo);
             virt = geom.cellCut(lo, a);
-            if (virt) nv = p.virtualDensity - nReal;
+            if (virt) {
+                if (p.virtualCount == VirtualCount::Volume)
+                    nv = p.virtualDensity * (1.0 - insideFraction(geom, box, lo, a));
+                else
+                    nv = p.virtualDensity - nReal;
+                if (!(nv > 0.0)) virt = false;
+            }
         }
         if (nReal == 1 && !virt) continue;  // a lone particle is its own mean
 
@@ -164,7 +181,15 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
 
         double Ptot[3] = {sums.px, sums.py, sums.pz};
         double Mtot = sums.M;
-        if (virt) {
+        const bool imageCell = virt && i1 > i0;
+        if (imageCell) {
+            CellSums all = sums;  // real + image sums
+            accumulate(*images, iorder, iimg, i0, i1, jump, all);
+            Ptot[0] = all.px;
+            Ptot[1] = all.py;
+            Ptot[2] = all.pz;
+            Mtot = all.M;
+        } else if (virt) {
             const double sigma = std::sqrt(nv * mv * p.kT);
             for (int d = 0; d < 3; d++) Ptot[d] += sigma * rng.gaussian();
             Mtot += nv * mv;
@@ -172,6 +197,10 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
         const double u[3] = {Ptot[0] / Mtot, Ptot[1] / Mtot, Ptot[2] / Mtot};
 
         double lambda = 1.0;
+        // Cells with virtual particles are not scaled about u: there u is not the mean of
+        // the rotated particles, so lambda != 1 would pull their mean towards u, a
+        // spurious wall friction (measured: it turns the slit's slip from +2.8 % to -0.9 %).
+        // Image cells are thermostatted after the rotation instead (below).
         if (p.thermostat != Thermostat::None && !virt) {
             // relative kinetic energy K = (S - 2 u.P + M u^2) / 2 (here P = M u)
             const double K = 0.5 * (sums.S - (u[0] * sums.px + u[1] * sums.py + u[2] * sums.pz));
@@ -196,13 +225,34 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
             for (int d = 0; d < 3; d++) mom.centre[d] = lo[d] + 0.5 * a;
             rotate<true>(solvent, order, img, s0, s1, jump, u, R, &mom);
             if (haveSolute) rotate<true>(*solute, uorder, uimg, u0, u1, jump, u, R, &mom);
+            if (imageCell && p.thermostat != Thermostat::None && nReal >= 2) {
+                // Image cells: the rotation about u (which includes the images) does not
+                // conserve the real particles' energy, and the images are no heat bath.
+                // Thermostat the real particles about their own new mean: this keeps
+                // their momentum, so the wall friction is the rotation's alone.
+                CellSums after;
+                accumulate(solvent, order, img, s0, s1, jump, after);
+                if (haveSolute) accumulate(*solute, uorder, uimg, u0, u1, jump, after);
+                const double um[3] = {after.px / after.M, after.py / after.M, after.pz / after.M};
+                const double K = 0.5 * (after.S - (um[0] * after.px + um[1] * after.py + um[2] * after.pz));
+                const double halfDof = 1.5 * (nReal - 1);
+                if (K > 0.0) {
+                    const double Kt = (p.thermostat == Thermostat::Rescale) ? halfDof * p.kT
+                                                                             : p.kT * rng.gamma(halfDof);
+                    const double l = std::sqrt(Kt / K);
+                    const double Rl[9] = {l, 0, 0, 0, l, 0, 0, 0, l};
+                    rotate<false>(solvent, order, img, s0, s1, jump, um, Rl, nullptr);
+                    if (haveSolute) rotate<false>(*solute, uorder, uimg, u0, u1, jump, um, Rl, nullptr);
+                    if (stats) stats->thermostatCells++;
+                }
+            }
             if (stats) {
                 for (int i = 0; i < 3; i++)
                     for (int j = 0; j < 3; j++) stats->collisionMoment[i][j] += mom.W[i][j];
                 if (virt) {
                     for (int d = 0; d < 3; d++) stats->wallMomentum[d] -= mom.dp[d];
                     stats->virtualCells++;
-                    stats->virtualParticles += nv;
+                    stats->virtualParticles += (long long)std::lround(nv);
                 }
             }
         } else {
@@ -214,13 +264,14 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
 
 template void collide<Bulk>(const SRDParameters&, const Bulk&, const LeesEdwards&, double, const CellList&,
                             ParticleArrays&, const CellList*, ParticleArrays*, uint64_t, uint64_t, int, int,
-                            CollisionStats*);
+                            CollisionStats*, const CellList*, const ParticleArrays*);
 template void collide<Slit>(const SRDParameters&, const Slit&, const LeesEdwards&, double, const CellList&,
                             ParticleArrays&, const CellList*, ParticleArrays*, uint64_t, uint64_t, int, int,
-                            CollisionStats*);
+                            CollisionStats*, const CellList*, const ParticleArrays*);
 template void collide<Cylinder>(const SRDParameters&, const Cylinder&, const LeesEdwards&, double,
                                 const CellList&, ParticleArrays&, const CellList*, ParticleArrays*, uint64_t,
-                                uint64_t, int, int, CollisionStats*);
+                                uint64_t, int, int, CollisionStats*, const CellList*,
+                                const ParticleArrays*);
 
 }  // namespace mpcd
 }  // namespace VesiclePlugin

@@ -17,6 +17,9 @@
  *          both fluid and wall (a cell that gets Lamura virtual particles)?
  *   void   clampInside(r)               -- put a point that round-off left
  *          outside back onto the wall (used only as a safety net).
+ *   double imageDepth(a), bool wallImage(r, depth, img, massFactor),
+ *          void checkImageBox(a)       -- the bounce-back image of a point near
+ *          the wall, for the wall-image virtual particles (WallImages.h).
  * and insideFraction(geom, lo, a) (below) gives the fluid volume fraction of a
  * cell (exact for Bulk and Slit, midpoint quadrature for Cylinder).
  *
@@ -74,6 +77,34 @@ inline double firstCrossing(double A, double B, double C) {
     return (lo >= 0.0 && B > 0.0) ? lo : ((C == 0.0 && B > 0.0) ? 0.0 : kInf);
 }
 
+/**
+ * Area of {X <= x, Y <= y} inside the disk X^2 + Y^2 <= R^2: integral over
+ * t in [-R, x] of the length of {Y <= y} on the chord at X = t, with the
+ * primitive S(t) = (t sqrt(R^2 - t^2) + R^2 asin(t / R)) / 2 of the half chord.
+ */
+inline double diskQuadrantArea(double R, double x, double y) {
+    const double xc = std::min(std::max(x, -R), R);
+    auto S = [R](double t) { return 0.5 * (t * std::sqrt(std::max(0.0, R * R - t * t)) + R * R * std::asin(t / R)); };
+    if (y >= R) return 2.0 * (S(xc) - S(-R));
+    if (y <= -R) return 0.0;
+    const double w = std::sqrt(R * R - y * y);  // the line Y = y cuts the circle at X = -+w
+    double A = 0.0;
+    // |t| > w: the whole chord is below y (y > 0) or above it (y < 0)
+    auto outer = [&](double t0, double t1) { if (t1 > t0 && y > 0.0) A += 2.0 * (S(t1) - S(t0)); };
+    // |t| < w: the chord from -s(t) up to y
+    auto inner = [&](double t0, double t1) { if (t1 > t0) A += y * (t1 - t0) + S(t1) - S(t0); };
+    outer(-R, std::min(xc, -w));
+    inner(-w, std::min(xc, w));
+    outer(w, xc);
+    return A;
+}
+
+/** Area of the disk of radius R about the origin inside the rectangle [x0, x1] x [y0, y1]. */
+inline double diskRectangleArea(double R, double x0, double x1, double y0, double y1) {
+    return diskQuadrantArea(R, x1, y1) - diskQuadrantArea(R, x0, y1) - diskQuadrantArea(R, x1, y0) +
+           diskQuadrantArea(R, x0, y0);
+}
+
 /** Minimum-image difference of coordinate u from centre c in a period L. */
 inline double minImage(double u, double c, double L) {
     double d = u - c;
@@ -96,6 +127,9 @@ public:
     }
     bool cellCut(const double*, double) const { return false; }
     void clampInside(double*) const {}
+    double imageDepth(double) const { return 0.0; }
+    bool wallImage(const double*, double, double*, double&) const { return false; }
+    void checkImageBox(double) const {}
     double exactInsideFraction(const double*, double, bool& exact) const {
         exact = true;
         return 1.0;
@@ -139,6 +173,32 @@ public:
         const double dz = detail::minImage(lo[2] + 0.5 * a, zc_, box_.L[2]);
         const double zlo = dz - 0.5 * a, zhi = dz + 0.5 * a;
         return (zlo < H_ && zhi > H_) || (zlo < -H_ && zhi > -H_);
+    }
+
+    /** Largest distance from the wall of the outside part of a cut cell (edge a). */
+    double imageDepth(double a) const { return a; }
+
+    /**
+     * Bounce-back image (see WallImages.h): a point within `depth` of a plate is
+     * mirrored through it (z -> 2 (zc -+ H) - z, wrapped into the box); the
+     * image carries the same mass (massFactor 1). False if farther from the walls.
+     */
+    bool wallImage(const double* r, double depth, double* img, double& massFactor) const {
+        const double s = r[2] - zc_;
+        const double d = H_ - std::fabs(s);
+        if (!(d < depth)) return false;
+        img[0] = r[0];
+        img[1] = r[1];
+        double z = zc_ + std::copysign(H_ + d, s);
+        z -= box_.L[2] * std::floor(z * box_.invL[2]);
+        img[2] = z;
+        massFactor = 1.0;
+        return true;
+    }
+    /** Images must not reach a cell holding fluid of the other plate: H + a <= Lz / 2. */
+    void checkImageBox(double a) const {
+        if (H_ + imageDepth(a) > 0.5 * box_.L[2])
+            throw std::invalid_argument("Slit: wall images need H + a <= Lz / 2");
     }
 
     void clampInside(double* r) const {
@@ -222,9 +282,46 @@ public:
         if (isOutside(r)) putOnWall(r);
     }
 
-    double exactInsideFraction(const double*, double, bool& exact) const {
-        exact = false;
-        return 0.0;
+    /** The outside part of a cut cell reaches at most the xy diagonal sqrt(2) a beyond the wall. */
+    double imageDepth(double a) const { return std::sqrt(2.0) * a; }
+
+    /**
+     * Bounce-back image (see WallImages.h): a point at radius r > R - depth is
+     * mirrored through the wall along its radius, r -> 2R - r (same angle and
+     * z). The map squeezes the area element by r / r', so the image gets the
+     * mass factor r' / r: the images then fill the outside shell at the fluid's
+     * mass density. False if farther from the wall.
+     */
+    bool wallImage(const double* r, double depth, double* img, double& massFactor) const {
+        const double px = r[0] - cx_, py = r[1] - cy_;
+        const double rr = std::sqrt(px * px + py * py);
+        const double d = R_ - rr;
+        if (!(d < depth) || rr == 0.0) return false;
+        const double ri = R_ + std::max(d, 0.0);
+        const double f = ri / rr;
+        img[0] = cx_ + px * f;
+        img[1] = cy_ + py * f;
+        img[2] = r[2];
+        massFactor = f;
+        return true;
+    }
+    /** Images stay inside the box and away from cut cells across the periodic edge. */
+    void checkImageBox(double a) const {
+        if (R_ + imageDepth(a) > 0.5 * std::min(box_.L[0], box_.L[1]) || R_ <= imageDepth(a))
+            throw std::invalid_argument("Cylinder: wall images need sqrt(2) a < R <= min(Lx, Ly) / 2 - sqrt(2) a");
+    }
+
+    /** Exact: area of the disk cut out of the cell's xy square, over a^2 (z plays no role). */
+    double exactInsideFraction(const double* lo, double a, bool& exact) const {
+        exact = true;
+        const double dx = detail::minImage(lo[0] + 0.5 * a, cx_, box_.L[0]);
+        const double dy = detail::minImage(lo[1] + 0.5 * a, cy_, box_.L[1]);
+        const double h = 0.5 * a;
+        if (!cellCut(lo, a)) {  // exactly 0 or 1 (no round-off from the area differences)
+            const double nx = std::max(0.0, std::fabs(dx) - h), ny = std::max(0.0, std::fabs(dy) - h);
+            return (nx * nx + ny * ny < R_ * R_) ? 1.0 : 0.0;
+        }
+        return detail::diskRectangleArea(R_, dx - h, dx + h, dy - h, dy + h) / (a * a);
     }
 
 private:

@@ -35,13 +35,20 @@
  *  fewer than 2 real particles, and cells that got virtual particles (those
  *  are already in contact with the wall's bath at kT), are not thermostatted.
  *
- * Virtual particles at walls (A. Lamura, G. Gompper, T. Ihle, D. M. Kroll,
- * EPL 56, 319 (2001); physics.md section 5): a cell cut by the wall that holds
- * N_c < n real particles (n = SRDParameters::virtualDensity) gets n - N_c
- * virtual particles of mass m with total momentum P_virt drawn from a Gaussian
- * of zero mean (wall at rest) and variance (n - N_c) m kT per component; they
- * enter u, only the real particles are rotated. The momentum the walls take is
- * accumulated in CollisionStats::wallMomentum.
+ * Virtual particles at walls (only real particles are rotated; the momentum
+ * the walls take is accumulated in CollisionStats::wallMomentum):
+ *  - WallScheme::Images (default): the caller passes the bounce-back images of
+ *    the real particles near the wall (buildWallImages, WallImages.h) binned
+ *    with the same shift; they enter u of the cells that hold them. This gives
+ *    no slip (README); the Lamura scheme below does not at these parameters.
+ *  - WallScheme::Lamura (A. Lamura, G. Gompper, T. Ihle, D. M. Kroll, EPL 56,
+ *    319 (2001); physics.md section 5): a cell cut by the wall gets N_v virtual
+ *    particles of mass m, total momentum P_virt drawn from a Gaussian of zero
+ *    mean (wall at rest) and variance N_v m kT per component, where
+ *    N_v = n - N_c if N_c < n (VirtualCount::FillToN, n =
+ *    SRDParameters::virtualDensity) or N_v = n (1 - insideFraction)
+ *    (VirtualCount::Volume, the expected count of HOOMD's fillers). Either way
+ *    the measured slip length is ~0.15-0.2 a (n = 10, alpha = 130, h = 0.1).
  *
  * Random numbers: each cell draws from CounterRNG(seed, step, cell,
  * PurposeCollision), so the result does not depend on how the cell range is
@@ -63,12 +70,25 @@ namespace mpcd {
 
 enum class Thermostat { None, Rescale, MaxwellBoltzmann };
 
+/** Virtual particles at walls (see the header comment). */
+enum class WallScheme {
+    Images,  ///< bounce-back images of the real particles near the wall (WallImages.h), default
+    Lamura   ///< Lamura et al.: Gaussian momentum with the wall's mean (physics.md; leaves slip)
+};
+/** Lamura scheme only: how many virtual particles a cut cell gets. */
+enum class VirtualCount {
+    FillToN,  ///< n - N_c if N_c < n, else none (Lamura et al.)
+    Volume    ///< n times the cell's outside volume fraction (HOOMD-blue's fillers, on average)
+};
+
 struct SRDParameters {
     double alpha = 130.0 * 3.14159265358979323846 / 180.0;  ///< rotation angle (rad)
     double kT = 1.0;                                         ///< thermal energy (kJ/mol)
     double solventMass = 1.0;                                ///< solvent and virtual particle mass (amu)
     Thermostat thermostat = Thermostat::None;
-    int virtualDensity = 0;  ///< n for Lamura virtual particles in cut cells; 0 = none
+    int virtualDensity = 0;  ///< n for virtual particles in cut cells; 0 = no virtual particles
+    WallScheme wallScheme = WallScheme::Images;       ///< used when virtualDensity > 0
+    VirtualCount virtualCount = VirtualCount::FillToN;  ///< Lamura scheme only
 };
 
 /**
@@ -95,6 +115,9 @@ struct CollisionStats {
  *  soluteCells, solute: optional second set binned with the same shift (or nullptr).
  *  geom:         Bulk, Slit or Cylinder (decides which cells are cut by walls).
  *  le, t:        Lees-Edwards shear and the current time (for the image shift).
+ *  imageCells, images: the wall images (WallScheme::Images) binned with the
+ *                same shift, or nullptr (then no virtual particles in that scheme).
+ *                They only enter the cell means; never written.
  * Thread-safe for disjoint cell ranges (writes only the velocities of particles
  * in those cells; stats must then be per thread).
  */
@@ -102,7 +125,8 @@ template <class Geometry>
 void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le, double t,
              const CellList& cells, ParticleArrays& solvent, const CellList* soluteCells,
              ParticleArrays* solute, uint64_t seed, uint64_t step, int cellBegin, int cellEnd,
-             CollisionStats* stats = nullptr);
+             CollisionStats* stats = nullptr, const CellList* imageCells = nullptr,
+             const ParticleArrays* images = nullptr);
 
 }  // namespace mpcd
 }  // namespace VesiclePlugin

@@ -2,7 +2,8 @@
  * Solver.h -- a minimal single-threaded MPCD driver that strings the pieces
  * together in the order of physics.md section 3:
  *     stream for h (walls, body force)  ->  wrap (Lees-Edwards at t + h)
- *     -> draw grid shift  ->  bin (CellList)  ->  SRD collision  ->  step++.
+ *     -> draw grid shift  ->  bin (CellList)  ->  [wall images, WallImages.h]
+ *     ->  SRD collision  ->  step++.
  * It exists for tests, benchmarks and examples; the OpenMM kernels will call
  * the pieces directly (and split the ranges across threads).
  *
@@ -27,6 +28,7 @@
 #include "Random.h"
 #include "SRDCollision.h"
 #include "Streaming.h"
+#include "WallImages.h"
 
 namespace VesiclePlugin {
 namespace mpcd {
@@ -45,6 +47,10 @@ public:
         : box_(box), geom_(geom), le_(le), srd_(srd), a_(cellSize), h_(h), seed_(seed) {
         cells_.setGrid(box, cellSize);
         data_.uniformMass = srd.solventMass;
+        if (Geometry::hasWalls && srd.virtualDensity > 0 && srd.wallScheme == WallScheme::Images) {
+            geom.checkImageBox(cellSize);
+            imageCells_.setGrid(box, cellSize);
+        }
     }
 
     /** Fill with `total` particles, uniform in the fluid, Maxwell-Boltzmann velocities. */
@@ -106,8 +112,16 @@ public:
         CellList::drawShift(seed_, step_, a_, shift);
         cells_.build(p, le_.offset(box_, time_), shift);
         if (sortEvery_ > 0 && step_ % uint64_t(sortEvery_) == 0) cells_.reorderParticles(p);
-        collide(srd_, geom_, le_, time_, cells_, p, nullptr, nullptr, seed_, step_, 0, cells_.numCells(),
-                stats);
+        const bool useImages =
+            Geometry::hasWalls && srd_.virtualDensity > 0 && srd_.wallScheme == WallScheme::Images;
+        ParticleArrays iv;
+        if (useImages) {
+            buildWallImages(geom_, a_, p, images_);
+            iv = images_.view();
+            imageCells_.build(iv, le_.offset(box_, time_), shift);
+        }
+        collide(srd_, geom_, le_, time_, cells_, p, nullptr, nullptr, seed_, step_, 0, cells_.numCells(), stats,
+                useImages ? &imageCells_ : nullptr, useImages ? &iv : nullptr);
         step_++;
     }
 
@@ -145,6 +159,8 @@ private:
     int sortEvery_ = 0;
     ParticleStorage data_;
     CellList cells_;
+    ParticleStorage images_;  ///< wall images (WallScheme::Images), rebuilt every collision
+    CellList imageCells_;
     StreamStats streamStats_;
 };
 
