@@ -215,6 +215,101 @@ TEST(MPCDIntegrator, ShearStressGivesTheViscosity) {
     EXPECT_EQ(f.integrator->getShearStressParts(kinetic, collisional), 400);
 }
 
+namespace {
+
+/** Least-squares fit v = c0 - c1 x (x = r^2 or s^2) over every particle sample of a block. */
+struct ParabolaFit {
+    double n = 0, sx = 0, sxx = 0, sv = 0, sxv = 0;
+    void add(double x, double v) {
+        n++;
+        sx += x;
+        sxx += x * x;
+        sv += v;
+        sxv += x * v;
+    }
+    void solve(double& c0, double& c1) const {
+        const double slope = (n * sxv - sx * sv) / (n * sxx - sx * sx);
+        c1 = -slope;
+        c0 = (sv - slope * sx) / n;
+    }
+};
+
+struct Stat {
+    std::vector<double> values;
+    double mean() const {
+        double m = 0;
+        for (double v : values)
+            m += v / values.size();
+        return m;
+    }
+    double error() const {
+        const double m = mean();
+        double s = 0;
+        for (double v : values)
+            s += (v - m) * (v - m);
+        return std::sqrt(s / (values.size() - 1) / values.size());
+    }
+};
+
+} // namespace
+
+TEST(MPCDIntegrator, PoiseuilleFlowHasNoSlip) {
+    // physics.md section 5: v_z(r) = n m g (R^2 - r^2)/(4 eta) in a capillary, v_x(s) = n m g (H^2 - s^2)/(2 eta)
+    // in a slit, with eta = 8.70 (n = 10, alpha = 130 deg, h = 0.1). Radius / half-width 4 nm, g = 0.05 nm/ps^2,
+    // 1000 collisions to develop the flow (its viscous time R^2 rho/eta is 18 ps = 180 collisions), then
+    // 10 blocks of 400. The curvature must match within 3 % (+ 3 sigma), the extrapolated wall velocity must
+    // be zero within 1 % of the centre velocity (+ 3 sigma).
+    const double eta = 8.700, g = 0.05, W = 4.0;
+    for (int geometry : {MPCDIntegrator::Capillary, MPCDIntegrator::Slit}) {
+        const bool cylinder = geometry == MPCDIntegrator::Capillary;
+        VesicleTest::loadPlugins();
+        System system;
+        const double Lxy = cylinder ? 11.0 : 6.0, Lz = cylinder ? 6.0 : 10.0;
+        system.setDefaultPeriodicBoxVectors(Vec3(Lxy, 0, 0), Vec3(0, Lxy, 0), Vec3(0, 0, Lz));
+        system.addParticle(0.0);
+        MPCDIntegrator integrator(1.0, 0.1, ALPHA, 0.1);
+        integrator.setRandomNumberSeed(21);
+        integrator.setThermostat(true);
+        if (cylinder) {
+            integrator.setCapillary(W);
+            integrator.setBodyAcceleration(0, 0, g);
+        }
+        else {
+            integrator.setSlit(W);
+            integrator.setBodyAcceleration(g, 0, 0);
+        }
+        Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+        context.setPositions(std::vector<Vec3>(1));
+        integrator.step(1000);
+        Stat curvature, wall;
+        for (int block = 0; block < 10; block++) {
+            ParabolaFit fit;
+            for (int sample = 0; sample < 40; sample++) {
+                integrator.step(10);
+                const std::vector<double> x = integrator.getSolventPositions(), v = integrator.getSolventVelocities();
+                for (size_t k = 0; k < x.size(); k += 3) {
+                    if (cylinder) {
+                        const double dx = x[k] - 0.5 * Lxy, dy = x[k + 1] - 0.5 * Lxy;
+                        fit.add(dx * dx + dy * dy, v[k + 2]);
+                    }
+                    else {
+                        const double s = x[k + 2] - 0.5 * Lz;
+                        fit.add(s * s, v[k]);
+                    }
+                }
+            }
+            double c0, c1;
+            fit.solve(c0, c1);
+            curvature.values.push_back(c1);
+            wall.values.push_back(c0 - c1 * W * W);
+        }
+        const double expected = 10 * 1.0 * g / ((cylinder ? 4 : 2) * eta), centre = expected * W * W;
+        EXPECT_NEAR(curvature.mean(), expected, 0.03 * expected + 3 * curvature.error()) << "geometry " << geometry;
+        EXPECT_NEAR(wall.mean(), 0.0, 0.01 * centre + 3 * wall.error()) << "geometry " << geometry;
+        EXPECT_LT(curvature.error(), 0.02 * expected) << "too noisy to test";
+    }
+}
+
 TEST(MPCDIntegrator, WallsKeepEveryParticleInside) {
     for (int geometry : {MPCDIntegrator::Capillary, MPCDIntegrator::Slit}) {
         Fluid f(8.0);
