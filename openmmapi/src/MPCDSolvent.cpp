@@ -1,7 +1,9 @@
 #include "internal/MPCDSolvent.h"
 #include "internal/mpcd/Random.h"
 #include "openmm/OpenMMException.h"
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <istream>
 #include <ostream>
 #include <sstream>
@@ -262,13 +264,25 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         g = settings.acceleration;
     const double tEnd = time + settings.h;
     const bool measureStress = !G::hasWalls && le.shearRate != 0;
-    std::vector<double> flux(numThreads, 0.0);
+    flux.assign(numThreads, 0.0);
+    // Stream and bin in chunks that stay in cache: the grid shift and the Lees–Edwards offset at the end of the
+    // streaming step are known beforehand.
+    double shift[3];
+    mpcd::CellList::drawShift(settings.seed, collisions, settings.cellSize, shift);
+    cells.setShift(shift);
+    cells.reserve(p.count);
+    const double offsetEnd = le.offset(box, tEnd);
     executor.run([&](int k) {
         int begin, end;
         Executor::splitRange(p.count, numThreads, k, begin, end);
         if (measureStress)
             flux[k] = kineticFlux(begin, end);
-        mpcd::stream(geometry, box, le, tEnd, p, begin, end, settings.h, g);
+        const int chunk = 2048;
+        for (int b = begin; b < end; b += chunk) {
+            const int e = std::min(end, b + chunk);
+            mpcd::stream(geometry, box, le, tEnd, p, b, e, settings.h, g);
+            cells.assign(p, offsetEnd, b, e);
+        }
     });
     time = tEnd;
 
@@ -299,16 +313,7 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         solutes.mass[k] = masses[i];
         soluteWrap[k] = (int) nz;
     }
-    double shift[3];
-    mpcd::CellList::drawShift(settings.seed, collisions, settings.cellSize, shift);
-    cells.setShift(shift);
-    cells.reserve(p.count);
-    executor.run([&](int k) {
-        int begin, end;
-        Executor::splitRange(p.count, numThreads, k, begin, end);
-        cells.assign(p, offset, begin, end);
-    });
-    cells.sort(p.count);
+    cells.sortParallel(p.count, numThreads, [&](const std::function<void(int)>& fn) { executor.run(fn); });
     if (collisions % SORT_INTERVAL == 0)
         cells.reorderParticles(p, ids.data());
     mpcd::ParticleArrays sv = solutes.view();
@@ -323,7 +328,7 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         imageCells.build(iv, offset, shift);
     }
     const int numCells = cells.numCells();
-    std::vector<mpcd::CollisionStats> stats(numThreads);
+    stats.assign(numThreads, mpcd::CollisionStats());
     executor.run([&](int k) {
         int begin, end;
         Executor::splitRange(numCells, numThreads, k, begin, end);

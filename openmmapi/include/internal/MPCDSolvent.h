@@ -103,6 +103,8 @@ private:
     std::vector<int> soluteIndex; // System particle of each solute
     std::vector<int> soluteWrap;  // how many Lz the solute's z was moved by to wrap it
     double kineticFlux(int begin, int end) const;
+    std::vector<double> flux;                 // per-thread kinetic stress of the current step
+    std::vector<mpcd::CollisionStats> stats;  // per-thread collision sums of the current step
     double stressKinetic = 0, stressCollisional = 0;
     long long stressSteps = 0;
     mpcd::CellList cells, soluteCells, imageCells;

@@ -60,6 +60,51 @@ public:
 
     /** Counting sort of the n assigned particles into cellStart/cellCount/order. */
     void sort(int n);
+    /**
+     * The same counting sort split over threads: run(fn) must call fn(k) for k = 0 .. numThreads-1 (in parallel)
+     * and wait. Each thread counts and places its own contiguous range of particles, so the result equals sort()'s.
+     */
+    template <class Run>
+    void sortParallel(int n, int numThreads, Run&& run) {
+        threadCounts_.resize((size_t) numThreads * nCells_);
+        const int* cellOf = cellOf_.data();
+        auto range = [&](int k, int& begin, int& end) {
+            begin = (int) ((long long) n * k / numThreads);
+            end = (int) ((long long) n * (k + 1) / numThreads);
+        };
+        run([&](int k) {
+            int* count = &threadCounts_[(size_t) k * nCells_];
+            for (int c = 0; c < nCells_; c++)
+                count[c] = 0;
+            int begin, end;
+            range(k, begin, end);
+            for (int i = begin; i < end; i++)
+                count[cellOf[i]]++;
+        });
+        // Cell by cell, thread k's particles come after those of threads < k: the order of sort().
+        int s = 0;
+        for (int c = 0; c < nCells_; c++) {
+            cellStart_[c] = s;
+            for (int k = 0; k < numThreads; k++) {
+                int& count = threadCounts_[(size_t) k * nCells_ + c];
+                const int next = s + count;
+                count = s; // becomes thread k's cursor in cell c
+                s = next;
+            }
+            cellCount_[c] = s - cellStart_[c];
+        }
+        cellStart_[nCells_] = s;
+        run([&](int k) {
+            int* cursor = &threadCounts_[(size_t) k * nCells_];
+            int begin, end;
+            range(k, begin, end);
+            for (int i = begin; i < end; i++) {
+                const int slot = cursor[cellOf[i]]++;
+                order_[slot] = i;
+                slotImage_[slot] = imageOf_[i];
+            }
+        });
+    }
 
     /** reserve + assign(all) + sort, fused into one pass over the particles. */
     void build(const ParticleArrays& p, double leOffset, const double shift[3]);
@@ -107,7 +152,7 @@ private:
     int n_[3] = {0, 0, 0};
     int nCells_ = 0;
     double shift_[3] = {0, 0, 0};
-    std::vector<int> cellStart_, cellCount_, cursor_, order_, cellOf_;
+    std::vector<int> cellStart_, cellCount_, cursor_, order_, cellOf_, threadCounts_;
     std::vector<int8_t> imageOf_, slotImage_;
     std::vector<double> scratch_;
     std::vector<int> scratchInt_;
