@@ -19,7 +19,8 @@ SORT=${SORT:-0}
 if [ "$SORT" -gt 0 ] && [ "$NWARM" -lt "$SORT" ]; then NWARM=$SORT; fi
 LMP=${LMP:-lmp}
 export OMP_NUM_THREADS=1
-mkdir -p logs
+LOGDIR=${LOGDIR:-$(mktemp -d)}
+mkdir -p "$LOGDIR"
 
 echo "LAMMPS: $($LMP -h | sed -n 's/^Large-scale.* - //p' | head -1)   binary: $(command -v $LMP)"
 echo "case: L=$L (cells ${L}^3, a=1), n=$NC/cell, N=$((NC*L*L*L)) particles, h=0.1, kT=1, m=1, timed steps=$NSTEPS (+$NWARM warm-up), tstat=$TSTAT, sort=$SORT"
@@ -27,7 +28,7 @@ echo "case: L=$L (cells ${L}^3, a=1), n=$NC/cell, N=$((NC*L*L*L)) particles, h=0
 SUMMARY=""
 for NP in $NP_LIST; do
 for REP in $(seq 1 $REPS); do
-  LOG=logs/log.L${L}.n${NC}.s${NSTEPS}.np${NP}.t${TSTAT}.sort${SORT}.r${REP}
+  LOG=$LOGDIR/log.L${L}.n${NC}.s${NSTEPS}.np${NP}.t${TSTAT}.sort${SORT}.r${REP}
   if [ "$NP" -eq 1 ]; then
     CMD=($LMP -in in.srd_pure -var L $L -var nc $NC -var nsteps $NSTEPS -var nwarm $NWARM -var tstat $TSTAT -var sort $SORT -log $LOG -screen none)
   else
