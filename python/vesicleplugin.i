@@ -62,6 +62,9 @@ namespace std {
 %apply int& OUTPUT { int& p1, int& p2, int& p3, int& membrane };
 %apply double& OUTPUT { double& energy, double& lmin, double& lc1, double& lc0, double& lmax, double& b };
 %apply double& OUTPUT { double& kA, double& A0, double& kV, double& V0 };
+%apply double& OUTPUT { double& kT, double& attemptsPerBond };
+%apply int& OUTPUT { int& interval };
+%apply long long& OUTPUT { long long& attempted, long long& accepted };
 
 %pythonbegin %{
 def _value(x, unitName):

@@ -119,6 +119,32 @@ public:
     void getVolumeConstraint(int membrane, double& kV, double& V0) const;
 
     /**
+     * Switch on Monte Carlo bond flips, which make the membrane fluid (physics.md section 1). Every interval
+     * steps of whatever integrator runs the Context, attemptsPerBond times the number of bonds flips are tried
+     * one after another: a bond ij shared by triangles (i, j, k) and (j, i, l), chosen uniformly, is replaced by
+     * kl with probability min[1, exp(-dU/kT)], dU the change of the whole energy of this force. Flips are
+     * rejected when k and l are already bonded, when a degree would leave 3..9 or when |r_k - r_l| >= l_max.
+     * The flip rate, attemptsPerBond / (interval dt), sets the membrane viscosity: fewer flips, more viscous.
+     *
+     * @param kT               the thermal energy of the Metropolis test (kJ/mol), > 0
+     * @param attemptsPerBond  attempts per bond each time (0 switches flips off)
+     * @param interval         the number of steps between flip sweeps, >= 1
+     */
+    void setBondFlips(double kT, double attemptsPerBond, int interval = 1);
+    /** Get the bond flip parameters; see setBondFlips(). */
+    void getBondFlips(double& kT, double& attemptsPerBond, int& interval) const;
+    /** The seed of the flips' random numbers (0, the default: chosen from the clock at Context creation). */
+    int getBondFlipSeed() const { return flipSeed; }
+    void setBondFlipSeed(int seed) { flipSeed = seed; }
+    /**
+     * Try attempts bond flips in a Context now (with the kT of setBondFlips, which must be positive), whether or
+     * not flips happen automatically. Returns the number accepted.
+     */
+    int attemptBondFlips(OpenMM::Context& context, int attempts);
+    /** The numbers of bond flips attempted and accepted in a Context so far. */
+    void getBondFlipStatistics(OpenMM::Context& context, long long& attempted, long long& accepted);
+
+    /**
      * Copy the strengths, tether lengths and constraints into a Context (not the triangles, which a Context
      * may have changed by bond flips). The membranes' number must not have changed.
      */
@@ -156,6 +182,8 @@ private:
     std::vector<MembraneParameters> membranes;
     double kappa;
     double tetherEnergy, lmin, lc1, lc0, lmax, tetherB;
+    double flipKT = 0, flipAttemptsPerBond = 0;
+    int flipInterval = 1, flipSeed = 0;
 };
 
 } // namespace VesiclePlugin

@@ -34,6 +34,9 @@ public:
     virtual std::vector<int> getTriangles() const = 0;
     /** Replace the current triangles (same layout as getTriangles()). */
     virtual void setTriangles(const std::vector<int>& triangles) = 0;
+    /** Try attempts Monte Carlo bond flips at the force's flip kT; returns the number accepted. */
+    virtual int flipBonds(OpenMM::ContextImpl& context, int attempts) = 0;
+    virtual void getFlipStatistics(long long& attempted, long long& accepted) const = 0;
 };
 
 /**

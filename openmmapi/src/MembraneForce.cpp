@@ -144,6 +144,33 @@ void MembraneForce::getVolumeConstraint(int membrane, double& kV, double& V0) co
     V0 = p.targetVolume;
 }
 
+void MembraneForce::setBondFlips(double kT, double attemptsPerBond, int interval) {
+    if (!(kT > 0 && std::isfinite(kT)))
+        throw OpenMMException("MembraneForce: the bond flip kT must be positive");
+    requireNonNegative(attemptsPerBond, "the bond flip attempts per bond");
+    if (interval < 1)
+        throw OpenMMException("MembraneForce: the bond flip interval must be at least 1 step");
+    flipKT = kT;
+    flipAttemptsPerBond = attemptsPerBond;
+    flipInterval = interval;
+}
+
+void MembraneForce::getBondFlips(double& kT, double& attemptsPerBond, int& interval) const {
+    kT = flipKT;
+    attemptsPerBond = flipAttemptsPerBond;
+    interval = flipInterval;
+}
+
+int MembraneForce::attemptBondFlips(OpenMM::Context& context, int attempts) {
+    if (attempts < 0)
+        throw OpenMMException("MembraneForce: the number of flip attempts must be non-negative");
+    return dynamic_cast<MembraneForceImpl&>(getImplInContext(context)).flipBonds(getContextImpl(context), attempts);
+}
+
+void MembraneForce::getBondFlipStatistics(OpenMM::Context& context, long long& attempted, long long& accepted) {
+    dynamic_cast<MembraneForceImpl&>(getImplInContext(context)).getFlipStatistics(attempted, accepted);
+}
+
 OpenMM::ForceImpl* MembraneForce::createImpl() const {
     return new MembraneForceImpl(*this);
 }

@@ -1,6 +1,7 @@
 #include "internal/MembraneForceImpl.h"
 #include "openmm/internal/ContextImpl.h"
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 using namespace VesiclePlugin;
@@ -44,4 +45,24 @@ std::vector<int> MembraneForceImpl::getTriangles() const {
 
 void MembraneForceImpl::setTriangles(const std::vector<int>& triangles) {
     kernel.getAs<CalcMembraneForceKernel>().setTriangles(triangles);
+}
+
+void MembraneForceImpl::updateContextState(ContextImpl& context, bool& forcesInvalid) {
+    double kT, attemptsPerBond;
+    int interval;
+    owner.getBondFlips(kT, attemptsPerBond, interval);
+    if (attemptsPerBond <= 0 || context.getStepCount() % interval != 0)
+        return;
+    // The number of bonds of a closed triangulation is 3/2 its number of triangles.
+    const int attempts = (int) std::lround(attemptsPerBond * 1.5 * owner.getNumTriangles());
+    if (kernel.getAs<CalcMembraneForceKernel>().flipBonds(context, attempts) > 0)
+        forcesInvalid = true;
+}
+
+int MembraneForceImpl::flipBonds(ContextImpl& context, int attempts) {
+    return kernel.getAs<CalcMembraneForceKernel>().flipBonds(context, attempts);
+}
+
+void MembraneForceImpl::getFlipStatistics(long long& attempted, long long& accepted) const {
+    kernel.getAs<const CalcMembraneForceKernel>().getFlipStatistics(attempted, accepted);
 }

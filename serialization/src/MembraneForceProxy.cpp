@@ -22,6 +22,11 @@ void MembraneForceProxy::serialize(const void* object, SerializationNode& node) 
     SerializationNode& tether = node.createChildNode("Tether");
     tether.setDoubleProperty("energy", energy).setDoubleProperty("lmin", lmin).setDoubleProperty("lc1", lc1);
     tether.setDoubleProperty("lc0", lc0).setDoubleProperty("lmax", lmax).setDoubleProperty("b", b);
+    double flipKT, flipAttempts;
+    int flipInterval;
+    force.getBondFlips(flipKT, flipAttempts, flipInterval);
+    node.createChildNode("BondFlips").setDoubleProperty("kT", flipKT).setDoubleProperty("attemptsPerBond", flipAttempts)
+        .setIntProperty("interval", flipInterval).setIntProperty("seed", force.getBondFlipSeed());
     SerializationNode& membranes = node.createChildNode("Membranes");
     for (int m = 0; m < force.getNumMembranes(); m++) {
         double kA, A0, kV, V0;
@@ -50,6 +55,13 @@ void* MembraneForceProxy::deserialize(const SerializationNode& node) const {
     force->setTetherParameters(tether.getDoubleProperty("energy"), tether.getDoubleProperty("lmin"),
                                tether.getDoubleProperty("lc1"), tether.getDoubleProperty("lc0"),
                                tether.getDoubleProperty("lmax"), tether.getDoubleProperty("b"));
+    for (const SerializationNode& child : node.getChildren())
+        if (child.getName() == "BondFlips") {
+            if (child.getDoubleProperty("kT") > 0)
+                force->setBondFlips(child.getDoubleProperty("kT"), child.getDoubleProperty("attemptsPerBond"),
+                                    child.getIntProperty("interval"));
+            force->setBondFlipSeed(child.getIntProperty("seed"));
+        }
     const auto& membranes = node.getChildNode("Membranes").getChildren();
     for (int m = 0; m < (int) membranes.size(); m++) {
         force->setAreaConstraint(membranes[m].getDoubleProperty("kA"), membranes[m].getDoubleProperty("A0"), m);

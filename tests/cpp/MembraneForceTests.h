@@ -8,6 +8,8 @@
 #include "openmm/VerletIntegrator.h"
 #include <gtest/gtest.h>
 #include <memory>
+#include <algorithm>
+#include <map>
 #include <random>
 
 using namespace OpenMM;
@@ -365,6 +367,148 @@ TEST(MembraneForce, TwoMembranes) {
                          b.repulsionEnergy + b.volumeEnergy;
     EXPECT_NEAR(context.getState(State::Energy).getPotentialEnergy(), total, 1e-10 * total);
     EXPECT_THROW(force->getMeasurements(context, 2), OpenMMException);
+}
+
+// ---- Monte Carlo bond flips ----
+
+namespace {
+
+std::vector<int> degrees(const std::vector<int>& triangles, int numVertices) {
+    std::vector<int> degree(numVertices, 0);
+    for (int v : triangles)
+        degree[v]++; // a vertex of a closed surface has as many bonds as triangles
+    return degree;
+}
+
+/** A canonical key of a triangulation: each triangle rotated to start at its smallest index, then sorted. */
+std::vector<std::array<int, 3>> canonical(const std::vector<int>& t) {
+    std::vector<std::array<int, 3>> key;
+    for (size_t i = 0; i < t.size(); i += 3) {
+        int r = 0;
+        if (t[i + 1] < t[i + r])
+            r = 1;
+        if (t[i + 2] < t[i + r])
+            r = 2;
+        key.push_back({t[i + r], t[i + (r + 1) % 3], t[i + (r + 2) % 3]});
+    }
+    std::sort(key.begin(), key.end());
+    return key;
+}
+
+} // namespace
+
+TEST(MembraneForce, BondFlipsKeepAClosedManifoldWithDegrees3To9) {
+    // Bonds of about 0.7 nm, so that the flipped diagonal (about 0.7 sqrt(3) = 1.2 nm) can be below l_max;
+    // the tether is off (0.7 nm is near l_min), bending and constraints on.
+    Membrane m(3, 0.7 * RADIUS);
+    m.perturb(0.05, 9);
+    m.switchOnEverything();
+    m.force->setTetherParameters(0.0);
+    m.force->setBondFlips(1.0, 1.0);
+    m.force->setBondFlipSeed(5);
+    Context& context = m.makeContext();
+    const double before = m.energy();
+    int accepted = 0;
+    for (int sweep = 0; sweep < 20; sweep++)
+        accepted += m.force->attemptBondFlips(context, 1920);
+    EXPECT_GT(accepted, 200); // a fluid membrane
+    long long attempted, acceptedTotal;
+    m.force->getBondFlipStatistics(context, attempted, acceptedTotal);
+    EXPECT_EQ(attempted, 20 * 1920);
+    EXPECT_EQ(acceptedTotal, accepted);
+    const std::vector<int> triangles = m.force->getTrianglesInContext(context);
+    for (int d : degrees(triangles, (int) m.positions.size())) {
+        EXPECT_GE(d, 3);
+        EXPECT_LE(d, 9);
+    }
+    // The flipped triangulation is a valid mesh for a new Context, with the same energy.
+    const double after = m.energy();
+    EXPECT_TRUE(std::isfinite(after));
+    EXPECT_LT(after, before + 200.0); // Metropolis at kBT does not climb far
+    VerletIntegrator integrator(0.001);
+    Context fresh(m.system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+    fresh.setPositions(m.positions);
+    m.force->setTrianglesInContext(fresh, triangles);
+    EXPECT_NEAR(fresh.getState(State::Energy).getPotentialEnergy(), after, 1e-10 * std::abs(after));
+}
+
+TEST(MembraneForce, BondFlipsSampleTheBoltzmannDistribution) {
+    // Detailed balance at fixed positions: on a perturbed octahedron (6 vertices, 12 bonds) the flips visit a
+    // small set of triangulations; each must be visited with frequency exp(-U/kT)/Z. The error bars come from
+    // 10 independent blocks of the chain.
+    std::vector<Vec3> x = {{0.62, 0, 0.03}, {-0.6, 0.02, 0}, {0.01, 0.63, 0}, {0, -0.61, 0.02}, {0.02, 0, 0.6}, {0, 0.01, -0.64}};
+    std::vector<Triangle> tris = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+    System system;
+    for (int i = 0; i < 6; i++)
+        system.addParticle(1.0);
+    MembraneForce* force = new MembraneForce();
+    for (const Triangle& t : tris)
+        force->addTriangle(t[0], t[1], t[2]);
+    force->setBendingRigidity(0.3);
+    force->setAreaConstraint(2.0, 2.6);
+    force->setBondFlips(1.0, 1.0);
+    force->setBondFlipSeed(17);
+    system.addForce(force);
+    loadPlugins();
+    VerletIntegrator integrator(0.001);
+    Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+    context.setPositions(x);
+    const int blocks = 10, perBlock = 20000;
+    std::map<std::vector<std::array<int, 3>>, std::vector<double>> visits;
+    std::map<std::vector<std::array<int, 3>>, std::vector<int>> example;
+    for (int b = 0; b < blocks; b++)
+        for (int i = 0; i < perBlock; i++) {
+            force->attemptBondFlips(context, 1);
+            const std::vector<int> t = force->getTrianglesInContext(context);
+            auto key = canonical(t);
+            auto& v = visits[key];
+            if (v.empty()) {
+                v.assign(blocks, 0.0);
+                example[key] = t;
+            }
+            v[b] += 1.0 / perBlock;
+        }
+    ASSERT_GT(visits.size(), 20u);
+    // Boltzmann weights of the visited triangulations.
+    std::map<std::vector<std::array<int, 3>>, double> weight;
+    double Z = 0;
+    for (auto& entry : example) {
+        force->setTrianglesInContext(context, entry.second);
+        const double U = context.getState(State::Energy).getPotentialEnergy();
+        ASSERT_TRUE(std::isfinite(U));
+        weight[entry.first] = std::exp(-U);
+        Z += weight[entry.first];
+    }
+    int checked = 0;
+    for (auto& entry : visits) {
+        double mean = 0, var = 0;
+        for (double f : entry.second)
+            mean += f / blocks;
+        for (double f : entry.second)
+            var += (f - mean) * (f - mean) / (blocks - 1);
+        const double expected = weight[entry.first] / Z, error = std::sqrt(var / blocks);
+        EXPECT_NEAR(mean, expected, 4 * error + 0.0005) << "a triangulation with expected frequency " << expected;
+        if (getenv("VESICLE_VERBOSE"))
+            printf("state: observed %.5f +- %.5f expected %.5f\n", mean, error, expected);
+        if (expected > 0.005)
+            checked++;
+    }
+    EXPECT_GE(checked, 20); // about 190 triangulations are visited, most with frequencies near 0.008
+}
+
+TEST(MembraneForce, BondFlipsRunWithAnyIntegrator) {
+    // The barostat pattern: every 5 steps of a VerletIntegrator, one attempt per bond.
+    Membrane m(2, 0.7 * 3.3);
+    m.force->setBendingRigidity(KAPPA);
+    m.force->setBondFlips(1.0, 1.0, 5);
+    m.force->setBondFlipSeed(3);
+    m.makeContext();
+    m.integrator->setStepSize(1e-4);
+    m.integrator->step(20);
+    long long attempted, accepted;
+    m.force->getBondFlipStatistics(*m.context, attempted, accepted);
+    EXPECT_EQ(attempted, 4 * 480); // steps 0, 5, 10, 15; 480 bonds
+    EXPECT_GT(accepted, 0);
 }
 
 // ---- bad input: each raises an OpenMMException naming the problem ----

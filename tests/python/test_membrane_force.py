@@ -220,3 +220,21 @@ def test_quantities_are_accepted():
     assert f.getVolumeConstraint(0) == pytest.approx([2.0, 3.0])
     f.setTetherParameters(1.0 * unit.kilojoule_per_mole, 6.7 * unit.angstrom)
     assert f.getTetherParameters()[1] == pytest.approx(0.67)
+
+
+def test_bond_flips_api(platform):
+    system, force, x, t = make_vesicle(subdivisions=2, radius=0.7 * 3.3, tether=False)
+    force.setBondFlips(1.0, 2.0, 10)
+    force.setBondFlipSeed(4)
+    assert force.getBondFlips() == [1.0, 2.0, 10]
+    restored = ov.MembraneForce.cast(openmm.XmlSerializer.deserialize(openmm.XmlSerializer.serialize(force)))
+    assert restored.getBondFlips() == [1.0, 2.0, 10] and restored.getBondFlipSeed() == 4
+    context, integ = context_for(system, x, platform)
+    accepted = force.attemptBondFlips(context, 500)
+    assert 0 < accepted <= 500
+    assert force.getBondFlipStatistics(context) == [500, accepted]
+    tri = np.array(force.getTrianglesInContext(context)).reshape(-1, 3)
+    assert ov.mesh.is_closed_oriented_manifold(tri)
+    assert not np.array_equal(tri, t)
+    with pytest.raises(openmm.OpenMMException, match="kT must be positive"):
+        force.setBondFlips(0.0, 1.0)

@@ -6,6 +6,7 @@
 #include "internal/MembraneMesh.h"
 #include "openmm/Vec3.h"
 #include <functional>
+#include <random>
 #include <vector>
 
 namespace VesiclePlugin {
@@ -58,6 +59,14 @@ public:
     double compute(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>* forces, Executor& executor);
     /** The area, volume and each energy term of every membrane (serial). */
     std::vector<MembraneMeasurements> measure(const std::vector<OpenMM::Vec3>& positions);
+    /**
+     * Monte Carlo bond flips (physics.md section 1), one after another: attempts times, a bond ij shared by
+     * triangles (i, j, k) and (j, i, l), chosen uniformly, is replaced by kl and the flip accepted with
+     * probability min[1, exp(-dU/kT)], dU the change of the whole membrane energy. A flip is rejected when k and
+     * l are already bonded, when a degree would leave 3..9, or when |r_k - r_l| >= l_max. Returns the number
+     * accepted; the triangulation (getMesh()) changes accordingly.
+     */
+    int flipBonds(const std::vector<OpenMM::Vec3>& positions, int attempts, double kT, std::mt19937_64& rng);
 
     // ---- the stages (public so that tests and kernels can drive them) ----
     void gatherPositions(const std::vector<OpenMM::Vec3>& positions);
@@ -81,6 +90,9 @@ public:
 
 private:
     [[noreturn]] void failPair(long long pair, bool tether) const;
+    // Bond flips: the energy of vertex v's bending from its current triangles, and of triangle t's area/volume.
+    double vertexBending(int v, const std::vector<std::vector<int>>& around) const;
+    void triangleAreaVolume(const int* c, double& area, double& volume) const;
     template <int k>
     void bendingCorner(int t, const int* c, const OpenMM::Vec3* edge, const double* length2, double s, double invS3,
                        OpenMM::Vec3* grad) const;

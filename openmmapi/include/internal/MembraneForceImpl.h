@@ -18,7 +18,10 @@ public:
     MembraneForceImpl(const MembraneForce& owner) : owner(owner) {}
     void initialize(OpenMM::ContextImpl& context);
     const MembraneForce& getOwner() const { return owner; }
-    void updateContextState(OpenMM::ContextImpl& context) {}
+    /** Runs the automatic bond flips every interval steps (the barostat pattern). */
+    void updateContextState(OpenMM::ContextImpl& context, bool& forcesInvalid);
+    int flipBonds(OpenMM::ContextImpl& context, int attempts);
+    void getFlipStatistics(long long& attempted, long long& accepted) const;
     double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);
     std::map<std::string, double> getDefaultParameters() { return {}; }
     std::vector<std::string> getKernelNames() { return {CalcMembraneForceKernel::Name()}; }

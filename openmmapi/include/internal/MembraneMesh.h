@@ -56,7 +56,7 @@ public:
     std::vector<int> vertexTriangles;     ///< vertexTriangles[vertexTriangleBegin[v] .. [v+1]),
     std::vector<int> vertexCorner;        ///< v being their corner vertexCorner[...] (0, 1 or 2)
 
-private:
+    /** Replace the local triangles (3 local vertex indices each) and rebuild bonds and adjacency, checking them. */
     void index(const std::vector<int>& localCorners);
 };
 

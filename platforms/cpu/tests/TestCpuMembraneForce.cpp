@@ -58,3 +58,23 @@ TEST(CpuMPCDIntegrator, AgreesWithReferenceBitForBit) {
     EXPECT_EQ(x[0], x[1]);
     EXPECT_EQ(v[0], v[1]);
 }
+
+TEST(CpuMembraneForce, SameFlipsAsReference) {
+    std::vector<int> result[2];
+    const char* names[2] = {"Reference", "CPU"};
+    for (int p = 0; p < 2; p++) {
+        Membrane m(4, 2 * RADIUS);
+        m.perturb(0.05, 13);
+        m.switchOnEverything();
+        m.force->setBondFlips(1.0, 1.0);
+        m.force->setBondFlipSeed(99);
+        loadPlugins();
+        VerletIntegrator integrator(0.001);
+        Context context(m.system, integrator, Platform::getPlatformByName(names[p]));
+        context.setPositions(m.positions);
+        for (int sweep = 0; sweep < 3; sweep++)
+            m.force->attemptBondFlips(context, 7680);
+        result[p] = m.force->getTrianglesInContext(context);
+    }
+    EXPECT_EQ(result[0], result[1]);
+}

@@ -27,6 +27,11 @@ public:
         : CalcMembraneForceKernel(name, platform) {}
     void initialize(const OpenMM::System& system, const MembraneForce& force) override {
         calculator.initialize(force, system.getNumParticles());
+        int seed = force.getBondFlipSeed();
+        if (seed == 0)
+            seed = (int) (std::random_device()() & 0x7fffffff) | 1;
+        flipRandom.seed((uint64_t) seed);
+        readFlipParameters(force);
     }
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) override {
         auto& data = referenceData(context);
@@ -34,6 +39,19 @@ public:
     }
     void copyParametersToContext(OpenMM::ContextImpl& context, const MembraneForce& force) override {
         calculator.setParameters(MembraneModelParameters::fromForce(force));
+        readFlipParameters(force);
+    }
+    int flipBonds(OpenMM::ContextImpl& context, int attempts) override {
+        if (!(flipKT > 0))
+            throw OpenMM::OpenMMException("MembraneForce: set the bond flip kT with setBondFlips() first");
+        const int accepted = calculator.flipBonds(*referenceData(context).positions, attempts, flipKT, flipRandom);
+        flipsAttempted += attempts;
+        flipsAccepted += accepted;
+        return accepted;
+    }
+    void getFlipStatistics(long long& attempted, long long& accepted) const override {
+        attempted = flipsAttempted;
+        accepted = flipsAccepted;
     }
     std::vector<MembraneMeasurements> getMeasurements(OpenMM::ContextImpl& context) override {
         return calculator.measure(*referenceData(context).positions);
@@ -55,7 +73,15 @@ protected:
     MembraneCalculator calculator;
 
 private:
+    void readFlipParameters(const MembraneForce& force) {
+        double attemptsPerBond;
+        int interval;
+        force.getBondFlips(flipKT, attemptsPerBond, interval);
+    }
     Executor serial;
+    std::mt19937_64 flipRandom;
+    double flipKT = 0;
+    long long flipsAttempted = 0, flipsAccepted = 0;
 };
 
 /**
