@@ -16,7 +16,8 @@ swig_add_library(vesicleplugin_python TYPE MODULE LANGUAGE python
   OUTPUT_DIR ${PACKAGE_DIR} OUTFILE_DIR ${CMAKE_CURRENT_BINARY_DIR}
   SOURCES vesicleplugin.i)
 set_property(TARGET vesicleplugin_python PROPERTY SWIG_COMPILE_OPTIONS -doxygen)
-set_property(TARGET vesicleplugin_python PROPERTY SWIG_DEPENDS openmm_bases.i)
+set_property(TARGET vesicleplugin_python PROPERTY SWIG_DEPENDS openmm_bases.i
+  ${CMAKE_SOURCE_DIR}/openmmapi/include/MembraneForce.h ${CMAKE_SOURCE_DIR}/openmmapi/include/MPCDIntegrator.h)
 set_target_properties(vesicleplugin_python PROPERTIES
   OUTPUT_NAME _vesicleplugin PREFIX ""
   LIBRARY_OUTPUT_DIRECTORY ${PACKAGE_DIR}

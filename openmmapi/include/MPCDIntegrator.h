@@ -139,6 +139,21 @@ public:
     /** Restart the average of getShearStress(). */
     void resetShearStress();
 
+    /**
+     * The number of velocity-Verlet steps that were undone and redone as two half steps (recursively, up to
+     * 2^12 pieces) because they changed the energy of the System's particles by more than kT or would have taken
+     * a membrane bond past l_max or a pair past l_min: the tether walls are steep only within a few 1e-3 nm,
+     * and a step that crosses them is never taken.
+     */
+    long long getNumSubdividedSteps() const;
+    /**
+     * The largest change of energy (kinetic plus potential of the integrated force groups, kJ/mol) that one
+     * velocity-Verlet step may make before it is redone as two half steps; 0 (the default) means kT. Steps that
+     * would take a membrane past its tether limits are always redone.
+     */
+    double getStepEnergyTolerance() const { return stepEnergyTolerance; }
+    void setStepEnergyTolerance(double tolerance);
+
     /** Advance by steps velocity-Verlet steps, with a streaming and collision every getStepsPerCollision(). */
     void step(int steps);
 
@@ -162,6 +177,7 @@ private:
     Geometry geometry = Periodic;
     double wallSize = 0;
     WallScheme wallScheme = MirrorImages;
+    double stepEnergyTolerance = 0;
     int seed = 0;
     std::vector<double> pendingPositions, pendingVelocities;
     bool forcesValid = false;

@@ -63,6 +63,7 @@ public:
     virtual long long getNumCollisions() const = 0;
     virtual double getShearOffset() const = 0;
     virtual long long getShearStress(double& kinetic, double& collisional) const = 0;
+    virtual long long getNumSubdividedSteps() const = 0;
     virtual void resetShearStress() = 0;
     virtual void createCheckpoint(std::ostream& stream) const = 0;
     virtual void loadCheckpoint(std::istream& stream) = 0;

@@ -203,6 +203,16 @@ double MPCDIntegrator::getShearOffset() const {
     return context == nullptr ? 0.0 : kernel.getAs<const IntegrateMPCDStepKernel>().getShearOffset();
 }
 
+void MPCDIntegrator::setStepEnergyTolerance(double tolerance) {
+    if (!(tolerance >= 0))
+        throw OpenMMException("MPCDIntegrator: the step energy tolerance must be >= 0 (0 means kT)");
+    stepEnergyTolerance = tolerance;
+}
+
+long long MPCDIntegrator::getNumSubdividedSteps() const {
+    return context == nullptr ? 0 : kernel.getAs<const IntegrateMPCDStepKernel>().getNumSubdividedSteps();
+}
+
 double MPCDIntegrator::getShearStress() const {
     double kinetic, collisional;
     getShearStressParts(kinetic, collisional);

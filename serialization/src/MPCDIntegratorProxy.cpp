@@ -30,6 +30,7 @@ void MPCDIntegratorProxy::serialize(const void* object, SerializationNode& node)
     node.setDoubleProperty("wallSize", integrator.getWallSize());
     node.setIntProperty("randomSeed", integrator.getRandomNumberSeed());
     node.setIntProperty("wallScheme", integrator.getWallScheme());
+    node.setDoubleProperty("stepEnergyTolerance", integrator.getStepEnergyTolerance());
 }
 
 void* MPCDIntegratorProxy::deserialize(const SerializationNode& node) const {
@@ -52,5 +53,6 @@ void* MPCDIntegratorProxy::deserialize(const SerializationNode& node) const {
     integrator->setShearRate(node.getDoubleProperty("shearRate"));
     integrator->setRandomNumberSeed(node.getIntProperty("randomSeed"));
     integrator->setWallScheme((MPCDIntegrator::WallScheme) node.getIntProperty("wallScheme", MPCDIntegrator::MirrorImages));
+    integrator->setStepEnergyTolerance(node.getDoubleProperty("stepEnergyTolerance", 0.0));
     return integrator.release();
 }

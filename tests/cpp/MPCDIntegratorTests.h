@@ -411,3 +411,46 @@ TEST(MPCDIntegrator, BadInputRaises) {
                   .find("outside the walls"), std::string::npos);
     EXPECT_EQ(contextError(8.0, [](MPCDIntegrator& i) { i.setSolventPositions({1, 2, 3, 4, 5, 6}); }), "");
 }
+
+TEST(MPCDIntegrator, VesicleInSolventStaysWithinTetherLimits) {
+    // A 162-vertex membrane (bonds ~1 nm, kappa = 20 kBT, tethers at kBT, bond flips) in the solvent at the
+    // paper's dt = h/20: plain velocity Verlet steps across the narrow tether walls within a fraction of a ps
+    // (measured); the integrator must redo such steps in halves and run on, with the vertices at kT.
+    VesicleTest::loadPlugins();
+    std::vector<Vec3> vertices;
+    std::vector<VesicleTest::Triangle> triangles;
+    VesicleTest::icosphere(2, vertices, triangles);
+    System system;
+    const double L = 10.0;
+    system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
+    std::vector<Vec3> positions;
+    for (const Vec3& v : vertices) {
+        system.addParticle(1.0);
+        positions.push_back(v * 3.3 + Vec3(5, 5, 5));
+    }
+    MembraneForce* force = new MembraneForce();
+    for (const auto& t : triangles)
+        force->addTriangle(t[0], t[1], t[2]);
+    force->setBendingRigidity(20.0);
+    force->setTetherParameters(1.0);
+    force->setBondFlips(1.0, 0.5, 20);
+    force->setBondFlipSeed(2);
+    system.addForce(force);
+    MPCDIntegrator integrator(1.0, 0.1, ALPHA, 0.005);
+    integrator.setThermostat(true);
+    integrator.setRandomNumberSeed(4);
+    Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+    context.setPositions(positions);
+    context.setVelocitiesToTemperature(120.272, 3);
+    double kinetic = 0;
+    for (int i = 0; i < 20; i++) {
+        integrator.step(100); // 0.5 ps
+        kinetic += context.getState(State::Energy).getKineticEnergy() / 20;
+    }
+    EXPECT_GT(integrator.getNumSubdividedSteps(), 0);
+    // Equipartition: 3/2 kT per vertex; 20 samples of 162 vertices give a relative error of about 2 %.
+    EXPECT_NEAR(kinetic / (1.5 * vertices.size()), 1.0, 0.1);
+    long long attempted, accepted;
+    force->getBondFlipStatistics(context, attempted, accepted);
+    EXPECT_GT(accepted, 0);
+}

@@ -117,20 +117,11 @@ public:
         const int groups = integrator.getIntegrationForceGroups();
         std::vector<OpenMM::Vec3>& x = *data.positions;
         std::vector<OpenMM::Vec3>& v = *data.velocities;
-        std::vector<OpenMM::Vec3>& f = *data.forces;
         const double dt = integrator.getStepSize();
+        energyTolerance = integrator.getStepEnergyTolerance() > 0 ? integrator.getStepEnergyTolerance() : integrator.getKT();
         if (!forcesValid)
-            context.calcForcesAndEnergy(true, false, groups);
-        // Velocity Verlet: half kick, drift, new forces, half kick.
-        for (size_t i = 0; i < masses.size(); i++)
-            if (masses[i] > 0) {
-                v[i] += f[i] * (0.5 * dt / masses[i]);
-                x[i] += v[i] * dt;
-            }
-        context.calcForcesAndEnergy(true, false, groups);
-        for (size_t i = 0; i < masses.size(); i++)
-            if (masses[i] > 0)
-                v[i] += f[i] * (0.5 * dt / masses[i]);
+            potentialEnergy = context.calcForcesAndEnergy(true, true, groups);
+        advance(context, groups, dt, 0);
         forcesValid = true;
         data.time += dt;
         data.stepCount++;
@@ -172,6 +163,69 @@ protected:
     virtual Executor& executor(OpenMM::ContextImpl& context) { return serial; }
 
 private:
+    /**
+     * Velocity Verlet over dt: half kick, drift, new forces, half kick. The membrane's tether walls at l_min and
+     * l_max are steep only within a few 1e-3 nm: a drift can jump across one (the force then reports an infinite
+     * energy) or deep into one (the energy is no longer conserved). Such a step is undone and done again as two
+     * steps of dt/2, recursively, until the step changes the energy (kinetic + potential of the integrated
+     * forces) by less than kT: a time step that would cross the limits is never taken (physics.md section 1).
+     */
+    void advance(OpenMM::ContextImpl& context, int groups, double dt, int depth) {
+        auto& data = referenceData(context);
+        std::vector<OpenMM::Vec3>& x = *data.positions;
+        std::vector<OpenMM::Vec3>& v = *data.velocities;
+        std::vector<OpenMM::Vec3>& f = *data.forces;
+        savedX = x;
+        savedV = v;
+        savedF = f;
+        const double energyBefore = potentialEnergy + kineticEnergy(v);
+        for (size_t i = 0; i < masses.size(); i++)
+            if (masses[i] > 0) {
+                v[i] += f[i] * (0.5 * dt / masses[i]);
+                x[i] += v[i] * dt;
+            }
+        bool crossed = false;
+        double energy = 0;
+        try {
+            energy = context.calcForcesAndEnergy(true, true, groups);
+        } catch (const OpenMM::OpenMMException& e) {
+            if (std::string(e.what()).find("energy is infinite") == std::string::npos || depth >= MAX_STEP_HALVINGS)
+                throw;
+            crossed = true;
+        }
+        if (!crossed) {
+            for (size_t i = 0; i < masses.size(); i++)
+                if (masses[i] > 0)
+                    v[i] += f[i] * (0.5 * dt / masses[i]);
+            const double change = energy + kineticEnergy(v) - energyBefore;
+            if (std::abs(change) <= energyTolerance || depth >= MAX_STEP_HALVINGS) {
+                potentialEnergy = energy;
+                return;
+            }
+        }
+        x = savedX;
+        v = savedV;
+        f = savedF;
+        subdividedSteps++;
+        advance(context, groups, 0.5 * dt, depth + 1);
+        advance(context, groups, 0.5 * dt, depth + 1);
+    }
+    double kineticEnergy(const std::vector<OpenMM::Vec3>& v) const {
+        double sum = 0;
+        for (size_t i = 0; i < masses.size(); i++)
+            sum += 0.5 * masses[i] * v[i].dot(v[i]);
+        return sum;
+    }
+    double potentialEnergy = 0, energyTolerance = 1.0;
+    static constexpr int MAX_STEP_HALVINGS = 12;
+    std::vector<OpenMM::Vec3> savedX, savedV, savedF;
+
+public:
+    /** How many steps had to be halved to keep the membrane within its tether limits. */
+    long long getNumSubdividedSteps() const override { return subdividedSteps; }
+
+private:
+    long long subdividedSteps = 0;
     static OpenMM::Vec3 checkedBox(const OpenMM::Vec3& a, const OpenMM::Vec3& b, const OpenMM::Vec3& c) {
         if (a[1] != 0 || a[2] != 0 || b[0] != 0 || b[2] != 0 || c[0] != 0 || c[1] != 0)
             throw OpenMM::OpenMMException("MPCDIntegrator: the periodic box must be rectangular (orthorhombic)");
