@@ -5,6 +5,7 @@
 #include "MembraneForce.h"
 #include "openmm/KernelImpl.h"
 #include "openmm/System.h"
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,9 @@ public:
     /** Try attempts Monte Carlo bond flips at the force's flip kT; returns the number accepted. */
     virtual int flipBonds(OpenMM::ContextImpl& context, int attempts) = 0;
     virtual void getFlipStatistics(long long& attempted, long long& accepted) const = 0;
+    /** Write and read the state a Context adds to the force: the triangles, the flips' random state and counts. */
+    virtual void writeState(std::ostream& stream) const = 0;
+    virtual void readState(std::istream& stream) = 0;
 };
 
 /**

@@ -66,3 +66,23 @@ int MembraneForceImpl::flipBonds(ContextImpl& context, int attempts) {
 void MembraneForceImpl::getFlipStatistics(long long& attempted, long long& accepted) const {
     kernel.getAs<const CalcMembraneForceKernel>().getFlipStatistics(attempted, accepted);
 }
+
+void MembraneForceImpl::writeState(std::ostream& stream) const {
+    kernel.getAs<const CalcMembraneForceKernel>().writeState(stream);
+}
+
+void MembraneForceImpl::readState(std::istream& stream) {
+    kernel.getAs<CalcMembraneForceKernel>().readState(stream);
+}
+
+void MembraneForceImpl::writeAll(const ContextImpl& context, std::ostream& stream) {
+    for (const ForceImpl* impl : context.getForceImpls())
+        if (const MembraneForceImpl* membrane = dynamic_cast<const MembraneForceImpl*>(impl))
+            membrane->writeState(stream);
+}
+
+void MembraneForceImpl::readAll(ContextImpl& context, std::istream& stream) {
+    for (ForceImpl* impl : context.getForceImpls())
+        if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl))
+            membrane->readState(stream);
+}

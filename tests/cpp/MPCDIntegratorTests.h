@@ -448,6 +448,18 @@ TEST(MPCDIntegrator, VesicleInSolventStaysWithinTetherLimits) {
         kinetic += context.getState(State::Energy).getKineticEnergy() / 20;
     }
     EXPECT_GT(integrator.getNumSubdividedSteps(), 0);
+    // A checkpoint holds the flipped triangulation and the flips' random state: the run continues exactly.
+    std::stringstream checkpoint;
+    context.createCheckpoint(checkpoint);
+    integrator.step(200);
+    const std::vector<int> flipped = force->getTrianglesInContext(context);
+    const std::vector<Vec3> x = context.getState(State::Positions).getPositions();
+    context.loadCheckpoint(checkpoint);
+    integrator.step(200);
+    EXPECT_EQ(force->getTrianglesInContext(context), flipped);
+    const std::vector<Vec3> y = context.getState(State::Positions).getPositions();
+    for (size_t i = 0; i < x.size(); i++)
+        ASSERT_EQ(x[i], y[i]);
     // Equipartition: 3/2 kT per vertex; 20 samples of 162 vertices give a relative error of about 2 %.
     EXPECT_NEAR(kinetic / (1.5 * vertices.size()), 1.0, 0.1);
     long long attempted, accepted;

@@ -22,6 +22,15 @@ public:
     void updateContextState(OpenMM::ContextImpl& context, bool& forcesInvalid);
     int flipBonds(OpenMM::ContextImpl& context, int attempts);
     void getFlipStatistics(long long& attempted, long long& accepted) const;
+    /**
+     * The Context's state of this force (triangles, random state of the flips). OpenMM 7.7 gives forces no
+     * checkpoint hook, so integrators that own checkpoints (MPCDIntegrator) call these for every MembraneForce.
+     */
+    void writeState(std::ostream& stream) const;
+    void readState(std::istream& stream);
+    /** Write (read) the state of every MembraneForce of a Context, in force order. */
+    static void writeAll(const OpenMM::ContextImpl& context, std::ostream& stream);
+    static void readAll(OpenMM::ContextImpl& context, std::istream& stream);
     double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);
     std::map<std::string, double> getDefaultParameters() { return {}; }
     std::vector<std::string> getKernelNames() { return {CalcMembraneForceKernel::Name()}; }

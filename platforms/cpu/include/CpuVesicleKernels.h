@@ -44,7 +44,7 @@ private:
 class CpuIntegrateMPCDStepKernel : public ReferenceIntegrateMPCDStepKernel {
 public:
     CpuIntegrateMPCDStepKernel(std::string name, const OpenMM::Platform& platform, OpenMM::ContextImpl& context)
-        : ReferenceIntegrateMPCDStepKernel(name, platform),
+        : ReferenceIntegrateMPCDStepKernel(name, platform, context),
           threads(OpenMM::CpuPlatform::getPlatformData(context).threads) {}
 
 protected:

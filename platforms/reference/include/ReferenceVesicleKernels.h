@@ -4,6 +4,7 @@
 #include "VesicleKernels.h"
 #include "internal/MPCDSolvent.h"
 #include "internal/MembraneCalculator.h"
+#include "internal/MembraneForceImpl.h"
 #include "openmm/OpenMMException.h"
 #include <istream>
 #include <ostream>
@@ -53,6 +54,30 @@ public:
         attempted = flipsAttempted;
         accepted = flipsAccepted;
     }
+    void writeState(std::ostream& stream) const override {
+        const std::vector<int> triangles = getTriangles();
+        const int64_t n = (int64_t) triangles.size();
+        stream.write(reinterpret_cast<const char*>(&n), sizeof(n));
+        stream.write(reinterpret_cast<const char*>(triangles.data()), n * sizeof(int));
+        stream.write(reinterpret_cast<const char*>(&flipsAttempted), sizeof(flipsAttempted));
+        stream.write(reinterpret_cast<const char*>(&flipsAccepted), sizeof(flipsAccepted));
+        stream << flipRandom << ' ';
+    }
+    void readState(std::istream& stream) override {
+        int64_t n;
+        stream.read(reinterpret_cast<char*>(&n), sizeof(n));
+        if (!stream || n != 3 * (int64_t) calculator.getMesh().numTriangles())
+            throw OpenMM::OpenMMException("MembraneForce: the checkpoint does not match this force's triangles");
+        std::vector<int> triangles(n);
+        stream.read(reinterpret_cast<char*>(triangles.data()), n * sizeof(int));
+        stream.read(reinterpret_cast<char*>(&flipsAttempted), sizeof(flipsAttempted));
+        stream.read(reinterpret_cast<char*>(&flipsAccepted), sizeof(flipsAccepted));
+        stream >> flipRandom;
+        stream.get();
+        if (!stream)
+            throw OpenMM::OpenMMException("MembraneForce: the checkpoint is truncated");
+        setTriangles(triangles);
+    }
     std::vector<MembraneMeasurements> getMeasurements(OpenMM::ContextImpl& context) override {
         return calculator.measure(*referenceData(context).positions);
     }
@@ -90,8 +115,8 @@ private:
  */
 class ReferenceIntegrateMPCDStepKernel : public IntegrateMPCDStepKernel {
 public:
-    ReferenceIntegrateMPCDStepKernel(std::string name, const OpenMM::Platform& platform)
-        : IntegrateMPCDStepKernel(name, platform) {}
+    ReferenceIntegrateMPCDStepKernel(std::string name, const OpenMM::Platform& platform, OpenMM::ContextImpl& context)
+        : IntegrateMPCDStepKernel(name, platform), contextImpl(&context) {}
     void initialize(const OpenMM::System& system, const MPCDIntegrator& integrator, const std::vector<double>& positions,
                     const std::vector<double>& velocities) override {
         if (system.getNumConstraints() > 0)
@@ -151,11 +176,15 @@ public:
     void resetShearStress() override { solvent.resetShearStress(); }
     void createCheckpoint(std::ostream& stream) const override {
         stream.write(reinterpret_cast<const char*>(&stepsSinceCollision), sizeof(stepsSinceCollision));
+        stream.write(reinterpret_cast<const char*>(&subdividedSteps), sizeof(subdividedSteps));
         solvent.writeCheckpoint(stream);
+        MembraneForceImpl::writeAll(*contextImpl, stream); // triangulations changed by bond flips
     }
     void loadCheckpoint(std::istream& stream) override {
         stream.read(reinterpret_cast<char*>(&stepsSinceCollision), sizeof(stepsSinceCollision));
+        stream.read(reinterpret_cast<char*>(&subdividedSteps), sizeof(subdividedSteps));
         solvent.readCheckpoint(stream);
+        MembraneForceImpl::readAll(*contextImpl, stream);
     }
 
 protected:
@@ -226,6 +255,7 @@ public:
 
 private:
     long long subdividedSteps = 0;
+    OpenMM::ContextImpl* contextImpl;
     static OpenMM::Vec3 checkedBox(const OpenMM::Vec3& a, const OpenMM::Vec3& b, const OpenMM::Vec3& c) {
         if (a[1] != 0 || a[2] != 0 || b[0] != 0 || b[2] != 0 || c[0] != 0 || c[1] != 0)
             throw OpenMM::OpenMMException("MPCDIntegrator: the periodic box must be rectangular (orthorhombic)");

@@ -14,7 +14,7 @@ public:
         if (name == CalcMembraneForceKernel::Name())
             return new ReferenceCalcMembraneForceKernel(name, platform);
         if (name == IntegrateMPCDStepKernel::Name())
-            return new ReferenceIntegrateMPCDStepKernel(name, platform);
+            return new ReferenceIntegrateMPCDStepKernel(name, platform, context);
         throw OpenMMException("openmm-vesicle: the Reference plugin has no kernel '" + name + "'");
     }
 };
