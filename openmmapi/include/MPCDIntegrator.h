@@ -124,6 +124,13 @@ public:
     double getSolventKineticEnergy() const;
     /** The number of collisions done so far. */
     long long getNumCollisions() const;
+    /**
+     * The number of times solvent particles bounced from membrane triangles so far. Every MembraneForce of the
+     * System is impermeable to the solvent: a particle whose path crosses a triangle (its vertices moving
+     * linearly over the collision interval) is bounced back relative to the local membrane velocity, and the
+     * momentum goes to the triangle's vertices (physics.md section 4).
+     */
+    long long getNumMembraneBounces() const;
     /** The current Lees–Edwards offset of the image above the box along x (nm). */
     double getShearOffset() const;
 

@@ -15,6 +15,8 @@ class ContextImpl;
 
 namespace VesiclePlugin {
 
+struct FlipVeto;
+
 /**
  * The kernel that computes MembraneForce: the only thing a platform implements for it.
  * It holds the Context's copy of the triangulation.
@@ -38,6 +40,8 @@ public:
     /** Try attempts Monte Carlo bond flips at the force's flip kT; returns the number accepted. */
     virtual int flipBonds(OpenMM::ContextImpl& context, int attempts) = 0;
     virtual void getFlipStatistics(long long& attempted, long long& accepted) const = 0;
+    /** A test that may forbid flips (owned by the caller; nullptr for none). */
+    virtual void setFlipVeto(FlipVeto* veto) = 0;
     /** Write and read the state a Context adds to the force: the triangles, the flips' random state and counts. */
     virtual void writeState(std::ostream& stream) const = 0;
     virtual void readState(std::istream& stream) = 0;
@@ -65,6 +69,7 @@ public:
     virtual void setSolventVelocities(const std::vector<double>& velocities) = 0;
     virtual double getSolventKineticEnergy() const = 0;
     virtual long long getNumCollisions() const = 0;
+    virtual long long getNumMembraneBounces() const = 0;
     virtual double getShearOffset() const = 0;
     virtual long long getShearStress(double& kinetic, double& collisional) const = 0;
     virtual long long getNumSubdividedSteps() const = 0;

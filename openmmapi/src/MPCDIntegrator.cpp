@@ -199,6 +199,10 @@ long long MPCDIntegrator::getNumCollisions() const {
     return context == nullptr ? 0 : kernel.getAs<const IntegrateMPCDStepKernel>().getNumCollisions();
 }
 
+long long MPCDIntegrator::getNumMembraneBounces() const {
+    return context == nullptr ? 0 : kernel.getAs<const IntegrateMPCDStepKernel>().getNumMembraneBounces();
+}
+
 double MPCDIntegrator::getShearOffset() const {
     return context == nullptr ? 0.0 : kernel.getAs<const IntegrateMPCDStepKernel>().getShearOffset();
 }

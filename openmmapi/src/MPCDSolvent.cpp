@@ -254,6 +254,57 @@ void MPCDSolvent::streamAndCollide(const std::vector<Vec3>& positions, std::vect
     }
 }
 
+void MPCDSolvent::selectNearMembrane(const MembraneBounce& membrane, double margin) {
+    near.clear();
+    nearGeneration++;
+    const double g = std::sqrt(settings.acceleration[0] * settings.acceleration[0] +
+                               settings.acceleration[1] * settings.acceleration[1] +
+                               settings.acceleration[2] * settings.acceleration[2]);
+    nearGeneration++;
+    veto.solvent = this;
+    for (int i = 0; i < solvent.size(); i++) {
+        const double r[3] = {solvent.x[i], solvent.y[i], solvent.z[i]};
+        const double speed = std::sqrt(solvent.vx[i] * solvent.vx[i] + solvent.vy[i] * solvent.vy[i] +
+                                       solvent.vz[i] * solvent.vz[i]);
+        // Bounces can only turn a particle around; the speed grows by at most g h (plus what the membrane gives,
+        // which the margin covers).
+        if (membrane.mayHit(r, (speed + g * settings.h) * settings.h + margin))
+            near.push_back(i);
+    }
+}
+
+void MPCDSolvent::streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, std::vector<Vec3>& velocities,
+                                     const std::vector<double>& masses) {
+    switch (settings.geometry) {
+    case MPCDIntegrator::Capillary:
+        streamNear(cylinder, membrane, dt, tEnd, velocities, masses);
+        break;
+    case MPCDIntegrator::Slit:
+        streamNear(slit, membrane, dt, tEnd, velocities, masses);
+        break;
+    default:
+        streamNear(mpcd::Bulk(), membrane, dt, tEnd, velocities, masses);
+    }
+}
+
+template <class G>
+void MPCDSolvent::streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd,
+                             std::vector<Vec3>& velocities, const std::vector<double>& masses) {
+    mpcd::ParticleArrays p = solvent.view();
+    const double* g = nullptr;
+    if (settings.acceleration[0] != 0 || settings.acceleration[1] != 0 || settings.acceleration[2] != 0)
+        g = settings.acceleration;
+    nearGeneration++;
+    for (int i : near) {
+        double r[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]}, t = 0;
+        const int bounces = membrane.bounce(r, v, t, settings.mass, velocities, masses);
+        membraneBounces += bounces;
+        p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2];
+        p.vx[i] = v[0], p.vy[i] = v[1], p.vz[i] = v[2];
+        mpcd::stream(geometry, box, le, time + tEnd, p, i, i + 1, dt - t, g); // the rest of the step, walls included
+    }
+}
+
 template <class G>
 void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, std::vector<Vec3>& velocities,
                        const std::vector<double>& masses, Executor& executor) {
@@ -272,6 +323,13 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
     cells.setShift(shift);
     cells.reserve(p.count);
     const double offsetEnd = le.offset(box, tEnd);
+    // The particles near a membrane have streamed with the MD steps already: keep them as they are.
+    nearState.resize(6 * near.size());
+    for (size_t n = 0; n < near.size(); n++) {
+        const int i = near[n];
+        double* q = &nearState[6 * n];
+        q[0] = p.x[i], q[1] = p.y[i], q[2] = p.z[i], q[3] = p.vx[i], q[4] = p.vy[i], q[5] = p.vz[i];
+    }
     executor.run([&](int k) {
         int begin, end;
         Executor::splitRange(p.count, numThreads, k, begin, end);
@@ -284,6 +342,13 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
             cells.assign(p, offsetEnd, b, e);
         }
     });
+    for (size_t n = 0; n < near.size(); n++) {
+        const int i = near[n];
+        const double* q = &nearState[6 * n];
+        p.x[i] = q[0], p.y[i] = q[1], p.z[i] = q[2], p.vx[i] = q[3], p.vy[i] = q[4], p.vz[i] = q[5];
+        cells.assign(p, offsetEnd, i, i + 1);
+    }
+    near.clear();
     time = tEnd;
 
     // The System's particles that move (mass > 0) join the collision, wrapped into the box like the solvent.
@@ -429,6 +494,8 @@ void MPCDSolvent::setPositions(const std::vector<double>& r) {
     }
     solvent = std::move(s);
     resetIds(ids, n);
+    near.clear();
+    nearGeneration++;
     cells.reserve(n);
 }
 
@@ -468,6 +535,8 @@ void MPCDSolvent::writeCheckpoint(std::ostream& out) const {
     writeArray(out, solvent.vz);
     writeValue(out, (int64_t) ids.size());
     out.write(reinterpret_cast<const char*>(ids.data()), ids.size() * sizeof(int));
+    writeValue(out, (int64_t) near.size());
+    out.write(reinterpret_cast<const char*>(near.data()), near.size() * sizeof(int));
 }
 
 void MPCDSolvent::readCheckpoint(std::istream& in) {
@@ -502,7 +571,73 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     in.read(reinterpret_cast<char*>(newIds.data()), n * sizeof(int));
     if (!in)
         fail("the checkpoint is truncated");
+    int64_t numNear;
+    readValue(in, numNear);
+    if (numNear < 0 || numNear > (int64_t) n)
+        fail("the checkpoint is corrupt");
+    std::vector<int> newNear(numNear);
+    in.read(reinterpret_cast<char*>(newNear.data()), numNear * sizeof(int));
+    if (!in)
+        fail("the checkpoint is truncated");
     solvent = std::move(s);
     ids = std::move(newIds);
+    near = std::move(newNear);
     cells.reserve((int) n);
+}
+
+bool MPCDSolvent::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
+    if (solvent == nullptr || solvent->near.empty())
+        return false;
+    const mpcd::Box& box = solvent->box;
+    const double a = solvent->settings.cellSize;
+    const int n[3] = {(int) std::lround(box.L[0] / a), (int) std::lround(box.L[1] / a), (int) std::lround(box.L[2] / a)};
+    auto cellOf = [&](double x, int d) {
+        int c = (int) std::floor(x / a) % n[d];
+        return c < 0 ? c + n[d] : c;
+    };
+    if (generation != solvent->nearGeneration) {
+        // Bin the near particles (wrapped positions) into the collision cells.
+        cellStart.assign(n[0] * n[1] * n[2] + 1, 0);
+        std::vector<int> cell(solvent->near.size());
+        for (size_t q = 0; q < solvent->near.size(); q++) {
+            const int p = solvent->near[q];
+            cell[q] = (cellOf(solvent->solvent.z[p], 2) * n[1] + cellOf(solvent->solvent.y[p], 1)) * n[0] +
+                      cellOf(solvent->solvent.x[p], 0);
+            cellStart[cell[q] + 1]++;
+        }
+        for (size_t c = 1; c < cellStart.size(); c++)
+            cellStart[c] += cellStart[c - 1];
+        cellParticles.resize(solvent->near.size());
+        std::vector<int> cursor(cellStart.begin(), cellStart.end() - 1);
+        for (size_t q = 0; q < solvent->near.size(); q++)
+            cellParticles[cursor[cell[q]]++] = solvent->near[q];
+        generation = solvent->nearGeneration;
+    }
+    Vec3 lo = i, hi = i;
+    for (const Vec3& x : {j, k, l})
+        for (int d = 0; d < 3; d++) {
+            lo[d] = std::min(lo[d], x[d]);
+            hi[d] = std::max(hi[d], x[d]);
+        }
+    const Vec3 centre = (i + j + k + l) * 0.25;
+    auto orient = [](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) { return (b - a).cross(c - a).dot(d - a); };
+    const double volume = orient(i, j, k, l);
+    for (int z = (int) std::floor(lo[2] / a); z <= (int) std::floor(hi[2] / a); z++)
+        for (int y = (int) std::floor(lo[1] / a); y <= (int) std::floor(hi[1] / a); y++)
+            for (int x = (int) std::floor(lo[0] / a); x <= (int) std::floor(hi[0] / a); x++) {
+                const int c = (((z % n[2]) + n[2]) % n[2] * n[1] + ((y % n[1]) + n[1]) % n[1]) * n[0] + ((x % n[0]) + n[0]) % n[0];
+                for (int s = cellStart[c]; s < cellStart[c + 1]; s++) {
+                    const int p = cellParticles[s];
+                    Vec3 r(solvent->solvent.x[p], solvent->solvent.y[p], solvent->solvent.z[p]);
+                    for (int d = 0; d < 3; d++)
+                        r[d] += box.L[d] * std::round((centre[d] - r[d]) * box.invL[d]); // image nearest the flip
+                    // Inside the tetrahedron: on the same side of each face as the opposite vertex.
+                    const double s0 = orient(r, j, k, l), s1 = orient(i, r, k, l), s2 = orient(i, j, r, l),
+                                 s3 = orient(i, j, k, r);
+                    if (volume > 0 ? (s0 >= 0 && s1 >= 0 && s2 >= 0 && s3 >= 0)
+                                   : (s0 <= 0 && s1 <= 0 && s2 <= 0 && s3 <= 0))
+                        return true;
+                }
+            }
+    return false;
 }

@@ -531,7 +531,8 @@ double MembraneCalculator::vertexBending(int v, const std::vector<std::vector<in
     return 0.5 * params.kappa * L.dot(L) / sigma;
 }
 
-int MembraneCalculator::flipBonds(const std::vector<Vec3>& positions, int attempts, double kT, std::mt19937_64& rng) {
+int MembraneCalculator::flipBonds(const std::vector<Vec3>& positions, int attempts, double kT, std::mt19937_64& rng,
+                                  FlipVeto* veto) {
     const int ne = mesh.numEdges();
     if (attempts <= 0 || ne == 0)
         return 0;
@@ -634,7 +635,8 @@ int MembraneCalculator::flipBonds(const std::vector<Vec3>& positions, int attemp
         const double dU = after - before;
         // A flip that would turn the membrane inside out (volume <= 0) is never made: such a state is not a
         // membrane, and excluding it keeps the moves between the remaining states symmetric.
-        if (newVolume > 0 && std::isfinite(dU) && (dU <= 0 || u < std::exp(-dU / kT))) {
+        if (newVolume > 0 && std::isfinite(dU) && (dU <= 0 || u < std::exp(-dU / kT)) &&
+            (veto == nullptr || !veto->forbids(pos[i], pos[j], pos[k], pos[l]))) {
             area[m] = newArea;
             volume[m] = newVolume;
             mesh.edges[2 * e] = std::min(k, l);

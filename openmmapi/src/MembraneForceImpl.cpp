@@ -86,3 +86,7 @@ void MembraneForceImpl::readAll(ContextImpl& context, std::istream& stream) {
         if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl))
             membrane->readState(stream);
 }
+
+void MembraneForceImpl::setFlipVeto(FlipVeto* veto) {
+    kernel.getAs<CalcMembraneForceKernel>().setFlipVeto(veto);
+}

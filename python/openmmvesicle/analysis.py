@@ -3,7 +3,8 @@ import math
 
 import numpy as np
 
-__all__ = ["reduced_volume", "equivalent_radius", "gyration_tensor", "asphericity"]
+__all__ = ["reduced_volume", "equivalent_radius", "gyration_tensor", "asphericity", "principal_axes",
+           "inclination_angle", "classify_motion"]
 
 
 def equivalent_radius(area):
@@ -31,3 +32,98 @@ def asphericity(positions):
     """
     l1, l2, l3 = np.linalg.eigvalsh(gyration_tensor(positions))
     return ((l1 - l2) ** 2 + (l2 - l3) ** 2 + (l3 - l1) ** 2) / (2 * (l1 + l2 + l3) ** 2)
+
+
+def _positions(positions, name):
+    x = np.asarray(positions, dtype=float)
+    if x.ndim != 2 or x.shape[1] != 3 or len(x) < 2:
+        raise ValueError("%s: positions must be an (N, 3) array (nm) with N >= 2, got shape %s" % (name, x.shape))
+    if not np.all(np.isfinite(x)):
+        raise ValueError("%s: positions hold NaN or infinite values" % name)
+    return x
+
+
+def principal_axes(positions):
+    """Eigenvalues and eigenvectors of the gyration tensor, largest first.
+
+    Returns (eigenvalues, axes): a (3,) array l1 >= l2 >= l3 (nm^2; sqrt(l) is the rms extent along the axis)
+    and a (3, 3) array whose row i is the unit vector of the axis of eigenvalue i (the sign of each axis is
+    arbitrary).
+    """
+    x = _positions(positions, "principal_axes")
+    values, vectors = np.linalg.eigh(gyration_tensor(x))
+    order = np.argsort(values)[::-1]
+    return values[order], vectors[:, order].T
+
+
+def inclination_angle(positions, flow_axis=0, gradient_axis=2):
+    """Inclination angle theta (radians, in (-pi/2, pi/2]) of a membrane in shear flow (physics.md section 6).
+
+    theta is the angle from the flow direction to the longest principal axis of the gyration tensor of the
+    positions projected onto the flow-gradient plane (its 2x2 flow-gradient block), counted positive towards
+    the gradient direction: a body elongated along flow + gradient (the extensional axis of v_x = shear * z)
+    has theta = +pi/4. The axis is a direction without sign, hence the range of width pi. For a shape that is
+    isotropic in that plane (a sphere) the angle is undefined and NaN is returned.
+
+    positions: (N, 3) array (nm); flow_axis, gradient_axis: distinct indices 0, 1, 2 (defaults x and z, the
+    convention of MPCDIntegrator.setShearRate).
+    """
+    x = _positions(positions, "inclination_angle")
+    if flow_axis not in (0, 1, 2) or gradient_axis not in (0, 1, 2) or flow_axis == gradient_axis:
+        raise ValueError("inclination_angle: flow_axis and gradient_axis must be distinct axes 0, 1, 2, got %r, %r"
+                         % (flow_axis, gradient_axis))
+    g = gyration_tensor(x)
+    gff, ggg, gfg = g[flow_axis, flow_axis], g[gradient_axis, gradient_axis], g[flow_axis, gradient_axis]
+    # The 2x2 symmetric block's major axis is at angle (1/2) atan2(2 g_fg, g_ff - g_gg).
+    if math.hypot(gff - ggg, 2 * gfg) <= 1e-12 * (gff + ggg):
+        return float("nan")
+    theta = 0.5 * math.atan2(2 * gfg, gff - ggg)   # in [-pi/2, pi/2]
+    if theta <= -math.pi / 2:
+        theta += math.pi
+    return theta
+
+
+def classify_motion(times, angles, drift_tolerance=0.2):
+    """Classify a time series of inclination angles (radians, e.g. from inclination_angle) in shear flow.
+
+    The angles are unwrapped modulo pi (an axis at theta and theta + pi is the same), which needs samples
+    close enough that theta moves by less than pi/2 between them. Then:
+
+    - 'tumbling': the unwrapped angle drifts by at least pi in total (one half turn: the long axis passes
+      through the gradient direction theta = +-pi/2), monotonically: it never goes back by pi/4 or more
+      against the direction of the drift (noise and the slowing down near theta = 0 are allowed);
+    - 'tank-treading': the unwrapped angle stays inside (-pi/2, pi/2) with a range (max - min) below pi/2,
+      and its mean is steady: the drift of a least-squares line through theta(t) over the whole duration,
+      |slope| * (t_end - t_start), is below ``drift_tolerance`` (radians). Swinging (an oscillation of theta
+      about a steady mean) is counted as tank-treading;
+    - 'undetermined' otherwise (a transient, intermittent motion, or a series too short to see a half turn).
+
+    times: (T,) strictly increasing (ps); angles: (T,) finite (radians); T >= 3.
+    """
+    t = np.asarray(times, dtype=float)
+    a = np.asarray(angles, dtype=float)
+    if t.ndim != 1 or a.shape != t.shape:
+        raise ValueError("classify_motion: times and angles must be 1-D arrays of the same length, got %s and %s"
+                         % (t.shape, a.shape))
+    if len(t) < 3:
+        raise ValueError("classify_motion: need at least 3 samples, got %d" % len(t))
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(a))):
+        raise ValueError("classify_motion: times and angles must be finite (no NaN)")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("classify_motion: times must be strictly increasing")
+    if not drift_tolerance > 0:
+        raise ValueError("classify_motion: drift_tolerance must be > 0 radians, got %r" % drift_tolerance)
+    u = np.unwrap(2 * a) / 2        # unwrap with period pi
+    u += a[0] - u[0]
+    net = u[-1] - u[0]
+    if abs(net) >= math.pi:
+        s = math.copysign(1.0, net)
+        running = np.maximum.accumulate(s * u)    # the furthest point reached so far along the drift
+        if np.max(running - s * u) < math.pi / 4:
+            return "tumbling"
+        return "undetermined"
+    slope = np.polyfit(t, u, 1)[0]
+    if (np.max(np.abs(u)) < math.pi / 2 and np.ptp(u) < math.pi / 2
+            and abs(slope) * (t[-1] - t[0]) < drift_tolerance):
+        return "tank-treading"
+    return "undetermined"

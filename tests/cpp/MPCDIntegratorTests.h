@@ -466,3 +466,85 @@ TEST(MPCDIntegrator, VesicleInSolventStaysWithinTetherLimits) {
     force->getBondFlipStatistics(context, attempted, accepted);
     EXPECT_GT(accepted, 0);
 }
+
+namespace {
+
+/** Winding number of a closed triangulated surface around point p (1 inside, 0 outside): sum of solid angles. */
+double windingNumber(const Vec3& p, const std::vector<Vec3>& x, const std::vector<int>& triangles) {
+    double sum = 0;
+    for (size_t t = 0; t < triangles.size(); t += 3) {
+        const Vec3 a = x[triangles[t]] - p, b = x[triangles[t + 1]] - p, c = x[triangles[t + 2]] - p;
+        const double la = std::sqrt(a.dot(a)), lb = std::sqrt(b.dot(b)), lc = std::sqrt(c.dot(c));
+        sum += 2 * std::atan2(a.dot(b.cross(c)), la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la);
+    }
+    return sum / (4 * M_PI);
+}
+
+} // namespace
+
+TEST(MPCDIntegrator, MembraneIsImpermeableAndConservesMomentum) {
+    // physics.md section 4: a 162-vertex vesicle (bonds ~1 nm, kappa = 20 kBT, tethers, bond flips) in the
+    // solvent; solvent particles bounce from its moving triangles and give their momentum to the vertices.
+    // Over 2000 MD steps (100 collisions) the number of solvent particles inside never changes, and solvent
+    // plus membrane keep their total momentum (no thermostat, no walls).
+    VesicleTest::loadPlugins();
+    std::vector<Vec3> vertices;
+    std::vector<VesicleTest::Triangle> triangles;
+    VesicleTest::icosphere(2, vertices, triangles);
+    System system;
+    const double L = 10.0;
+    system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
+    std::vector<Vec3> positions;
+    for (const Vec3& v : vertices) {
+        system.addParticle(1.0);
+        positions.push_back(v * 3.3 + Vec3(5, 5, 5));
+    }
+    MembraneForce* force = new MembraneForce();
+    for (const auto& t : triangles)
+        force->addTriangle(t[0], t[1], t[2]);
+    force->setBendingRigidity(20.0);
+    force->setTetherParameters(1.0);
+    // A flip moves the surface across the tetrahedron of its four vertices: the solvent vetoes flips that
+    // would carry a particle across.
+    force->setBondFlips(1.0, 0.5, 20);
+    force->setBondFlipSeed(8);
+    system.addForce(force);
+    MPCDIntegrator integrator(1.0, 0.1, ALPHA, 0.005);
+    integrator.setRandomNumberSeed(6);
+    Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+    context.setPositions(positions);
+    context.setVelocitiesToTemperature(120.272, 5);
+    auto inside = [&]() {
+        const std::vector<Vec3> x = context.getState(State::Positions).getPositions();
+        const std::vector<int> t = force->getTrianglesInContext(context);
+        const std::vector<double> s = integrator.getSolventPositions();
+        int count = 0;
+        for (size_t i = 0; i < s.size(); i += 3)
+            if (windingNumber(Vec3(s[i], s[i + 1], s[i + 2]), x, t) > 0.5)
+                count++;
+        return count;
+    };
+    auto momentum = [&]() {
+        const std::vector<double> v = integrator.getSolventVelocities();
+        Vec3 p;
+        for (size_t i = 0; i < v.size(); i += 3)
+            p += Vec3(v[i], v[i + 1], v[i + 2]);
+        const State state = context.getState(State::Velocities); // keep the State alive while reading it
+        for (const Vec3& u : state.getVelocities())
+            p += u;
+        return p;
+    };
+    const int inside0 = inside();
+    EXPECT_NEAR(inside0, 10 * 4.0 / 3.0 * M_PI * 3.3 * 3.3 * 3.3, 150); // filled uniformly: n times the volume
+    const Vec3 p0 = momentum();
+    for (int block = 0; block < 10; block++) {
+        integrator.step(200);
+        ASSERT_EQ(inside(), inside0) << "after " << 200 * (block + 1) << " steps";
+    }
+    EXPECT_GT(integrator.getNumMembraneBounces(), 1000);
+    long long attempted, accepted;
+    force->getBondFlipStatistics(context, attempted, accepted);
+    EXPECT_GT(accepted, 0);
+    const Vec3 dp = momentum() - p0;
+    EXPECT_LT(std::sqrt(dp.dot(dp)), 1e-8);
+}

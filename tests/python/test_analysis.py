@@ -28,3 +28,84 @@ def test_asphericity_limits():
     l1, l2 = a * a, b * b
     expected = 2 * (l1 - l2) ** 2 / (2 * (l1 + 2 * l2) ** 2)
     assert analysis.asphericity(e) == pytest.approx(expected, rel=1e-2)
+
+
+# ---------------------------------------------------------------- orientation in flow
+
+def rotation_about_y(angle):
+    """Rotation by angle about the vorticity axis y, taking the flow axis x towards the gradient axis z."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
+
+
+def ellipsoid(angle, semi_axes=(3.0, 1.0, 2.0)):
+    v, t = mesh.icosphere(2)
+    return (v * semi_axes) @ rotation_about_y(angle).T + [5.0, -2.0, 7.0]
+
+
+def test_principal_axes_of_ellipsoid():
+    x = ellipsoid(0.3)
+    values, axes = analysis.principal_axes(x)
+    assert values[0] >= values[1] >= values[2]
+    # The gyration tensor of the icosphere vertices is isotropic (l = 1/3 on the unit sphere, test above), so the
+    # scaled one has eigenvalues a^2 / 3 exactly up to rounding.
+    assert values == pytest.approx(np.array([9.0, 4.0, 1.0]) / 3, rel=1e-10)
+    R = rotation_about_y(0.3)
+    for axis, body in zip(axes, ([1, 0, 0], [0, 0, 1], [0, 1, 0])):
+        assert abs(axis @ (R @ body)) == pytest.approx(1.0, abs=1e-10)
+    assert np.allclose(axes @ axes.T, np.eye(3), atol=1e-12)
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.3, math.pi / 4, -0.7, 1.2, math.pi / 2, -1.5])
+def test_inclination_angle_of_rotated_ellipsoid(angle):
+    # Exact up to rounding (isotropic icosphere gyration tensor): 1e-9 rad.
+    theta = analysis.inclination_angle(ellipsoid(angle))
+    assert -math.pi / 2 < theta <= math.pi / 2
+    expected = math.pi / 2 if abs(abs(angle) - math.pi / 2) < 1e-12 else angle
+    assert theta == pytest.approx(expected, abs=1e-9)
+
+
+def test_inclination_angle_axes_and_sign():
+    # Rotating by pi changes nothing (an axis has no sign); other axes by permuting the coordinates.
+    assert analysis.inclination_angle(ellipsoid(0.4 + math.pi)) == pytest.approx(0.4, abs=1e-9)
+    x = ellipsoid(0.4)[:, [2, 0, 1]]              # flow axis now 1, gradient axis now 0
+    assert analysis.inclination_angle(x, flow_axis=1, gradient_axis=0) == pytest.approx(0.4, abs=1e-9)
+    assert math.isnan(analysis.inclination_angle(mesh.icosphere(2)[0]))   # a sphere has no inclination
+    with pytest.raises(ValueError):
+        analysis.inclination_angle(x, flow_axis=1, gradient_axis=1)
+    with pytest.raises(ValueError):
+        analysis.inclination_angle(x[:, :2])
+
+
+def test_classify_tumbling_and_tank_treading():
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 100.0, 201)                          # ps
+    # A rigid ellipsoid rotating steadily about the vorticity axis (clockwise, as in shear v_x = gamma z):
+    # 1.5 turns over the run, 0.047 rad between samples, plus noise of 0.05 rad.
+    theta = [analysis.inclination_angle(ellipsoid(-2 * math.pi * 1.5 * s / t[-1])) for s in t]
+    noisy = np.array(theta) + rng.normal(0, 0.05, len(t))
+    assert analysis.classify_motion(t, theta) == "tumbling"
+    assert analysis.classify_motion(t, noisy) == "tumbling"
+    # Jeffery-like tumbling: slow near theta = 0, fast through +-pi/2 (still monotonic).
+    phase = np.arctan(0.3 * np.tan(np.linspace(-1.49, 1.49 + 2 * math.pi, 400)))
+    assert analysis.classify_motion(np.arange(400.0), np.unwrap(2 * phase) / 2) == "tumbling"
+    # Tank-treading: a fixed angle of 0.4 rad with noise of 0.05 rad, and a swinging one (+-0.2 rad).
+    fixed = [analysis.inclination_angle(ellipsoid(0.4) + rng.normal(0, 0.05, (162, 3))) for _ in t]
+    assert analysis.classify_motion(t, fixed) == "tank-treading"
+    assert analysis.classify_motion(t, 0.4 + 0.2 * np.sin(t / 5)) == "tank-treading"
+    # Neither: a half-turn that has not happened yet, and a steady drift of the mean.
+    assert analysis.classify_motion(t, np.linspace(0.2, -1.0, len(t))) == "undetermined"
+    assert analysis.classify_motion(t, np.linspace(0.1, 0.6, len(t))) == "undetermined"
+    # Back and forth through pi/2 without a net half turn (a wobble about the gradient axis): not tumbling.
+    assert analysis.classify_motion(t, math.pi / 2 + 0.3 * np.sin(t / 3)) == "undetermined"
+
+
+def test_classify_motion_rejects_bad_input():
+    with pytest.raises(ValueError):
+        analysis.classify_motion([0, 1], [0, 0])
+    with pytest.raises(ValueError):
+        analysis.classify_motion([0, 1, 1], [0, 0, 0])
+    with pytest.raises(ValueError):
+        analysis.classify_motion([0, 1, 2], [0, 0])
+    with pytest.raises(ValueError):
+        analysis.classify_motion([0, 1, 2], [0, float("nan"), 0])

@@ -3,6 +3,8 @@
 
 #include "MPCDIntegrator.h"
 #include "internal/Executor.h"
+#include "internal/MembraneBounce.h"
+#include "internal/MembraneCalculator.h"
 #include "internal/mpcd/CellList.h"
 #include "internal/mpcd/Geometry.h"
 #include "internal/mpcd/LeesEdwards.h"
@@ -62,6 +64,26 @@ public:
      */
     void streamAndCollide(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities,
                           const std::vector<double>& masses, Executor& executor);
+    /**
+     * At the start of a collision interval: choose the solvent particles that may reach a membrane during it
+     * (within |v| h + margin of its bounding box, the membrane given by membrane.setSurface). They stream with
+     * the MD steps (streamNearMembrane), the others at the collision.
+     */
+    void selectNearMembrane(const MembraneBounce& membrane, double margin);
+    /**
+     * Stream the chosen particles by dt, bouncing from the membrane (set for this MD step), up to time tEnd
+     * since the last collision. Vertex velocities receive the momentum.
+     */
+    void streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, std::vector<OpenMM::Vec3>& velocities,
+                            const std::vector<double>& masses);
+    /**
+     * A veto for bond flips: a flip is forbidden when a solvent particle lies in the tetrahedron the surface
+     * sweeps (it would change sides of the membrane). Every particle that can be there is one of those chosen
+     * by selectNearMembrane(), whose positions are current during a collision interval.
+     */
+    FlipVeto& flipVeto() { return veto; }
+    /** The number of bounces of solvent particles from membranes so far. */
+    long long numMembraneBounces() const { return membraneBounces; }
 
     int numParticles() const { return solvent.size(); }
     std::vector<double> getPositions() const;
@@ -89,6 +111,9 @@ private:
     template <class G>
     void step(const G& geometry, const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities,
               const std::vector<double>& masses, Executor& executor);
+    template <class G>
+    void streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd,
+                    std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses);
     bool isOutside(const double* r) const;
     MPCDSettings settings;
     mpcd::Box box;
@@ -104,6 +129,16 @@ private:
     std::vector<int> soluteWrap;  // how many Lz the solute's z was moved by to wrap it
     double kineticFlux(int begin, int end) const;
     std::vector<double> flux;                 // per-thread kinetic stress of the current step
+    std::vector<int> near;        // particles streaming with the MD steps in this interval (near a membrane)
+    long long nearGeneration = 0; // changes whenever the near particles move
+    struct Veto : FlipVeto {
+        MPCDSolvent* solvent = nullptr;
+        long long generation = -1;
+        std::vector<int> cellStart, cellParticles;
+        bool forbids(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l) override;
+    } veto;
+    std::vector<double> nearState; // their positions and velocities, kept while the others stream
+    long long membraneBounces = 0;
     std::vector<mpcd::CollisionStats> stats;  // per-thread collision sums of the current step
     double stressKinetic = 0, stressCollisional = 0;
     long long stressSteps = 0;

@@ -11,6 +11,16 @@
 
 namespace VesiclePlugin {
 
+/**
+ * A test that can forbid a bond flip, e.g. because solvent particles lie in the tetrahedron (i, j, k, l) that the
+ * surface sweeps when bond ij becomes kl (they would change sides of an impermeable membrane).
+ */
+struct FlipVeto {
+    virtual ~FlipVeto() {}
+    /** Whether the flip of bond ij (triangles (i, j, k), (j, i, l)) to kl is forbidden. */
+    virtual bool forbids(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l) = 0;
+};
+
 /** The parameters of a MembraneForce as the kernels use them. */
 struct MembraneModelParameters {
     double kappa = 0;
@@ -66,7 +76,8 @@ public:
      * l are already bonded, when a degree would leave 3..9, or when |r_k - r_l| >= l_max. Returns the number
      * accepted; the triangulation (getMesh()) changes accordingly.
      */
-    int flipBonds(const std::vector<OpenMM::Vec3>& positions, int attempts, double kT, std::mt19937_64& rng);
+    int flipBonds(const std::vector<OpenMM::Vec3>& positions, int attempts, double kT, std::mt19937_64& rng,
+                  FlipVeto* veto = nullptr);
 
     // ---- the stages (public so that tests and kernels can drive them) ----
     void gatherPositions(const std::vector<OpenMM::Vec3>& positions);

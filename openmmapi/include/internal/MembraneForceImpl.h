@@ -22,6 +22,7 @@ public:
     void updateContextState(OpenMM::ContextImpl& context, bool& forcesInvalid);
     int flipBonds(OpenMM::ContextImpl& context, int attempts);
     void getFlipStatistics(long long& attempted, long long& accepted) const;
+    void setFlipVeto(FlipVeto* veto);
     /**
      * The Context's state of this force (triangles, random state of the flips). OpenMM 7.7 gives forces no
      * checkpoint hook, so integrators that own checkpoints (MPCDIntegrator) call these for every MembraneForce.

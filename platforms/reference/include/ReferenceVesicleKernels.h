@@ -45,7 +45,7 @@ public:
     int flipBonds(OpenMM::ContextImpl& context, int attempts) override {
         if (!(flipKT > 0))
             throw OpenMM::OpenMMException("MembraneForce: set the bond flip kT with setBondFlips() first");
-        const int accepted = calculator.flipBonds(*referenceData(context).positions, attempts, flipKT, flipRandom);
+        const int accepted = calculator.flipBonds(*referenceData(context).positions, attempts, flipKT, flipRandom, flipVeto);
         flipsAttempted += attempts;
         flipsAccepted += accepted;
         return accepted;
@@ -54,6 +54,7 @@ public:
         attempted = flipsAttempted;
         accepted = flipsAccepted;
     }
+    void setFlipVeto(FlipVeto* veto) override { flipVeto = veto; }
     void writeState(std::ostream& stream) const override {
         const std::vector<int> triangles = getTriangles();
         const int64_t n = (int64_t) triangles.size();
@@ -107,6 +108,7 @@ private:
     std::mt19937_64 flipRandom;
     double flipKT = 0;
     long long flipsAttempted = 0, flipsAccepted = 0;
+    FlipVeto* flipVeto = nullptr;
 };
 
 /**
@@ -144,15 +146,44 @@ public:
         std::vector<OpenMM::Vec3>& v = *data.velocities;
         const double dt = integrator.getStepSize();
         energyTolerance = integrator.getStepEnergyTolerance() > 0 ? integrator.getStepEnergyTolerance() : integrator.getKT();
+        if (!vetoInstalled) {
+            // Flips must not carry solvent across the membrane: the solvent vetoes them.
+            for (OpenMM::ForceImpl* impl : context.getForceImpls())
+                if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl))
+                    membrane->setFlipVeto(&solvent.flipVeto());
+            vetoInstalled = true;
+        }
+        if (!nearSelected)
+            selectNearMembranes(context, integrator);
+        else if (!corners.empty()) {
+            // Bond flips may have changed the triangles since the interval began.
+            size_t offset = 0;
+            for (OpenMM::ForceImpl* impl : context.getForceImpls())
+                if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl)) {
+                    const std::vector<int> t = membrane->getTriangles();
+                    std::copy(t.begin(), t.end(), corners.begin() + offset);
+                    offset += t.size();
+                }
+        }
+        if (!corners.empty())
+            stepStart = x;
         if (!forcesValid)
             potentialEnergy = context.calcForcesAndEnergy(true, true, groups);
         advance(context, groups, dt, 0);
         forcesValid = true;
         data.time += dt;
         data.stepCount++;
+        if (!corners.empty()) {
+            // The solvent near a membrane streams with this step, bouncing from its moving triangles.
+            bounce.setSurface(corners, stepStart, x, dt, box, integrator.getCellSize());
+            solvent.streamNearMembrane(bounce, dt, (stepsSinceCollision + 1) * dt, v, masses);
+        }
         if (++stepsSinceCollision == stepsPerCollision) {
             solvent.streamAndCollide(x, v, masses, executor(context));
             stepsSinceCollision = 0;
+            // The solvent near the membranes for the next interval, chosen now so that flips at the start of
+            // the next step already see it.
+            selectNearMembranes(context, integrator);
         }
     }
     double computeKineticEnergy(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) override {
@@ -165,10 +196,14 @@ public:
     int getNumSolventParticles() const override { return solvent.numParticles(); }
     std::vector<double> getSolventPositions() const override { return solvent.getPositions(); }
     std::vector<double> getSolventVelocities() const override { return solvent.getVelocities(); }
-    void setSolventPositions(const std::vector<double>& positions) override { solvent.setPositions(positions); }
+    void setSolventPositions(const std::vector<double>& positions) override {
+        solvent.setPositions(positions);
+        nearSelected = false; // choose the particles near the membranes again
+    }
     void setSolventVelocities(const std::vector<double>& velocities) override { solvent.setVelocities(velocities); }
     double getSolventKineticEnergy() const override { return solvent.kineticEnergy(); }
     long long getNumCollisions() const override { return solvent.numCollisions(); }
+    long long getNumMembraneBounces() const override { return solvent.numMembraneBounces(); }
     double getShearOffset() const override { return solvent.shearOffset(); }
     long long getShearStress(double& kinetic, double& collisional) const override {
         return solvent.shearStress(kinetic, collisional);
@@ -177,14 +212,24 @@ public:
     void createCheckpoint(std::ostream& stream) const override {
         stream.write(reinterpret_cast<const char*>(&stepsSinceCollision), sizeof(stepsSinceCollision));
         stream.write(reinterpret_cast<const char*>(&subdividedSteps), sizeof(subdividedSteps));
+        const int64_t n = (int64_t) corners.size();
+        stream.write(reinterpret_cast<const char*>(&n), sizeof(n));
+        stream.write(reinterpret_cast<const char*>(corners.data()), n * sizeof(int));
         solvent.writeCheckpoint(stream);
         MembraneForceImpl::writeAll(*contextImpl, stream); // triangulations changed by bond flips
     }
     void loadCheckpoint(std::istream& stream) override {
         stream.read(reinterpret_cast<char*>(&stepsSinceCollision), sizeof(stepsSinceCollision));
         stream.read(reinterpret_cast<char*>(&subdividedSteps), sizeof(subdividedSteps));
+        int64_t n = 0;
+        stream.read(reinterpret_cast<char*>(&n), sizeof(n));
+        if (!stream || n < 0 || n > (int64_t(1) << 31))
+            throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt");
+        corners.resize(n);
+        stream.read(reinterpret_cast<char*>(corners.data()), n * sizeof(int));
         solvent.readCheckpoint(stream);
         MembraneForceImpl::readAll(*contextImpl, stream);
+        nearSelected = true; // the checkpoint holds the near particles of the interval
     }
 
 protected:
@@ -192,6 +237,22 @@ protected:
     virtual Executor& executor(OpenMM::ContextImpl& context) { return serial; }
 
 private:
+    /** Gather every MembraneForce's triangles and choose the solvent particles that may reach them. */
+    void selectNearMembranes(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) {
+        const std::vector<OpenMM::Vec3>& x = *referenceData(context).positions;
+        corners.clear();
+        for (OpenMM::ForceImpl* impl : context.getForceImpls())
+            if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl)) {
+                const std::vector<int> t = membrane->getTriangles();
+                corners.insert(corners.end(), t.begin(), t.end());
+            }
+        if (!corners.empty()) {
+            bounce.setSurface(corners, x, x, integrator.getCollisionTime(), box, integrator.getCellSize());
+            solvent.selectNearMembrane(bounce, NEAR_MEMBRANE_MARGIN);
+        }
+        nearSelected = true;
+    }
+    bool nearSelected = false, vetoInstalled = false;
     /**
      * Velocity Verlet over dt: half kick, drift, new forces, half kick. The membrane's tether walls at l_min and
      * l_max are steep only within a few 1e-3 nm: a drift can jump across one (the force then reports an infinite
@@ -262,6 +323,11 @@ private:
         return OpenMM::Vec3(a[0], b[1], c[2]);
     }
     MPCDSolvent solvent;
+    MembraneBounce bounce;
+    std::vector<int> corners;                // the triangles of every MembraneForce, System particle indices
+    std::vector<OpenMM::Vec3> stepStart;     // the System's positions before the current MD step
+    // How far a membrane vertex may move in one collision interval beyond what its particles' reach covers (nm).
+    static constexpr double NEAR_MEMBRANE_MARGIN = 1.0;
     std::vector<double> masses;
     OpenMM::Vec3 box;
     int stepsPerCollision = 1, stepsSinceCollision = 0;

@@ -1,0 +1,248 @@
+#include "internal/MembraneBounce.h"
+#include <algorithm>
+#include <cmath>
+
+using namespace VesiclePlugin;
+using OpenMM::Vec3;
+
+namespace {
+
+// Roots of c0 + c1 t + c2 t^2 + c3 t^3 in (lo, hi], smallest first: split at the critical points, then bisect
+// every interval with a sign change.
+int cubicRoots(const double c[4], double lo, double hi, double* roots) {
+    auto f = [&](double t) { return ((c[3] * t + c[2]) * t + c[1]) * t + c[0]; };
+    double cuts[4] = {lo, hi, hi, hi};
+    int numCuts = 1;
+    // f'(t) = c1 + 2 c2 t + 3 c3 t^2
+    const double A = 3 * c[3], B = 2 * c[2], C = c[1];
+    if (std::abs(A) > 1e-300) {
+        const double disc = B * B - 4 * A * C;
+        if (disc > 0) {
+            const double s = std::sqrt(disc);
+            double r1 = (-B - s) / (2 * A), r2 = (-B + s) / (2 * A);
+            if (r1 > r2)
+                std::swap(r1, r2);
+            if (r1 > lo && r1 < hi)
+                cuts[numCuts++] = r1;
+            if (r2 > lo && r2 < hi)
+                cuts[numCuts++] = r2;
+        }
+    }
+    else if (std::abs(B) > 1e-300) {
+        const double r = -C / B;
+        if (r > lo && r < hi)
+            cuts[numCuts++] = r;
+    }
+    cuts[numCuts++] = hi;
+    int n = 0;
+    for (int k = 0; k + 1 < numCuts; k++) {
+        double a = cuts[k], b = cuts[k + 1];
+        double fa = f(a), fb = f(b);
+        if (k == 0 && fa == 0)
+            fa = f(a + 1e-12 * (b - a)); // a root at the start itself is the contact we just left
+        if (fb == 0) {
+            roots[n++] = b;
+            return n;
+        }
+        if ((fa < 0) == (fb < 0))
+            continue;
+        for (int it = 0; it < 60; it++) {
+            const double m = 0.5 * (a + b), fm = f(m);
+            if ((fm < 0) == (fa < 0)) {
+                a = m;
+                fa = fm;
+            }
+            else
+                b = m;
+        }
+        roots[n++] = 0.5 * (a + b);
+        return n; // the first root is all we need
+    }
+    return n;
+}
+
+} // namespace
+
+void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::vector<Vec3>& start,
+                                const std::vector<Vec3>& end, double interval, const Vec3& boxLengths, double size) {
+    corners = newCorners;
+    h = interval;
+    box = boxLengths;
+    cellSize = size;
+    inverseCell = 1.0 / size;
+    a0 = start;
+    da.resize(start.size());
+    for (size_t i = 0; i < start.size(); i++)
+        da[i] = (end[i] - start[i]) / h;
+    cellStart.clear();
+    cellTriangles.clear();
+    if (corners.empty())
+        return;
+    lo = hi = start[corners[0]];
+    for (int p : corners)
+        for (const Vec3& x : {start[p], end[p]})
+            for (int d = 0; d < 3; d++) {
+                lo[d] = std::min(lo[d], x[d]);
+                hi[d] = std::max(hi[d], x[d]);
+            }
+    centre = (lo + hi) * 0.5;
+    nx = (int) ((hi[0] - lo[0]) * inverseCell) + 1;
+    ny = (int) ((hi[1] - lo[1]) * inverseCell) + 1;
+    nz = (int) ((hi[2] - lo[2]) * inverseCell) + 1;
+    const int numCells = nx * ny * nz, numTriangles = (int) corners.size() / 3;
+    // Each triangle goes into the cells its swept bounding box touches (two passes: count, then fill).
+    std::vector<int> count(numCells + 1, 0);
+    auto forCells = [&](int t, auto&& fn) {
+        Vec3 tlo = start[corners[3 * t]], thi = tlo;
+        for (int k = 0; k < 3; k++)
+            for (const Vec3& x : {start[corners[3 * t + k]], end[corners[3 * t + k]]})
+                for (int d = 0; d < 3; d++) {
+                    tlo[d] = std::min(tlo[d], x[d]);
+                    thi[d] = std::max(thi[d], x[d]);
+                }
+        const int x0 = (int) ((tlo[0] - lo[0]) * inverseCell), x1 = std::min(nx - 1, (int) ((thi[0] - lo[0]) * inverseCell));
+        const int y0 = (int) ((tlo[1] - lo[1]) * inverseCell), y1 = std::min(ny - 1, (int) ((thi[1] - lo[1]) * inverseCell));
+        const int z0 = (int) ((tlo[2] - lo[2]) * inverseCell), z1 = std::min(nz - 1, (int) ((thi[2] - lo[2]) * inverseCell));
+        for (int z = z0; z <= z1; z++)
+            for (int y = y0; y <= y1; y++)
+                for (int x = x0; x <= x1; x++)
+                    fn((z * ny + y) * nx + x);
+    };
+    for (int t = 0; t < numTriangles; t++)
+        forCells(t, [&](int c) { count[c + 1]++; });
+    for (int c = 0; c < numCells; c++)
+        count[c + 1] += count[c];
+    cellStart = count;
+    cellTriangles.resize(count[numCells]);
+    for (int t = 0; t < numTriangles; t++)
+        forCells(t, [&](int c) { cellTriangles[count[c]++] = t; });
+    stamp.assign(numTriangles, -1);
+    query = 0;
+}
+
+bool MembraneBounce::mayHit(const double* p0, double reach) const {
+    if (corners.empty())
+        return false;
+    for (int d = 0; d < 3; d++) {
+        // The image of the particle nearest the membrane's centre.
+        double x = p0[d] - centre[d];
+        x -= box[d] * std::round(x / box[d]);
+        x += centre[d];
+        if (x < lo[d] - reach || x > hi[d] + reach)
+            return false;
+    }
+    return true;
+}
+
+bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, int& triangle, double& time,
+                                  double* weights) {
+    // Grid cells covered by the rest of the path.
+    Vec3 plo = p0 + v * tMin, phi = plo;
+    const Vec3 pend = p0 + v * h;
+    for (int d = 0; d < 3; d++) {
+        plo[d] = std::min(plo[d], pend[d]);
+        phi[d] = std::max(phi[d], pend[d]);
+    }
+    const int x0 = std::max(0, (int) std::floor((plo[0] - lo[0]) * inverseCell)),
+              x1 = std::min(nx - 1, (int) std::floor((phi[0] - lo[0]) * inverseCell));
+    const int y0 = std::max(0, (int) std::floor((plo[1] - lo[1]) * inverseCell)),
+              y1 = std::min(ny - 1, (int) std::floor((phi[1] - lo[1]) * inverseCell));
+    const int z0 = std::max(0, (int) std::floor((plo[2] - lo[2]) * inverseCell)),
+              z1 = std::min(nz - 1, (int) std::floor((phi[2] - lo[2]) * inverseCell));
+    query++;
+    time = h;
+    triangle = -1;
+    for (int z = z0; z <= z1; z++)
+        for (int y = y0; y <= y1; y++)
+            for (int x = x0; x <= x1; x++) {
+                const int c = (z * ny + y) * nx + x;
+                for (int k = cellStart[c]; k < cellStart[c + 1]; k++) {
+                    const int t = cellTriangles[k];
+                    if (stamp[t] == query)
+                        continue;
+                    stamp[t] = query;
+                    const int ia = corners[3 * t], ib = corners[3 * t + 1], ic = corners[3 * t + 2];
+                    // Relative to the particle: a(t) = (A0 - p0) + (dA - v) t, and so on.
+                    const Vec3 ra0 = a0[ia] - p0, ra1 = da[ia] - v;
+                    const Vec3 u0 = a0[ib] - a0[ia], u1 = da[ib] - da[ia];
+                    const Vec3 w0 = a0[ic] - a0[ia], w1 = da[ic] - da[ia];
+                    const Vec3 n0 = u0.cross(w0), n1 = u0.cross(w1) + u1.cross(w0), n2 = u1.cross(w1);
+                    const double coefficients[4] = {n0.dot(ra0), n0.dot(ra1) + n1.dot(ra0), n1.dot(ra1) + n2.dot(ra0),
+                                                    n2.dot(ra1)};
+                    double roots[3];
+                    if (cubicRoots(coefficients, tMin, time, roots) == 0)
+                        continue;
+                    const double tc = roots[0];
+                    // Barycentric coordinates of the particle in the triangle at tc.
+                    const Vec3 A = a0[ia] + da[ia] * tc, B = a0[ib] + da[ib] * tc, C = a0[ic] + da[ic] * tc;
+                    const Vec3 P = p0 + v * tc;
+                    const Vec3 e1 = B - A, e2 = C - A, q = P - A;
+                    const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2), q1 = q.dot(e1), q2 = q.dot(e2);
+                    const double det = d11 * d22 - d12 * d12;
+                    if (!(det > 0))
+                        continue;
+                    const double wb = (d22 * q1 - d12 * q2) / det, wc = (d11 * q2 - d12 * q1) / det, wa = 1 - wb - wc;
+                    const double eps = 1e-10;
+                    if (wa < -eps || wb < -eps || wc < -eps)
+                        continue;
+                    time = tc;
+                    triangle = t;
+                    weights[0] = wa;
+                    weights[1] = wb;
+                    weights[2] = wc;
+                }
+            }
+    return triangle >= 0;
+}
+
+int MembraneBounce::bounce(double* p, double* v, double& t, double mass, std::vector<Vec3>& vertexVelocities,
+                           const std::vector<double>& vertexMasses) {
+    // Work in the membrane's frame: the periodic image of the particle nearest the membrane's centre.
+    Vec3 shift;
+    for (int d = 0; d < 3; d++) {
+        const double x = p[d] - centre[d];
+        shift[d] = -box[d] * std::round(x / box[d]);
+    }
+    Vec3 start = Vec3(p[0], p[1], p[2]) + shift, vel(v[0], v[1], v[2]);
+    // The path from start, with velocity vel, began at time t0; p0 is where it would have been at time 0.
+    double t0 = 0;
+    int bounces = 0;
+    for (; bounces < 16; bounces++) {
+        const Vec3 p0 = start - vel * t0;
+        int triangle;
+        double time, w[3];
+        // Search from just after the last contact: at the contact itself the distance to the plane is zero up
+        // to round-off, whose sign must not count as a crossing.
+        if (!firstContact(p0, vel, bounces == 0 ? 0.0 : t0 + 1e-7 * h, triangle, time, w))
+            break;
+        const int* c = &corners[3 * triangle];
+        // The membrane velocity at the contact: the vertices' present velocities (which the impulses below
+        // change, so consecutive bounces from one triangle see each other), interpolated barycentrically.
+        // Using them, and not the mean velocity of the interval, makes the exchange conserve energy exactly.
+        const Vec3 wall = da[c[0]] * w[0] + da[c[1]] * w[1] + da[c[2]] * w[2];
+        // Bounce-back in the centre-of-mass frame of the particle and the contact point, whose effective mass
+        // is M = 1 / sum_k w_k^2 / m_k: the impulse J = -2 mu (v - v_wall) with mu = m M / (m + M) reverses
+        // the relative velocity and conserves momentum and energy. For heavy vertices (M >> m) it is
+        // v' = 2 v_wall - v; with vertices of the solvent's mass the rule v' = 2 v_wall - v would add
+        // 2 m^2 |v - v_wall|^2 / M of energy at every bounce.
+        double inverseM = 0;
+        for (int k = 0; k < 3; k++)
+            if (vertexMasses[c[k]] > 0)
+                inverseM += w[k] * w[k] / vertexMasses[c[k]];
+        const double mu = mass / (1 + mass * inverseM);
+        const Vec3 J = (vel - wall) * (-2 * mu);
+        const Vec3 newVel = vel + J / mass;
+        for (int k = 0; k < 3; k++)
+            if (vertexMasses[c[k]] > 0)
+                vertexVelocities[c[k]] -= J * (w[k] / vertexMasses[c[k]]);
+        start = p0 + vel * time;
+        vel = newVel;
+        t0 = time;
+    }
+    t = t0;
+    for (int d = 0; d < 3; d++) {
+        p[d] = start[d] - shift[d];
+        v[d] = vel[d];
+    }
+    return bounces;
+}

@@ -1,0 +1,128 @@
+"""Reading and writing membranes: a .npz archive for restarts, ASCII PLY and legacy VTK for viewers (ParaView).
+
+Positions are (N, 3) float arrays in nm, triangles (M, 3) int arrays of vertex indices (counterclockwise seen
+from outside).
+"""
+import json
+
+import numpy as np
+
+__all__ = ["save_vesicle", "load_vesicle", "write_ply", "write_vtk"]
+
+_FORMAT = "openmmvesicle-vesicle-1"
+
+
+def _as_mesh(positions, triangles, name):
+    try:
+        import openmm.unit as u
+
+        if u.is_quantity(positions):
+            positions = positions.value_in_unit(u.nanometer)
+    except ImportError:  # pragma: no cover
+        pass
+    x = np.asarray(positions, dtype=float)
+    if x.ndim != 2 or x.shape[1] != 3 or len(x) == 0:
+        raise ValueError("%s: positions must be a non-empty (N, 3) array (nm), got shape %s" % (name, x.shape))
+    if not np.all(np.isfinite(x)):
+        raise ValueError("%s: positions hold NaN or infinite values" % name)
+    t = np.asarray(triangles)
+    if t.ndim != 2 or t.shape[1] != 3:
+        raise ValueError("%s: triangles must be an (M, 3) array, got shape %s" % (name, t.shape))
+    if len(t) and not np.issubdtype(t.dtype, np.integer):
+        if not np.all(np.mod(t, 1) == 0):
+            raise ValueError("%s: triangles must hold integer vertex indices" % name)
+    t = t.astype(np.int64)
+    if len(t) and (t.min() < 0 or t.max() >= len(x)):
+        raise ValueError("%s: triangle indices must lie in [0, %d), got [%d, %d]" % (name, len(x), t.min(), t.max()))
+    return x, t
+
+
+def _jsonable(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError("not JSON serializable: %r" % type(value))
+
+
+def save_vesicle(path, positions, triangles, **metadata):
+    """Save a membrane to a .npz file at ``path`` (the name is used as given; no extension is appended).
+
+    Stored: positions (N, 3) float64 (nm), triangles (M, 3) int64, and the keyword arguments as JSON
+    (numbers, strings, booleans, None, lists and dicts; numpy scalars and arrays become numbers and lists),
+    for instance ``kappa=20.0, kT=1.0, step=1000, time=0.1`` (give units in the names or docs: nm, ps, amu,
+    kJ/mol). No pickle is used, so loading a file cannot run code.
+    """
+    x, t = _as_mesh(positions, triangles, "save_vesicle")
+    try:
+        text = json.dumps(metadata, default=_jsonable, allow_nan=True)
+    except (TypeError, ValueError) as error:
+        raise ValueError("save_vesicle: metadata must be JSON-serializable: %s" % error)
+    with open(path, "wb") as f:
+        np.savez_compressed(f, format=np.array(_FORMAT), positions=x, triangles=t, metadata=np.array(text))
+
+
+def load_vesicle(path):
+    """Load a file written by :func:`save_vesicle`: returns (positions (N, 3) float nm, triangles (M, 3) int,
+    metadata dict)."""
+    with np.load(path, allow_pickle=False) as data:
+        if "format" not in data.files or str(data["format"]) != _FORMAT:
+            raise ValueError("load_vesicle: %s is not a vesicle file written by openmmvesicle.io.save_vesicle" % path)
+        x, t = data["positions"], data["triangles"]
+        metadata = json.loads(str(data["metadata"]))
+    x, t = _as_mesh(x, t, "load_vesicle")
+    return x, t, metadata
+
+
+def write_ply(path, positions, triangles, comment="openmmvesicle membrane, nm"):
+    """Write the membrane as an ASCII PLY file (vertices as double x, y, z in nm; faces as vertex index lists),
+    which ParaView, MeshLab and Blender read."""
+    x, t = _as_mesh(positions, triangles, "write_ply")
+    if "\n" in comment:
+        raise ValueError("write_ply: the comment must be one line")
+    with open(path, "w") as f:
+        f.write("ply\nformat ascii 1.0\ncomment %s\n" % comment)
+        f.write("element vertex %d\nproperty double x\nproperty double y\nproperty double z\n" % len(x))
+        f.write("element face %d\nproperty list uchar int vertex_indices\nend_header\n" % len(t))
+        for p in x:
+            f.write("%.17g %.17g %.17g\n" % tuple(p))
+        for a, b, c in t:
+            f.write("3 %d %d %d\n" % (a, b, c))
+
+
+def write_vtk(path, positions, triangles, point_data=None, title="openmmvesicle membrane (nm)"):
+    """Write the membrane as a legacy ASCII VTK POLYDATA file (ParaView, VisIt).
+
+    ``point_data``: an optional dict name -> array with one value per vertex: (N,) arrays are written as
+    SCALARS, (N, 3) arrays as VECTORS (for example velocities in nm/ps or forces in kJ/mol/nm). Names must
+    not contain white space.
+    """
+    x, t = _as_mesh(positions, triangles, "write_vtk")
+    if "\n" in title or len(title) > 255:
+        raise ValueError("write_vtk: the title must be one line of at most 255 characters")
+    fields = []
+    for key, value in (point_data or {}).items():
+        if not isinstance(key, str) or not key or any(ch.isspace() for ch in key):
+            raise ValueError("write_vtk: point_data names must be non-empty strings without spaces, got %r" % (key,))
+        a = np.asarray(value, dtype=float)
+        if a.shape == (len(x),):
+            fields.append(("SCALARS %s double 1\nLOOKUP_TABLE default\n" % key, a[:, None]))
+        elif a.shape == (len(x), 3):
+            fields.append(("VECTORS %s double\n" % key, a))
+        else:
+            raise ValueError("write_vtk: point_data %r must have shape (%d,) or (%d, 3), got %s"
+                             % (key, len(x), len(x), a.shape))
+    with open(path, "w") as f:
+        f.write("# vtk DataFile Version 3.0\n%s\nASCII\nDATASET POLYDATA\n" % title)
+        f.write("POINTS %d double\n" % len(x))
+        for p in x:
+            f.write("%.17g %.17g %.17g\n" % tuple(p))
+        f.write("POLYGONS %d %d\n" % (len(t), 4 * len(t)))
+        for a, b, c in t:
+            f.write("3 %d %d %d\n" % (a, b, c))
+        if fields:
+            f.write("POINT_DATA %d\n" % len(x))
+            for header, a in fields:
+                f.write(header)
+                for row in a:
+                    f.write(" ".join("%.17g" % v for v in row) + "\n")
