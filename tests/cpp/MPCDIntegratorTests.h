@@ -412,36 +412,53 @@ TEST(MPCDIntegrator, BadInputRaises) {
     EXPECT_EQ(contextError(8.0, [](MPCDIntegrator& i) { i.setSolventPositions({1, 2, 3, 4, 5, 6}); }), "");
 }
 
-TEST(MPCDIntegrator, VesicleInSolventStaysWithinTetherLimits) {
-    // A 162-vertex membrane (bonds ~1 nm, kappa = 20 kBT, tethers at kBT, bond flips) in the solvent at the
-    // paper's dt = h/20: plain velocity Verlet steps across the narrow tether walls within a fraction of a ps
-    // (measured); the integrator must redo such steps in halves and run on, with the vertices at kT.
-    VesicleTest::loadPlugins();
-    std::vector<Vec3> vertices;
+namespace {
+
+/** A 162-vertex membrane (bonds ~1 nm, kappa = 20 kBT, tethers at kBT, bond flips) in a 10^3 solvent box. */
+struct VesicleInSolvent {
+    std::vector<Vec3> vertices, positions;
     std::vector<VesicleTest::Triangle> triangles;
-    VesicleTest::icosphere(2, vertices, triangles);
     System system;
-    const double L = 10.0;
-    system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
-    std::vector<Vec3> positions;
-    for (const Vec3& v : vertices) {
-        system.addParticle(1.0);
-        positions.push_back(v * 3.3 + Vec3(5, 5, 5));
+    MembraneForce* force;
+    std::unique_ptr<MPCDIntegrator> integrator;
+    std::unique_ptr<Context> context;
+    VesicleInSolvent(int flipSeed, int solventSeed, bool thermostat, int velocitySeed) {
+        VesicleTest::loadPlugins();
+        VesicleTest::icosphere(2, vertices, triangles);
+        const double L = 10.0;
+        system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
+        for (const Vec3& v : vertices) {
+            system.addParticle(1.0);
+            positions.push_back(v * 3.3 + Vec3(5, 5, 5));
+        }
+        force = new MembraneForce();
+        for (const auto& t : triangles)
+            force->addTriangle(t[0], t[1], t[2]);
+        force->setBendingRigidity(20.0);
+        force->setTetherParameters(1.0);
+        force->setBondFlips(1.0, 0.5, 20);
+        force->setBondFlipSeed(flipSeed);
+        system.addForce(force);
+        integrator.reset(new MPCDIntegrator(1.0, 0.1, ALPHA, 0.005));
+        integrator->setThermostat(thermostat);
+        integrator->setRandomNumberSeed(solventSeed);
+        context.reset(new Context(system, *integrator, Platform::getPlatformByName(PLATFORM_NAME)));
+        context->setPositions(positions);
+        context->setVelocitiesToTemperature(120.272, velocitySeed);
     }
-    MembraneForce* force = new MembraneForce();
-    for (const auto& t : triangles)
-        force->addTriangle(t[0], t[1], t[2]);
-    force->setBendingRigidity(20.0);
-    force->setTetherParameters(1.0);
-    force->setBondFlips(1.0, 0.5, 20);
-    force->setBondFlipSeed(2);
-    system.addForce(force);
-    MPCDIntegrator integrator(1.0, 0.1, ALPHA, 0.005);
-    integrator.setThermostat(true);
-    integrator.setRandomNumberSeed(4);
-    Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
-    context.setPositions(positions);
-    context.setVelocitiesToTemperature(120.272, 3);
+};
+
+} // namespace
+
+TEST(MPCDIntegrator, VesicleInSolventStaysWithinTetherLimits) {
+    // A vesicle in the solvent at the paper's dt = h/20: plain velocity Verlet steps across the narrow tether
+    // walls within a fraction of a ps (measured); the integrator must redo such steps in halves and run on,
+    // with the vertices at kT.
+    VesicleInSolvent vesicle(2, 4, true, 3);
+    MPCDIntegrator& integrator = *vesicle.integrator;
+    Context& context = *vesicle.context;
+    MembraneForce* force = vesicle.force;
+    const std::vector<Vec3>& vertices = vesicle.vertices;
     double kinetic = 0;
     for (int i = 0; i < 20; i++) {
         integrator.step(100); // 0.5 ps
@@ -487,33 +504,10 @@ TEST(MPCDIntegrator, MembraneIsImpermeableAndConservesMomentum) {
     // solvent; solvent particles bounce from its moving triangles and give their momentum to the vertices.
     // Over 2000 MD steps (100 collisions) the number of solvent particles inside never changes, and solvent
     // plus membrane keep their total momentum (no thermostat, no walls).
-    VesicleTest::loadPlugins();
-    std::vector<Vec3> vertices;
-    std::vector<VesicleTest::Triangle> triangles;
-    VesicleTest::icosphere(2, vertices, triangles);
-    System system;
-    const double L = 10.0;
-    system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
-    std::vector<Vec3> positions;
-    for (const Vec3& v : vertices) {
-        system.addParticle(1.0);
-        positions.push_back(v * 3.3 + Vec3(5, 5, 5));
-    }
-    MembraneForce* force = new MembraneForce();
-    for (const auto& t : triangles)
-        force->addTriangle(t[0], t[1], t[2]);
-    force->setBendingRigidity(20.0);
-    force->setTetherParameters(1.0);
-    // A flip moves the surface across the tetrahedron of its four vertices: the solvent vetoes flips that
-    // would carry a particle across.
-    force->setBondFlips(1.0, 0.5, 20);
-    force->setBondFlipSeed(8);
-    system.addForce(force);
-    MPCDIntegrator integrator(1.0, 0.1, ALPHA, 0.005);
-    integrator.setRandomNumberSeed(6);
-    Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
-    context.setPositions(positions);
-    context.setVelocitiesToTemperature(120.272, 5);
+    VesicleInSolvent vesicle(8, 6, false, 5);
+    MPCDIntegrator& integrator = *vesicle.integrator;
+    Context& context = *vesicle.context;
+    MembraneForce* force = vesicle.force;
     auto inside = [&]() {
         const std::vector<Vec3> x = context.getState(State::Positions).getPositions();
         const std::vector<int> t = force->getTrianglesInContext(context);

@@ -112,33 +112,8 @@ void CellList::sort(int n) {
 void CellList::build(const ParticleArrays& p, double leOffset, const double shift[3]) {
     setShift(shift);
     reserve(p.count);
-    const Binner bin{a_, invA_, shift_[0], shift_[1], shift_[2], box_.L[0], leOffset, n_[0], n_[1], n_[2]};
-    int* count = cellCount_.data();
-    int* cellOf = cellOf_.data();
-    int8_t* imageOf = imageOf_.data();
-    for (int c = 0; c < nCells_; c++) count[c] = 0;
-    const int n = p.count;
-    for (int i = 0; i < n; i++) {
-        const int c = bin(p.x[i], p.y[i], p.z[i], imageOf[i]);
-        cellOf[i] = c;
-        count[c]++;
-    }
-    int* start = cellStart_.data();
-    int* cursor = cursor_.data();
-    int s = 0;
-    for (int c = 0; c < nCells_; c++) {
-        start[c] = s;
-        cursor[c] = s;
-        s += count[c];
-    }
-    start[nCells_] = s;
-    int* order = order_.data();
-    int8_t* slotImage = slotImage_.data();
-    for (int i = 0; i < n; i++) {
-        const int slot = cursor[cellOf[i]]++;
-        order[slot] = i;
-        slotImage[slot] = imageOf[i];
-    }
+    assign(p, leOffset, 0, p.count);
+    sort(p.count);
 }
 
 void CellList::reorderParticles(ParticleArrays& p, int* ids) {
