@@ -75,9 +75,19 @@ public:
     /** The collision cell size a (nm, default 1); the box edges must be integer multiples of it. */
     double getCellSize() const { return cellSize; }
     void setCellSize(double a);
-    /** The mean number of solvent particles per cell, n (default 10), used when the Context is created. */
+    /**
+     * The mean number of solvent particles per cell, n (default 10), used when the Context is created; 0 gives no
+     * solvent (e.g. to shape a membrane with setFriction() before it goes into the fluid).
+     */
     double getSolventDensity() const { return density; }
     void setSolventDensity(double n);
+    /**
+     * A Langevin friction (1/ps, default 0) on the System's particles: after every velocity-Verlet step their
+     * velocities relax as v <- v exp(-gamma dt) + sqrt(kT/m (1 - exp(-2 gamma dt))) xi (xi Gaussian). It
+     * thermostats a membrane without solvent; with solvent leave it 0 (the collisions thermalize).
+     */
+    double getFriction() const { return friction; }
+    void setFriction(double gamma);
     /** The mass of a solvent particle (amu, default 1). */
     double getSolventMass() const { return solventMass; }
     void setSolventMass(double m);
@@ -184,7 +194,7 @@ private:
     Geometry geometry = Periodic;
     double wallSize = 0;
     WallScheme wallScheme = MirrorImages;
-    double stepEnergyTolerance = 0;
+    double stepEnergyTolerance = 0, friction = 0;
     int seed = 0;
     std::vector<double> pendingPositions, pendingVelocities;
     bool forcesValid = false;

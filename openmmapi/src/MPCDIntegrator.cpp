@@ -70,8 +70,15 @@ void MPCDIntegrator::setCellSize(double a) {
 
 void MPCDIntegrator::setSolventDensity(double n) {
     requireNoContext("the solvent density");
-    requirePositive(n, "the solvent density");
+    if (!(n >= 0 && std::isfinite(n)))
+        throw OpenMMException("MPCDIntegrator: the solvent density must be finite and >= 0 (got " + std::to_string(n) + ")");
     density = n;
+}
+
+void MPCDIntegrator::setFriction(double gamma) {
+    if (!(gamma >= 0 && std::isfinite(gamma)))
+        throw OpenMMException("MPCDIntegrator: the friction must be finite and >= 0 (got " + std::to_string(gamma) + ")");
+    friction = gamma;
 }
 
 void MPCDIntegrator::setSolventMass(double m) {

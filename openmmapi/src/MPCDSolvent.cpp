@@ -96,8 +96,8 @@ MPCDSettings MPCDSettings::fromIntegrator(const MPCDIntegrator& integrator) {
         fail("the rotation angle must be in (0, pi] radians, got " + std::to_string(s.alpha));
     if (!(s.cellSize > 0 && std::isfinite(s.cellSize)))
         fail("the cell size must be positive");
-    if (!(s.density > 0 && std::isfinite(s.density)))
-        fail("the solvent density must be positive");
+    if (!(s.density >= 0 && std::isfinite(s.density)))
+        fail("the solvent density must be >= 0");
     if (!(s.mass > 0 && std::isfinite(s.mass)))
         fail("the solvent mass must be positive");
     for (double g : s.acceleration)

@@ -12,7 +12,7 @@ import openmm
 
 from . import mesh
 
-__all__ = ["sphere", "membrane_force", "rbc_spring_network", "vesicle_system"]
+__all__ = ["sphere", "membrane_force", "rbc_spring_network", "vesicle_system", "deflate"]
 
 
 def _fibonacci_points(n):
@@ -145,8 +145,8 @@ def _check_index(value, name):
     return int(value)
 
 
-def membrane_force(triangles, kT=1.0, kappa=20.0, area=None, volume=None, area_stiffness=1000.0,
-                   volume_stiffness=1000.0, flips=None, offset=0, membrane=0, force=None):
+def membrane_force(triangles, kT=1.0, kappa=20.0, area=None, volume=None, area_stiffness=5000.0,
+                   volume_stiffness=5000.0, flips=None, offset=0, membrane=0, force=None):
     """A :class:`openmmvesicle.MembraneForce` with the model of Noguchi and Gompper (physics.md section 1).
 
     - tether and excluded volume with prefactor kT and the paper's lengths (l_min, l_c1, l_c0, l_max =
@@ -159,12 +159,13 @@ def membrane_force(triangles, kT=1.0, kappa=20.0, area=None, volume=None, area_s
     - when ``flips = (attempts_per_bond, interval)`` is given, Monte Carlo bond flips at temperature kT:
       attempts_per_bond * (number of bonds) attempts every ``interval`` steps.
 
-    Default stiffnesses, 1000 kT/nm^2 and 1000 kT/nm^3: the thermal relative fluctuation of A is
-    sqrt(kT / (k_A A0)) (equipartition on the quadratic U_A), 0.15 % for A0 = 430 nm^2 (500 vertices), and the
-    same for V at V0 = 460 nm^3; the entropic tension of the flat-bottomed tether network, of order
-    kT per bond area (about 2 kT/nm^2), shifts A by only about 0.2 %, so A and V stay well within the 1 % of
-    physics.md. The stiffer modes they add (the breathing mode at about 10-20 rad/ps for 500 vertices of 1 amu)
-    are far slower than the time steps the tether walls already impose (1e-4 ps).
+    Default stiffnesses, 5000 kT/nm^2 and 5000 kT/nm^3: the thermal relative fluctuation of A is
+    sqrt(kT / (k_A A0)) (equipartition on the quadratic U_A), 0.07 % for A0 = 430 nm^2 (500 vertices), and
+    0.07 % for V at V0 = 460 nm^3; the bending pressure of a deflated vesicle moved V by +1.25 % at
+    1000 kT/nm^3 (162 vertices, V* = 0.59). The flat-bottomed tether network pulls its area in by an
+    entropic tension: measured in a deflation to V* = 0.59 (``deflate``) with k_A = 1000 kT/nm^2, A fell by
+    1.2 % (162 vertices) and 0.5 % (500 vertices), i.e. a tension of 5-12 kT/nm^2; at 5000 kT/nm^2 that is
+    0.1-0.25 %, well within the 1 % of physics.md.
 
     Parameters
     ----------
@@ -350,3 +351,65 @@ def vesicle_system(vertices, triangles, box, mass=1.0, kT=1.0, kappa=20.0, reduc
     if shear_modulus is not None:
         system.addForce(rbc_spring_network(t, x, shear_modulus))
     return system, x, force
+
+
+def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0, kappa=20.0, step_size=0.005,
+            friction=1.0, flips=(0.5, 10), seed=1, platform="CPU", report=None):
+    """Bring a closed membrane to the reduced volume V* = V / (4 pi R0^3 / 3), R0 = sqrt(A / 4 pi).
+
+    The paper's membrane model (``membrane_force``) with bond flips runs without solvent under Langevin
+    friction (an ``MPCDIntegrator`` with solvent density 0 and ``setFriction``); the target volume is lowered
+    linearly from the present volume to V* 4 pi R0^3 / 3 over ``steps`` steps of ``step_size`` ps, then held for
+    ``hold`` steps, while the area is held at its starting value. At V* = 0.59 a sphere relaxes to a discoidal
+    shape (asphericity about 0.2).
+
+    vertices: (N, 3) positions in nm; triangles: (M, 3) vertex indices, outward.
+    kT (kJ/mol), kappa (in units of kT), friction (1/ps), flips = (attempts per bond, interval in steps).
+    report: optional callable report(step, positions, measurements) called every 1000 steps.
+    Returns (positions (N, 3) in nm, triangles (M, 3)): the flips change the triangulation.
+    """
+    import openmm
+    from . import MPCDIntegrator
+    from .analysis import equivalent_radius
+
+    if not 0 < reduced_volume <= 1:
+        raise ValueError("deflate: reduced_volume must be in (0, 1], got %r" % (reduced_volume,))
+    if steps < 1 or hold < 0:
+        raise ValueError("deflate: steps must be >= 1 and hold >= 0")
+    t = _check_triangles(triangles, "triangles")
+    x = np.asarray(vertices, dtype=float)
+    area0 = mesh.area(x, t)
+    volume0 = mesh.volume(x, t)
+    target = reduced_volume * 4 * math.pi * equivalent_radius(area0) ** 3 / 3
+    size = float(math.ceil(2 * np.ptp(x, axis=0).max() + 4))
+    x = x - x.mean(axis=0) + size / 2
+    system = openmm.System()
+    system.setDefaultPeriodicBoxVectors(openmm.Vec3(size, 0, 0), openmm.Vec3(0, size, 0), openmm.Vec3(0, 0, size))
+    for _ in x:
+        system.addParticle(1.0)
+    force = membrane_force(t, kT=kT, kappa=kappa, area=area0, volume=volume0, flips=flips)
+    force.setBondFlipSeed(seed)
+    system.addForce(force)
+    volume_stiffness, _ = force.getVolumeConstraint(0)
+    integrator = MPCDIntegrator(kT, 10 * step_size, math.pi / 2, step_size)
+    integrator.setSolventDensity(0)
+    integrator.setFriction(friction)
+    integrator.setRandomNumberSeed(seed)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(platform))
+    context.setPositions(x)
+    context.setVelocitiesToTemperature(kT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+        openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), seed)
+    done = 0
+    while done < steps + hold:
+        chunk = min(1000, steps + hold - done)
+        fraction = min(1.0, (done + chunk) / steps)
+        force.setVolumeConstraint(volume_stiffness, volume0 + fraction * (target - volume0))
+        force.updateParametersInContext(context)
+        integrator.step(chunk)
+        done += chunk
+        if report is not None:
+            state = context.getState(getPositions=True)
+            report(done, state.getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer),
+                   force.getMeasurements(context))
+    positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
+    return positions, np.array(force.getTrianglesInContext(context), dtype=np.int64).reshape(-1, 3)

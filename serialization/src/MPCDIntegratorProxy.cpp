@@ -31,6 +31,7 @@ void MPCDIntegratorProxy::serialize(const void* object, SerializationNode& node)
     node.setIntProperty("randomSeed", integrator.getRandomNumberSeed());
     node.setIntProperty("wallScheme", integrator.getWallScheme());
     node.setDoubleProperty("stepEnergyTolerance", integrator.getStepEnergyTolerance());
+    node.setDoubleProperty("friction", integrator.getFriction());
 }
 
 void* MPCDIntegratorProxy::deserialize(const SerializationNode& node) const {
@@ -54,5 +55,6 @@ void* MPCDIntegratorProxy::deserialize(const SerializationNode& node) const {
     integrator->setRandomNumberSeed(node.getIntProperty("randomSeed"));
     integrator->setWallScheme((MPCDIntegrator::WallScheme) node.getIntProperty("wallScheme", MPCDIntegrator::MirrorImages));
     integrator->setStepEnergyTolerance(node.getDoubleProperty("stepEnergyTolerance", 0.0));
+    integrator->setFriction(node.getDoubleProperty("friction", 0.0));
     return integrator.release();
 }

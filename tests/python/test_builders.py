@@ -100,8 +100,8 @@ def test_membrane_force_parameters():
     assert f.getBendingRigidity() == pytest.approx(20.0 * kT, rel=1e-15)
     eps, lmin, lc1, lc0, lmax, b = f.getTetherParameters()
     assert (eps, lmin, lc1, lc0, lmax, b) == pytest.approx((kT, 0.67, 0.85, 1.15, 1.33, 1.0), rel=1e-15)
-    assert f.getAreaConstraint(0) == pytest.approx((1000.0 * kT, A), rel=1e-15)
-    assert f.getVolumeConstraint(0) == pytest.approx((1000.0 * kT, 0.9 * V), rel=1e-15)
+    assert f.getAreaConstraint(0) == pytest.approx((5000.0 * kT, A), rel=1e-15)
+    assert f.getVolumeConstraint(0) == pytest.approx((5000.0 * kT, 0.9 * V), rel=1e-15)
     assert f.getBondFlips() == pytest.approx((kT, 0.5, 10))
     for i in (0, 17, len(t) - 1):
         assert tuple(f.getTriangleParameters(i)) == (*t[i], 0)
@@ -142,7 +142,7 @@ def test_two_vesicles_share_one_force():
     m0, m1 = f.getMeasurements(context, 0), f.getMeasurements(context, 1)
     assert m0.area == pytest.approx(mesh.area(x1, t1), rel=1e-12)
     assert m1.area == pytest.approx(mesh.area(x2, t2), rel=1e-12)
-    assert m1.areaEnergy == pytest.approx(1000.0 * (0.01 * m1.area) ** 2 / (2 * 1.01 * m1.area), rel=1e-9)
+    assert m1.areaEnergy == pytest.approx(5000.0 * (0.01 * m1.area) ** 2 / (2 * 1.01 * m1.area), rel=1e-9)
     # Conflicting per-force parameters and a reused membrane index are refused.
     with pytest.raises(ValueError):
         builders.membrane_force(t2, kappa=10.0, offset=len(x1), membrane=2, force=f)
@@ -319,3 +319,19 @@ def test_vesicle_system():
         builders.vesicle_system(x, t, box, mass=0.0)
     with pytest.raises(ValueError):
         builders.vesicle_system(x, t, box, reduced_volume=1.5)
+
+
+def test_deflate_to_discocyte_at_paper_reduced_volume():
+    # physics.md section 7: at V* = 0.59 the discocyte is the equilibrium shape (asphericity about 0.2; a
+    # prolate would be about 0.8). A 162-vertex sphere, deflated over 10^4 Langevin steps (50 ps) with bond
+    # flips and held for 5000 more, ends discoidal; area and volume stay within 1 % of their targets.
+    import math
+    from openmmvesicle import analysis, builders, mesh
+    v, t = builders.sphere(162)
+    area0 = mesh.area(v, t)
+    target = 0.59 * 4 * math.pi * analysis.equivalent_radius(area0) ** 3 / 3
+    x, t2 = builders.deflate(v, t, 0.59, steps=10000, hold=5000, seed=3)
+    assert mesh.is_closed_oriented_manifold(t2)
+    assert abs(mesh.area(x, t2) / area0 - 1) < 0.01
+    assert abs(mesh.volume(x, t2) / target - 1) < 0.01
+    assert 0.1 < analysis.asphericity(x) < 0.35

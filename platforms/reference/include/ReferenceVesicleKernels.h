@@ -133,6 +133,7 @@ public:
         system.getDefaultPeriodicBoxVectors(a, b, c);
         box = checkedBox(a, b, c);
         solvent.initialize(MPCDSettings::fromIntegrator(integrator), box, positions, velocities);
+        frictionRandom.seed((uint64_t) (uint32_t) integrator.getRandomNumberSeed() * 0x9E3779B97F4A7C15ULL + 1);
         stepsPerCollision = integrator.getStepsPerCollision();
         stepsSinceCollision = 0;
     }
@@ -171,6 +172,16 @@ public:
             potentialEnergy = context.calcForcesAndEnergy(true, true, groups);
         advance(context, groups, dt, 0);
         forcesValid = true;
+        if (integrator.getFriction() > 0) {
+            // Langevin friction and noise on the System's particles (the O part of a BAOAB-like splitting).
+            const double c = std::exp(-integrator.getFriction() * dt);
+            std::normal_distribution<double> gauss(0.0, 1.0);
+            for (size_t i = 0; i < masses.size(); i++)
+                if (masses[i] > 0) {
+                    const double s = std::sqrt(integrator.getKT() / masses[i] * (1 - c * c));
+                    v[i] = v[i] * c + OpenMM::Vec3(gauss(frictionRandom), gauss(frictionRandom), gauss(frictionRandom)) * s;
+                }
+        }
         data.time += dt;
         data.stepCount++;
         if (!corners.empty()) {
@@ -217,6 +228,7 @@ public:
         stream.write(reinterpret_cast<const char*>(corners.data()), n * sizeof(int));
         solvent.writeCheckpoint(stream);
         MembraneForceImpl::writeAll(*contextImpl, stream); // triangulations changed by bond flips
+        stream << frictionRandom << ' ';
     }
     void loadCheckpoint(std::istream& stream) override {
         stream.read(reinterpret_cast<char*>(&stepsSinceCollision), sizeof(stepsSinceCollision));
@@ -229,6 +241,8 @@ public:
         stream.read(reinterpret_cast<char*>(corners.data()), n * sizeof(int));
         solvent.readCheckpoint(stream);
         MembraneForceImpl::readAll(*contextImpl, stream);
+        stream >> frictionRandom;
+        stream.get();
         nearSelected = true; // the checkpoint holds the near particles of the interval
     }
 
@@ -253,6 +267,7 @@ private:
         nearSelected = true;
     }
     bool nearSelected = false, vetoInstalled = false;
+    std::mt19937_64 frictionRandom;
     /**
      * Velocity Verlet over dt: half kick, drift, new forces, half kick. The membrane's tether walls at l_min and
      * l_max are steep only within a few 1e-3 nm: a drift can jump across one (the force then reports an infinite
