@@ -1,8 +1,8 @@
 // MPCD solvent speed and the independence of a membrane MD sub-step from the solvent size.
 //  - Collision/<platform>/<threads>/<cells per edge>: one streaming + SRD collision per step (h = dt), n = 10,
 //    thermostat on; reports particle updates per second (one update = one particle streamed and collided once).
-//  - SubStep/<solvent particles>: one velocity-Verlet step of a 642-vertex membrane between collisions
-//    (h = 10^4 dt, so no collision happens while timing), with ~10^3 or ~10^6 solvent particles.
+//  - SubStep/<box edge>: one velocity-Verlet step of a 642-vertex membrane between collisions (h = 20 dt, the
+//    collision steps untimed), in boxes of 16^3 and 48^3 cells at n = 10 (4.1e4 and 1.1e6 solvent particles).
 // Run: build/bin/MPCDBenchmark
 
 #include "MPCDIntegrator.h"
@@ -42,13 +42,14 @@ void Collision(benchmark::State& state, const char* platform) {
 }
 
 void SubStep(benchmark::State& state) {
+    // A 642-vertex membrane in boxes of 16^3 and 48^3 cells at n = 10 (4.1e4 and 1.1e6 solvent particles),
+    // h = 0.1 ps, dt = h/20: only the 19 MD steps between collisions are timed. Between collisions the solvent
+    // near the membrane streams with each step (it bounces from the membrane); the rest waits for the collision.
     loadPlugins();
     std::vector<Vec3> vertices;
     std::vector<Triangle> triangles;
     icosphere(3, vertices, triangles);
-    // Box of L^3 cells with n = 1 or 1000 per cell... chosen to give ~10^3 or ~10^6 solvent particles.
-    const double L = 40.0;
-    const double density = state.range(0) / (L * L * L);
+    const double L = (double) state.range(0);
     System system;
     system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
     MembraneForce* force = new MembraneForce();
@@ -62,14 +63,22 @@ void SubStep(benchmark::State& state) {
     force->setBendingRigidity(20.0);
     force->setTetherParameters(1.0);
     system.addForce(force);
-    MPCDIntegrator integrator(1.0, 100.0, 130.0 * M_PI / 180.0, 1e-5);
-    integrator.setSolventDensity(density);
+    MPCDIntegrator integrator(1.0, 0.1, 130.0 * M_PI / 180.0, 0.005);
     integrator.setRandomNumberSeed(1);
     Context context(system, integrator, Platform::getPlatformByName("CPU"), {{"Threads", "1"}});
     context.setPositions(positions);
-    integrator.step(1);
-    for (auto _ : state)
+    integrator.step(20);
+    int phase = 0; // steps since the last collision
+    for (auto _ : state) {
+        if (phase == 19) {
+            state.PauseTiming();
+            integrator.step(1); // the collision step
+            phase = 0;
+            state.ResumeTiming();
+        }
         integrator.step(1);
+        phase++;
+    }
     state.counters["solvent"] = integrator.getNumSolventParticles();
 }
 
@@ -77,5 +86,5 @@ void SubStep(benchmark::State& state) {
 
 BENCHMARK_CAPTURE(Collision, Reference, "Reference")->Args({1, 32})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(Collision, CPU, "CPU")->Args({1, 32})->Args({2, 32})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(SubStep)->Arg(1000)->Arg(1000000)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(SubStep)->Arg(16)->Arg(48)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -118,20 +118,44 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
         forCells(t, [&](int c) { cellTriangles[count[c]++] = t; });
     stamp.assign(numTriangles, -1);
     query = 0;
+    normal.resize(numTriangles);
+    offset.resize(numTriangles);
+    vertexSpeed.resize(numTriangles);
+    for (int t = 0; t < numTriangles; t++) {
+        const int* c = &corners[3 * t];
+        Vec3 n = (start[c[1]] - start[c[0]]).cross(start[c[2]] - start[c[0]]);
+        const double length = std::sqrt(n.dot(n));
+        normal[t] = length > 0 ? n / length : Vec3();
+        offset[t] = normal[t].dot(start[c[0]]);
+        vertexSpeed[t] = std::sqrt(std::max({da[c[0]].dot(da[c[0]]), da[c[1]].dot(da[c[1]]), da[c[2]].dot(da[c[2]])}));
+    }
 }
 
 bool MembraneBounce::mayHit(const double* p0, double reach) const {
     if (corners.empty())
         return false;
+    double x[3];
     for (int d = 0; d < 3; d++) {
         // The image of the particle nearest the membrane's centre.
-        double x = p0[d] - centre[d];
-        x -= box[d] * std::round(x / box[d]);
-        x += centre[d];
-        if (x < lo[d] - reach || x > hi[d] + reach)
+        x[d] = p0[d] - centre[d];
+        x[d] -= box[d] * std::round(x[d] / box[d]);
+        x[d] += centre[d];
+        if (x[d] < lo[d] - reach || x[d] > hi[d] + reach)
             return false;
     }
-    return true;
+    // Only cells that hold triangles count: the particle must be within reach of one.
+    const int x0 = std::max(0, (int) std::floor((x[0] - reach - lo[0]) * inverseCell)),
+              x1 = std::min(nx - 1, (int) std::floor((x[0] + reach - lo[0]) * inverseCell));
+    const int y0 = std::max(0, (int) std::floor((x[1] - reach - lo[1]) * inverseCell)),
+              y1 = std::min(ny - 1, (int) std::floor((x[1] + reach - lo[1]) * inverseCell));
+    const int z0 = std::max(0, (int) std::floor((x[2] - reach - lo[2]) * inverseCell)),
+              z1 = std::min(nz - 1, (int) std::floor((x[2] + reach - lo[2]) * inverseCell));
+    for (int z = z0; z <= z1; z++)
+        for (int y = y0; y <= y1; y++)
+            for (int c = (z * ny + y) * nx + x0; c <= (z * ny + y) * nx + x1; c++)
+                if (cellStart[c + 1] > cellStart[c])
+                    return true;
+    return false;
 }
 
 bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, int& triangle, double& time,
@@ -152,6 +176,7 @@ bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, in
     query++;
     time = h;
     triangle = -1;
+    const double speed = std::sqrt(v.dot(v));
     for (int z = z0; z <= z1; z++)
         for (int y = y0; y <= y1; y++)
             for (int x = x0; x <= x1; x++) {
@@ -161,12 +186,19 @@ bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, in
                     if (stamp[t] == query)
                         continue;
                     stamp[t] = query;
+                    // Quick rejection: the triangle's points move no faster than its fastest vertex, so the particle
+                    // (at distance d from the triangle's plane at time 0, at its position at tMin) can only reach
+                    // it if d <= vmax time + |v| (time - tMin).
+                    const double distance = std::abs(normal[t].dot(p0 + v * tMin) - offset[t]);
+                    if (distance > vertexSpeed[t] * time + speed * (time - tMin) + 1e-12)
+                        continue;
                     const int ia = corners[3 * t], ib = corners[3 * t + 1], ic = corners[3 * t + 2];
                     // Relative to the particle: a(t) = (A0 - p0) + (dA - v) t, and so on.
                     const Vec3 ra0 = a0[ia] - p0, ra1 = da[ia] - v;
                     const Vec3 u0 = a0[ib] - a0[ia], u1 = da[ib] - da[ia];
                     const Vec3 w0 = a0[ic] - a0[ia], w1 = da[ic] - da[ia];
-                    const Vec3 n0 = u0.cross(w0), n1 = u0.cross(w1) + u1.cross(w0), n2 = u1.cross(w1);
+                    const Vec3 n0 = u0.cross(w0);
+                    const Vec3 n1 = u0.cross(w1) + u1.cross(w0), n2 = u1.cross(w1);
                     const double coefficients[4] = {n0.dot(ra0), n0.dot(ra1) + n1.dot(ra0), n1.dot(ra1) + n2.dot(ra0),
                                                     n2.dot(ra1)};
                     double roots[3];

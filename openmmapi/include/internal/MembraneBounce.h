@@ -64,6 +64,10 @@ private:
     int nx = 0, ny = 0, nz = 0;
     std::vector<int> cellStart, cellTriangles; // triangles whose swept box touches each cell
     std::vector<int> stamp;                    // last query that tested each triangle
+    // Per triangle, for a quick rejection: its unit normal and plane offset at the step's start, and the
+    // largest speed of its vertices.
+    std::vector<OpenMM::Vec3> normal;
+    std::vector<double> offset, vertexSpeed;
     int query = 0;
 };
 

@@ -186,7 +186,7 @@ public:
         data.stepCount++;
         if (!corners.empty()) {
             // The solvent near a membrane streams with this step, bouncing from its moving triangles.
-            bounce.setSurface(corners, stepStart, x, dt, box, integrator.getCellSize());
+            bounce.setSurface(corners, stepStart, x, dt, box, 0.5 * integrator.getCellSize());
             solvent.streamNearMembrane(bounce, dt, (stepsSinceCollision + 1) * dt, v, masses);
         }
         if (++stepsSinceCollision == stepsPerCollision) {
@@ -261,7 +261,7 @@ private:
                 corners.insert(corners.end(), t.begin(), t.end());
             }
         if (!corners.empty()) {
-            bounce.setSurface(corners, x, x, integrator.getCollisionTime(), box, integrator.getCellSize());
+            bounce.setSurface(corners, x, x, integrator.getCollisionTime(), box, 0.5 * integrator.getCellSize());
             solvent.selectNearMembrane(bounce, NEAR_MEMBRANE_MARGIN);
         }
         nearSelected = true;
@@ -342,7 +342,7 @@ private:
     std::vector<int> corners;                // the triangles of every MembraneForce, System particle indices
     std::vector<OpenMM::Vec3> stepStart;     // the System's positions before the current MD step
     // How far a membrane vertex may move in one collision interval beyond what its particles' reach covers (nm).
-    static constexpr double NEAR_MEMBRANE_MARGIN = 1.0;
+    static constexpr double NEAR_MEMBRANE_MARGIN = 0.5;
     std::vector<double> masses;
     OpenMM::Vec3 box;
     int stepsPerCollision = 1, stepsSinceCollision = 0;
