@@ -158,7 +158,7 @@ public:
 
     /**
      * The number of velocity-Verlet steps that were undone and redone as two half steps (recursively, up to
-     * 2^12 pieces) because they changed the energy of the System's particles by more than kT or would have taken
+     * 2^20 pieces) because they changed the energy of the System's particles by more than kT or would have taken
      * a membrane bond past l_max or a pair past l_min: the tether walls are steep only within a few 1e-3 nm,
      * and a step that crosses them is never taken.
      */

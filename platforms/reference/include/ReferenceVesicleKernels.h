@@ -322,7 +322,7 @@ private:
         return sum;
     }
     double potentialEnergy = 0, energyTolerance = 1.0;
-    static constexpr int MAX_STEP_HALVINGS = 12;
+    static constexpr int MAX_STEP_HALVINGS = 20;
     std::vector<OpenMM::Vec3> savedX, savedV, savedF;
 
 public:
