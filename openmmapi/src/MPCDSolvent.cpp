@@ -273,6 +273,28 @@ void MPCDSolvent::selectNearMembrane(const MembraneBounce& membrane, double marg
     }
 }
 
+void MPCDSolvent::saveNear(std::vector<double>& backup) const {
+    backup.resize(6 * near.size() + 1);
+    for (size_t n = 0; n < near.size(); n++) {
+        const int i = near[n];
+        double* q = &backup[6 * n];
+        q[0] = solvent.x[i], q[1] = solvent.y[i], q[2] = solvent.z[i];
+        q[3] = solvent.vx[i], q[4] = solvent.vy[i], q[5] = solvent.vz[i];
+    }
+    backup.back() = (double) membraneBounces;
+}
+
+void MPCDSolvent::restoreNear(const std::vector<double>& backup) {
+    for (size_t n = 0; n < near.size(); n++) {
+        const int i = near[n];
+        const double* q = &backup[6 * n];
+        solvent.x[i] = q[0], solvent.y[i] = q[1], solvent.z[i] = q[2];
+        solvent.vx[i] = q[3], solvent.vy[i] = q[4], solvent.vz[i] = q[5];
+    }
+    membraneBounces = (long long) backup.back();
+    nearGeneration++;
+}
+
 void MPCDSolvent::streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, std::vector<Vec3>& velocities,
                                      const std::vector<double>& masses) {
     switch (settings.geometry) {

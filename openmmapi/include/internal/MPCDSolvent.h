@@ -82,6 +82,9 @@ public:
      * by selectNearMembrane(), whose positions are current during a collision interval.
      */
     FlipVeto& flipVeto() { return veto; }
+    /** Copy (restore) the state of the particles near a membrane, to undo a rejected MD step. */
+    void saveNear(std::vector<double>& backup) const;
+    void restoreNear(const std::vector<double>& backup);
     /** The number of bounces of solvent particles from membranes so far. */
     long long numMembraneBounces() const { return membraneBounces; }
 

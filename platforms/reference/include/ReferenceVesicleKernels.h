@@ -166,11 +166,10 @@ public:
                     offset += t.size();
                 }
         }
-        if (!corners.empty())
-            stepStart = x;
         if (!forcesValid)
             potentialEnergy = context.calcForcesAndEnergy(true, true, groups);
-        advance(context, groups, dt, 0);
+        double elapsed = stepsSinceCollision * dt;
+        advance(context, integrator, groups, dt, 0, elapsed);
         forcesValid = true;
         if (integrator.getFriction() > 0) {
             // Langevin friction and noise on the System's particles (the O part of a BAOAB-like splitting).
@@ -184,11 +183,6 @@ public:
         }
         data.time += dt;
         data.stepCount++;
-        if (!corners.empty()) {
-            // The solvent near a membrane streams with this step, bouncing from its moving triangles.
-            bounce.setSurface(corners, stepStart, x, dt, box, 0.5 * integrator.getCellSize());
-            solvent.streamNearMembrane(bounce, dt, (stepsSinceCollision + 1) * dt, v, masses);
-        }
         if (++stepsSinceCollision == stepsPerCollision) {
             solvent.streamAndCollide(x, v, masses, executor(context));
             stepsSinceCollision = 0;
@@ -275,7 +269,8 @@ private:
      * steps of dt/2, recursively, until the step changes the energy (kinetic + potential of the integrated
      * forces) by less than kT: a time step that would cross the limits is never taken (physics.md section 1).
      */
-    void advance(OpenMM::ContextImpl& context, int groups, double dt, int depth) {
+    void advance(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator, int groups, double dt, int depth,
+                 double& elapsed) {
         auto& data = referenceData(context);
         std::vector<OpenMM::Vec3>& x = *data.positions;
         std::vector<OpenMM::Vec3>& v = *data.velocities;
@@ -283,12 +278,25 @@ private:
         savedX = x;
         savedV = v;
         savedF = f;
-        const double energyBefore = potentialEnergy + kineticEnergy(v);
+        double energyBefore = potentialEnergy + kineticEnergy(v);
         for (size_t i = 0; i < masses.size(); i++)
             if (masses[i] > 0) {
                 v[i] += f[i] * (0.5 * dt / masses[i]);
                 x[i] += v[i] * dt;
             }
+        const bool membranes = !corners.empty();
+        if (membranes) {
+            // The solvent near a membrane streams with this step and bounces from its triangles, which moved
+            // from savedX to x at exactly the vertices' present (half-step) velocities, so the exchange of
+            // momentum and energy with the vertices is exact. That exchange is no integration error.
+            if ((int) nearBackup.size() <= depth)
+                nearBackup.resize(depth + 1);
+            solvent.saveNear(nearBackup[depth]);
+            bounce.setSurface(corners, savedX, x, dt, box, 0.5 * integrator.getCellSize());
+            const double kineticBefore = kineticEnergy(v);
+            solvent.streamNearMembrane(bounce, dt, elapsed + dt, v, masses);
+            energyBefore += kineticEnergy(v) - kineticBefore;
+        }
         bool crossed = false;
         double energy = 0;
         try {
@@ -305,16 +313,21 @@ private:
             const double change = energy + kineticEnergy(v) - energyBefore;
             if (std::abs(change) <= energyTolerance || depth >= MAX_STEP_HALVINGS) {
                 potentialEnergy = energy;
+                elapsed += dt;
                 return;
             }
         }
+        // Undo the step (System and nearby solvent) and do it in two halves.
         x = savedX;
         v = savedV;
         f = savedF;
+        if (membranes)
+            solvent.restoreNear(nearBackup[depth]);
         subdividedSteps++;
-        advance(context, groups, 0.5 * dt, depth + 1);
-        advance(context, groups, 0.5 * dt, depth + 1);
+        advance(context, integrator, groups, 0.5 * dt, depth + 1, elapsed);
+        advance(context, integrator, groups, 0.5 * dt, depth + 1, elapsed);
     }
+    std::vector<std::vector<double>> nearBackup; // per recursion depth
     double kineticEnergy(const std::vector<OpenMM::Vec3>& v) const {
         double sum = 0;
         for (size_t i = 0; i < masses.size(); i++)
@@ -340,7 +353,6 @@ private:
     MPCDSolvent solvent;
     MembraneBounce bounce;
     std::vector<int> corners;                // the triangles of every MembraneForce, System particle indices
-    std::vector<OpenMM::Vec3> stepStart;     // the System's positions before the current MD step
     // How far a membrane vertex may move in one collision interval beyond what its particles' reach covers (nm).
     static constexpr double NEAR_MEMBRANE_MARGIN = 0.5;
     std::vector<double> masses;
