@@ -466,24 +466,23 @@ void MPCDSolvent::resetShearStress() {
     stressSteps = 0;
 }
 
-std::vector<double> MPCDSolvent::getPositions() const {
+std::vector<double> MPCDSolvent::inUserOrder(const std::vector<double>& a, const std::vector<double>& b,
+                                             const std::vector<double>& c) const {
     std::vector<double> r(3 * solvent.size());
     for (int i = 0; i < solvent.size(); i++) {
-        r[3 * ids[i]] = solvent.x[i];
-        r[3 * ids[i] + 1] = solvent.y[i];
-        r[3 * ids[i] + 2] = solvent.z[i];
+        r[3 * ids[i]] = a[i];
+        r[3 * ids[i] + 1] = b[i];
+        r[3 * ids[i] + 2] = c[i];
     }
     return r;
 }
 
+std::vector<double> MPCDSolvent::getPositions() const {
+    return inUserOrder(solvent.x, solvent.y, solvent.z);
+}
+
 std::vector<double> MPCDSolvent::getVelocities() const {
-    std::vector<double> v(3 * solvent.size());
-    for (int i = 0; i < solvent.size(); i++) {
-        v[3 * ids[i]] = solvent.vx[i];
-        v[3 * ids[i] + 1] = solvent.vy[i];
-        v[3 * ids[i] + 2] = solvent.vz[i];
-    }
-    return v;
+    return inUserOrder(solvent.vx, solvent.vy, solvent.vz);
 }
 
 void MPCDSolvent::setPositions(const std::vector<double>& r) {

@@ -118,6 +118,9 @@ private:
     void streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd,
                     std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses);
     bool isOutside(const double* r) const;
+    /** Three stored per-particle arrays as 3 numbers per particle in the user's order (see ids). */
+    std::vector<double> inUserOrder(const std::vector<double>& a, const std::vector<double>& b,
+                                    const std::vector<double>& c) const;
     MPCDSettings settings;
     mpcd::Box box;
     mpcd::LeesEdwards le;

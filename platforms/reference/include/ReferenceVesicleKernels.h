@@ -156,16 +156,8 @@ public:
         }
         if (!nearSelected)
             selectNearMembranes(context, integrator);
-        else if (!corners.empty()) {
-            // Bond flips may have changed the triangles since the interval began.
-            size_t offset = 0;
-            for (OpenMM::ForceImpl* impl : context.getForceImpls())
-                if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl)) {
-                    const std::vector<int> t = membrane->getTriangles();
-                    std::copy(t.begin(), t.end(), corners.begin() + offset);
-                    offset += t.size();
-                }
-        }
+        else if (!corners.empty())
+            gatherCorners(context); // bond flips may have changed the triangles since the interval began
         if (!forcesValid)
             potentialEnergy = context.calcForcesAndEnergy(true, true, groups);
         double elapsed = stepsSinceCollision * dt;
@@ -248,17 +240,21 @@ private:
     /** Gather every MembraneForce's triangles and choose the solvent particles that may reach them. */
     void selectNearMembranes(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) {
         const std::vector<OpenMM::Vec3>& x = *referenceData(context).positions;
+        gatherCorners(context);
+        if (!corners.empty()) {
+            bounce.setSurface(corners, x, x, integrator.getCollisionTime(), box, 0.5 * integrator.getCellSize());
+            solvent.selectNearMembrane(bounce, NEAR_MEMBRANE_MARGIN);
+        }
+        nearSelected = true;
+    }
+    /** The current triangles of every MembraneForce of the Context, one after another. */
+    void gatherCorners(OpenMM::ContextImpl& context) {
         corners.clear();
         for (OpenMM::ForceImpl* impl : context.getForceImpls())
             if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl)) {
                 const std::vector<int> t = membrane->getTriangles();
                 corners.insert(corners.end(), t.begin(), t.end());
             }
-        if (!corners.empty()) {
-            bounce.setSurface(corners, x, x, integrator.getCollisionTime(), box, 0.5 * integrator.getCellSize());
-            solvent.selectNearMembrane(bounce, NEAR_MEMBRANE_MARGIN);
-        }
-        nearSelected = true;
     }
     bool nearSelected = false, vetoInstalled = false;
     std::mt19937_64 frictionRandom;
