@@ -256,20 +256,54 @@ void MPCDSolvent::streamAndCollide(const std::vector<Vec3>& positions, std::vect
 
 void MPCDSolvent::selectNearMembrane(const MembraneBounce& membrane, double margin) {
     near.clear();
+    bulkTime = 0;
+    addNearMembrane(membrane, margin, 0.0);
+}
+
+void MPCDSolvent::addNearMembrane(const MembraneBounce& membrane, double margin, double elapsed) {
     nearGeneration++;
+    veto.solvent = this;
+    std::vector<char> isNear(solvent.size(), 0);
+    for (int i : near)
+        isNear[i] = 1;
+    if (elapsed > bulkTime) {
+        // Bring the others to the present: they stream freely (the membrane was out of their reach so far).
+        mpcd::ParticleArrays p = solvent.view();
+        const double* g = nullptr;
+        if (settings.acceleration[0] != 0 || settings.acceleration[1] != 0 || settings.acceleration[2] != 0)
+            g = settings.acceleration;
+        for (int i = 0; i < solvent.size(); i++)
+            if (!isNear[i])
+                streamOne(p, i, time + elapsed, elapsed - bulkTime, g);
+        bulkTime = elapsed;
+    }
     const double g = std::sqrt(settings.acceleration[0] * settings.acceleration[0] +
                                settings.acceleration[1] * settings.acceleration[1] +
                                settings.acceleration[2] * settings.acceleration[2]);
-    nearGeneration++;
-    veto.solvent = this;
+    const double remaining = settings.h - elapsed;
     for (int i = 0; i < solvent.size(); i++) {
+        if (isNear[i])
+            continue;
         const double r[3] = {solvent.x[i], solvent.y[i], solvent.z[i]};
         const double speed = std::sqrt(solvent.vx[i] * solvent.vx[i] + solvent.vy[i] * solvent.vy[i] +
                                        solvent.vz[i] * solvent.vz[i]);
-        // Bounces can only turn a particle around; the speed grows by at most g h (plus what the membrane gives,
-        // which the margin covers).
-        if (membrane.mayHit(r, (speed + g * settings.h) * settings.h + margin))
+        // Walls and bounces only turn a particle around: its path over the rest of the interval is at most
+        // (|v| + g t) t long. The margin covers how far the membrane itself moves (the kernel checks it).
+        if (membrane.mayHit(r, (speed + g * remaining) * remaining + margin))
             near.push_back(i);
+    }
+}
+
+void MPCDSolvent::streamOne(mpcd::ParticleArrays& p, int i, double tEnd, double dt, const double* g) {
+    switch (settings.geometry) {
+    case MPCDIntegrator::Capillary:
+        mpcd::stream(cylinder, box, le, tEnd, p, i, i + 1, dt, g);
+        break;
+    case MPCDIntegrator::Slit:
+        mpcd::stream(slit, box, le, tEnd, p, i, i + 1, dt, g);
+        break;
+    default:
+        mpcd::stream(mpcd::Bulk(), box, le, tEnd, p, i, i + 1, dt, g);
     }
 }
 
@@ -360,7 +394,7 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         const int chunk = 2048;
         for (int b = begin; b < end; b += chunk) {
             const int e = std::min(end, b + chunk);
-            mpcd::stream(geometry, box, le, tEnd, p, b, e, settings.h, g);
+            mpcd::stream(geometry, box, le, tEnd, p, b, e, settings.h - bulkTime, g);
             cells.assign(p, offsetEnd, b, e);
         }
     });
@@ -371,6 +405,7 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         cells.assign(p, offsetEnd, i, i + 1);
     }
     near.clear();
+    bulkTime = 0;
     time = tEnd;
 
     // The System's particles that move (mass > 0) join the collision, wrapped into the box like the solvent.
@@ -542,7 +577,7 @@ double MPCDSolvent::kineticEnergy() const {
 
 void MPCDSolvent::writeCheckpoint(std::ostream& out) const {
     writeValue(out, CHECKPOINT_MAGIC);
-    writeValue(out, (int64_t) 1); // version
+    writeValue(out, (int64_t) 2); // version
     writeValue(out, collisions);
     writeValue(out, time);
     writeValue(out, le.shearRate);
@@ -558,6 +593,7 @@ void MPCDSolvent::writeCheckpoint(std::ostream& out) const {
     out.write(reinterpret_cast<const char*>(ids.data()), ids.size() * sizeof(int));
     writeValue(out, (int64_t) near.size());
     out.write(reinterpret_cast<const char*>(near.data()), near.size() * sizeof(int));
+    writeValue(out, bulkTime);
 }
 
 void MPCDSolvent::readCheckpoint(std::istream& in) {
@@ -566,7 +602,7 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     if (magic != CHECKPOINT_MAGIC)
         fail("not an MPCDIntegrator checkpoint");
     readValue(in, version);
-    if (version != 1)
+    if (version != 2)
         fail("unsupported checkpoint version " + std::to_string(version));
     readValue(in, collisions);
     readValue(in, time);
@@ -598,8 +634,13 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
         fail("the checkpoint is corrupt");
     std::vector<int> newNear(numNear);
     in.read(reinterpret_cast<char*>(newNear.data()), numNear * sizeof(int));
+    double newBulkTime;
+    readValue(in, newBulkTime);
     if (!in)
         fail("the checkpoint is truncated");
+    if (!(newBulkTime >= 0 && newBulkTime <= settings.h))
+        fail("the checkpoint is corrupt");
+    bulkTime = newBulkTime;
     solvent = std::move(s);
     ids = std::move(newIds);
     near = std::move(newNear);

@@ -7,32 +7,38 @@ using OpenMM::Vec3;
 
 namespace {
 
+// The distance (nm) from a triangle at which a bounced particle is left, and the most bounces in one step.
+constexpr double CLEARANCE = 1e-9;
+constexpr int MAX_BOUNCES = 64;
+
 // Roots of c0 + c1 t + c2 t^2 + c3 t^3 in (lo, hi], smallest first: split at the critical points, then bisect
 // every interval with a sign change.
 int cubicRoots(const double c[4], double lo, double hi, double* roots) {
     auto f = [&](double t) { return ((c[3] * t + c[2]) * t + c[1]) * t + c[0]; };
     double cuts[4] = {lo, hi, hi, hi};
     int numCuts = 1;
-    // f'(t) = c1 + 2 c2 t + 3 c3 t^2
+    // f'(t) = c1 + 2 c2 t + 3 c3 t^2. Its roots by the numerically stable form q = -(B + sign(B) sqrt(disc))/2,
+    // r1 = q/A, r2 = C/q: the textbook formula loses the small root to cancellation when |A C| << B^2, which
+    // is the usual case here (t is a fraction of a picosecond), and a misplaced cut could hide a sign change.
     const double A = 3 * c[3], B = 2 * c[2], C = c[1];
-    if (std::abs(A) > 1e-300) {
+    double critical[2];
+    int numCritical = 0;
+    if (A != 0) {
         const double disc = B * B - 4 * A * C;
         if (disc > 0) {
-            const double s = std::sqrt(disc);
-            double r1 = (-B - s) / (2 * A), r2 = (-B + s) / (2 * A);
-            if (r1 > r2)
-                std::swap(r1, r2);
-            if (r1 > lo && r1 < hi)
-                cuts[numCuts++] = r1;
-            if (r2 > lo && r2 < hi)
-                cuts[numCuts++] = r2;
+            const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
+            critical[numCritical++] = q / A;
+            if (q != 0)
+                critical[numCritical++] = C / q;
         }
     }
-    else if (std::abs(B) > 1e-300) {
-        const double r = -C / B;
-        if (r > lo && r < hi)
-            cuts[numCuts++] = r;
-    }
+    else if (B != 0)
+        critical[numCritical++] = -C / B;
+    if (numCritical == 2 && critical[0] > critical[1])
+        std::swap(critical[0], critical[1]);
+    for (int k = 0; k < numCritical; k++)
+        if (critical[k] > lo && critical[k] < hi)
+            cuts[numCuts++] = critical[k];
     cuts[numCuts++] = hi;
     int n = 0;
     for (int k = 0; k + 1 < numCuts; k++) {
@@ -239,18 +245,23 @@ int MembraneBounce::bounce(double* p, double* v, double& t, double mass, std::ve
     // The path from start, with velocity vel, began at time t0; p0 is where it would have been at time 0.
     double t0 = 0;
     int bounces = 0;
-    for (; bounces < 16; bounces++) {
+    bool stuck = true; // until the search finds no further contact
+    for (; bounces < MAX_BOUNCES; bounces++) {
         const Vec3 p0 = start - vel * t0;
         int triangle;
         double time, w[3];
-        // Search from just after the last contact: at the contact itself the distance to the plane is zero up
-        // to round-off, whose sign must not count as a crossing.
-        if (!firstContact(p0, vel, bounces == 0 ? 0.0 : t0 + 1e-7 * h, triangle, time, w))
+        // The particle left its last contact a distance CLEARANCE off the triangle, so the search can start at
+        // that contact: the distance to the plane there is far above round-off and has the right sign.
+        if (!firstContact(p0, vel, t0, triangle, time, w)) {
+            stuck = false;
             break;
+        }
         const int* c = &corners[3 * triangle];
-        // The membrane velocity at the contact: the vertices' present velocities (which the impulses below
-        // change, so consecutive bounces from one triangle see each other), interpolated barycentrically.
-        // Using them, and not the mean velocity of the interval, makes the exchange conserve energy exactly.
+        // The membrane velocity at the contact: the velocity of the contact point, which moves with the
+        // vertices from their positions at the step's start to those at its end (the vertices' half-step
+        // velocities), interpolated barycentrically. The impulses below change the vertices' velocities for
+        // the next step; this step's path of the triangle is fixed. Using it makes the exchange conserve energy
+        // exactly.
         const Vec3 wall = da[c[0]] * w[0] + da[c[1]] * w[1] + da[c[2]] * w[2];
         // Bounce-back in the centre-of-mass frame of the particle and the contact point, whose effective mass
         // is M = 1 / sum_k w_k^2 / m_k: the impulse J = -2 mu (v - v_wall) with mu = m M / (m + M) reverses
@@ -267,9 +278,20 @@ int MembraneBounce::bounce(double* p, double* v, double& t, double mass, std::ve
         for (int k = 0; k < 3; k++)
             if (vertexMasses[c[k]] > 0)
                 vertexVelocities[c[k]] -= J * (w[k] / vertexMasses[c[k]]);
-        start = p0 + vel * time;
+        // Put the particle a hair off the triangle on the side it came from (the relative velocity was
+        // pointing through it), so that no later test can take it for the other side.
+        const Vec3 A = a0[c[0]] + da[c[0]] * time, B = a0[c[1]] + da[c[1]] * time, C = a0[c[2]] + da[c[2]] * time;
+        Vec3 n = (B - A).cross(C - A);
+        n /= std::sqrt(n.dot(n));
+        const double side = n.dot(vel - wall) < 0 ? 1.0 : -1.0;
+        start = p0 + vel * time + n * (side * CLEARANCE);
         vel = newVel;
         t0 = time;
+    }
+    if (stuck) {
+        // The particle keeps meeting the membrane (a corner squeezing it): it waits at its last contact, on its
+        // side, for the rest of the step, and is tested again in the next one.
+        t0 = h;
     }
     t = t0;
     for (int d = 0; d < 3; d++) {

@@ -71,6 +71,12 @@ public:
      */
     void selectNearMembrane(const MembraneBounce& membrane, double margin);
     /**
+     * During a collision interval, elapsed (ps) after its start, when the membrane has moved farther than the
+     * margin since the particles were chosen: stream the others freely to the present and add those that may
+     * now reach the membrane (as selectNearMembrane, for the rest of the interval).
+     */
+    void addNearMembrane(const MembraneBounce& membrane, double margin, double elapsed);
+    /**
      * Stream the chosen particles by dt, bouncing from the membrane (set for this MD step), up to time tEnd
      * since the last collision. Vertex velocities receive the momentum.
      */
@@ -118,6 +124,8 @@ private:
     void streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd,
                     std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses);
     bool isOutside(const double* r) const;
+    /** Stream particle i freely (walls, body force, Lees–Edwards) by dt, ending at time tEnd. */
+    void streamOne(mpcd::ParticleArrays& p, int i, double tEnd, double dt, const double* g);
     /** Three stored per-particle arrays as 3 numbers per particle in the user's order (see ids). */
     std::vector<double> inUserOrder(const std::vector<double>& a, const std::vector<double>& b,
                                     const std::vector<double>& c) const;
@@ -137,6 +145,7 @@ private:
     std::vector<double> flux;                 // per-thread kinetic stress of the current step
     std::vector<int> near;        // particles streaming with the MD steps in this interval (near a membrane)
     long long nearGeneration = 0; // changes whenever the near particles move
+    double bulkTime = 0;          // how far into the interval the other particles have streamed (ps)
     struct Veto : FlipVeto {
         MPCDSolvent* solvent = nullptr;
         long long generation = -1;

@@ -212,6 +212,9 @@ public:
         const int64_t n = (int64_t) corners.size();
         stream.write(reinterpret_cast<const char*>(&n), sizeof(n));
         stream.write(reinterpret_cast<const char*>(corners.data()), n * sizeof(int));
+        const int64_t numReference = (int64_t) nearReference.size();
+        stream.write(reinterpret_cast<const char*>(&numReference), sizeof(numReference));
+        stream.write(reinterpret_cast<const char*>(nearReference.data()), numReference * sizeof(OpenMM::Vec3));
         solvent.writeCheckpoint(stream);
         MembraneForceImpl::writeAll(*contextImpl, stream); // triangulations changed by bond flips
         stream << frictionRandom << ' ';
@@ -225,6 +228,12 @@ public:
             throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt");
         corners.resize(n);
         stream.read(reinterpret_cast<char*>(corners.data()), n * sizeof(int));
+        int64_t numReference = 0;
+        stream.read(reinterpret_cast<char*>(&numReference), sizeof(numReference));
+        if (!stream || (numReference != 0 && numReference != (int64_t) masses.size()))
+            throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt");
+        nearReference.resize(numReference);
+        stream.read(reinterpret_cast<char*>(nearReference.data()), numReference * sizeof(OpenMM::Vec3));
         solvent.readCheckpoint(stream);
         MembraneForceImpl::readAll(*contextImpl, stream);
         stream >> frictionRandom;
@@ -245,7 +254,32 @@ private:
             bounce.setSurface(corners, x, x, integrator.getCollisionTime(), box, 0.5 * integrator.getCellSize());
             solvent.selectNearMembrane(bounce, NEAR_MEMBRANE_MARGIN);
         }
+        nearReference = x;
         nearSelected = true;
+    }
+    /**
+     * Whether a membrane vertex has moved (from savedX to x) farther from where it was when the near particles
+     * were chosen than the margin allows; if so, bring the solvent to the step's start and add the particles
+     * the membrane may now reach. Every particle that can meet the membrane in this step is then among them.
+     */
+    void keepNearParticlesComplete(const MPCDIntegrator& integrator, double elapsed) {
+        const std::vector<OpenMM::Vec3>& x = *referenceData(*contextImpl).positions;
+        const double limit = NEAR_MEMBRANE_MARGIN - FLIP_ALLOWANCE;
+        bool moved = false;
+        for (int i : corners) {
+            const OpenMM::Vec3 d = x[i] - nearReference[i];
+            if (d.dot(d) > limit * limit) {
+                moved = true;
+                break;
+            }
+        }
+        if (!moved)
+            return;
+        bounce.setSurface(corners, savedX, savedX, integrator.getCollisionTime() - elapsed, box,
+                          0.5 * integrator.getCellSize());
+        solvent.addNearMembrane(bounce, NEAR_MEMBRANE_MARGIN, elapsed);
+        nearReference = savedX;
+        nearReselections++;
     }
     /** The current triangles of every MembraneForce of the Context, one after another. */
     void gatherCorners(OpenMM::ContextImpl& context) {
@@ -285,6 +319,7 @@ private:
             // The solvent near a membrane streams with this step and bounces from its triangles, which moved
             // from savedX to x at exactly the vertices' present (half-step) velocities, so the exchange of
             // momentum and energy with the vertices is exact. That exchange is no integration error.
+            keepNearParticlesComplete(integrator, elapsed);
             if ((int) nearBackup.size() <= depth)
                 nearBackup.resize(depth + 1);
             solvent.saveNear(nearBackup[depth]);
@@ -349,8 +384,13 @@ private:
     MPCDSolvent solvent;
     MembraneBounce bounce;
     std::vector<int> corners;                // the triangles of every MembraneForce, System particle indices
-    // How far a membrane vertex may move in one collision interval beyond what its particles' reach covers (nm).
-    static constexpr double NEAR_MEMBRANE_MARGIN = 0.5;
+    // The solvent particles that stream with the MD steps are those within their path length plus this margin
+    // (nm) of the membrane when they were chosen. No other particle can meet it while no vertex has moved
+    // farther than the margin less an allowance for bond flips (a flip moves the surface within the
+    // tetrahedron of its two triangles, by a small fraction of a bond length); beyond that more are chosen.
+    static constexpr double NEAR_MEMBRANE_MARGIN = 0.5, FLIP_ALLOWANCE = 0.2;
+    std::vector<OpenMM::Vec3> nearReference; // the System's positions when the near particles were chosen
+    long long nearReselections = 0;
     std::vector<double> masses;
     OpenMM::Vec3 box;
     int stepsPerCollision = 1, stepsSinceCollision = 0;
