@@ -2,14 +2,17 @@
 """A fluid vesicle at V* = 0.59 in Lees-Edwards simple shear at the paper's parameters (physics.md 3-7).
 
 n = 10, alpha = 130 degrees, h = 0.1 ps, dt = h/20, kappa = 20 kBT (kBT = 1 kJ/mol), about 500 vertices
-(R0 = 5.7 nm); the membrane is made fluid by bond flips (many attempts: membrane viscosity near 0) and the
-solvent cannot cross it. The reduced shear rate is gamma* = gamma tau with tau = eta0 R0^3 / kappa (80.6 ps).
-Records the asphericity alpha(t) and the inclination angle theta(t) (flow x, gradient z) to a CSV file and says
-whether the vesicle tank-treads or tumbles.
+(R0 = 5.7 nm); the membrane is made fluid by bond flips (--flip-rate attempts per bond per ps; many: membrane
+viscosity near 0) and the solvent cannot cross it. The reduced shear rate is gamma* = gamma tau with
+tau = eta0 R0^3 / kappa (about 80 ps). The vesicle starts with its long axis along the flow (x) and its
+shortest axis along the vorticity (y). Records t/tau, the asphericity alpha(t), the inclination angle theta(t)
+(flow x, gradient z), the membrane's rotation rate (tank-treading), V*, the area and volume errors and the
+solvent count inside to a CSV file, and says whether the vesicle tank-treads or tumbles.
 
     PYTHONPATH=<prefix>/lib/python3/dist-packages /usr/bin/python3 examples/vesicle_in_shear.py --shear 0.5 --taus 2
 
-The deflated vesicle is made once (builders.deflate, about 1.5 minutes) and kept in --vesicle (npz).
+The deflated vesicle is made once (builders.deflate, 20000 + 20000 Langevin steps, about 1.5 minutes) and
+kept in --vesicle (npz); --shape prolate starts from the metastable prolate instead of the discocyte.
 """
 import argparse
 import math
@@ -23,16 +26,18 @@ import openmmvesicle as ov
 from openmmvesicle import analysis, builders, flows, io, mesh
 
 KT = 1.0
+DT = 0.005
 
 
-def prepared_vesicle(path, vertices):
+def prepared_vesicle(path, vertices, shape):
+    """The deflated vesicle (positions, triangles), made once and kept in the file ``path``."""
     if os.path.exists(path):
         x, t, meta = io.load_vesicle(path)
         return x, t
     v, t = builders.sphere(vertices)
-    print("deflating a %d-vertex sphere to V* = 0.59 ..." % vertices, flush=True)
-    x, t = builders.deflate(v, t, 0.59, steps=20000, hold=20000, seed=1)
-    io.save_vesicle(path, x, t, reduced_volume=0.59)
+    print("deflating a %d-vertex sphere to a V* = 0.59 %s ..." % (vertices, shape), flush=True)
+    x, t = builders.deflate(v, t, 0.59, steps=20000, hold=20000, seed=1, shape=shape)
+    io.save_vesicle(path, x, t, reduced_volume=0.59, shape=shape)
     return x, t
 
 
@@ -41,63 +46,87 @@ def main():
     parser.add_argument("--shear", type=float, default=0.5, help="reduced shear rate gamma* (default 0.5)")
     parser.add_argument("--taus", type=float, default=2.0, help="simulated time in units of tau (default 2)")
     parser.add_argument("--vertices", type=int, default=500)
-    parser.add_argument("--vesicle", default="vesicle_v059.npz", help="prepared vesicle file")
+    parser.add_argument("--shape", choices=["discocyte", "prolate"], default="discocyte")
+    parser.add_argument("--vesicle", default=None, help="prepared vesicle file (default vesicle_<shape>_v059.npz)")
+    parser.add_argument("--flip-rate", type=float, default=20.0,
+                        help="bond-flip attempts per bond per ps (default 20: eta*_mb near 0)")
     parser.add_argument("--box", type=float, nargs=3, default=(24, 16, 20), help="box edges (nm), flow x, gradient z")
-    parser.add_argument("--output", default=None, help="CSV file of t/tau, alpha, theta (default shear_<g>.csv)")
+    parser.add_argument("--output", default=None, help="CSV file (default shear_<gamma*>.csv)")
     parser.add_argument("--platform", default="CPU")
+    parser.add_argument("--threads", default=None, help="CPU platform threads (default: OpenMM's choice)")
+    parser.add_argument("--seed", type=int, default=3)
     args = parser.parse_args()
 
-    x, t = prepared_vesicle(args.vesicle, args.vertices)
-    area = mesh.area(x, t)
+    x, t = prepared_vesicle(args.vesicle or "vesicle_%s_v059.npz" % args.shape, args.vertices, args.shape)
+    area, volume = mesh.area(x, t), mesh.volume(x, t)
     r0 = analysis.equivalent_radius(area)
     eta0 = flows.srd_viscosity(10, KT, 1.0, 0.1, math.radians(130))[2]
     tau = eta0 * r0 ** 3 / (20.0 * KT)
     rate = args.shear / tau
-    box = np.array(args.box)
-    system = openmm.System()
-    system.setDefaultPeriodicBoxVectors(openmm.Vec3(box[0], 0, 0), openmm.Vec3(0, box[1], 0), openmm.Vec3(0, 0, box[2]))
-    for _ in x:
-        system.addParticle(1.0)
-    x = x - x.mean(axis=0) + box / 2
-    force = builders.membrane_force(t, kT=KT, kappa=20.0, area=area, volume=mesh.volume(x, t), flips=(1.0, 10))
-    force.setBondFlipSeed(2)
-    system.addForce(force)
-    integrator = ov.MPCDIntegrator(KT, 0.1, math.radians(130), 0.005)
+    # Flips every 10 steps, as many attempts per bond as the rate asks for.
+    interval = 10
+    system, x, force = builders.vesicle_system(builders.align(x), t, args.box, kT=KT, kappa=20.0,
+                                               flips=(args.flip_rate * interval * DT, interval))
+    force.setBondFlipSeed(args.seed)
+    integrator = ov.MPCDIntegrator(KT, 0.1, math.radians(130), DT)
     integrator.setSolventDensity(10)
     integrator.setShearRate(rate)
     integrator.setThermostat(True)
-    integrator.setRandomNumberSeed(3)
-    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(args.platform))
+    integrator.setRandomNumberSeed(args.seed)
+    platform = openmm.Platform.getPlatformByName(args.platform)
+    properties = {"Threads": args.threads} if args.threads and args.platform == "CPU" else {}
+    context = openmm.Context(system, integrator, platform, properties)
     context.setPositions(x)
-    context.setVelocitiesToTemperature(KT / 0.0083144626, 4)
-    print("R0 = %.2f nm, tau = %.1f ps, gamma* = %.2f (rate %.5f/ps), %d vertices, %d solvent particles" % (
-        r0, tau, args.shear, rate, len(x), integrator.getNumSolventParticles()), flush=True)
+    context.setVelocitiesToTemperature(KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+        openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), args.seed)
+    box = np.array(args.box, dtype=float)
 
+    def count_inside(p):
+        return int(analysis.inside(integrator.getSolventPositions(), p, force.getTrianglesInContext(context), box).sum())
+
+    inside0 = count_inside(x)
+    print("R0 = %.2f nm, tau = %.1f ps, gamma* = %.2f (rate %.5f/ps), %d vertices, %d solvent particles "
+          "(%d inside), %g flip attempts per bond per ps" % (r0, tau, args.shear, rate, len(x),
+                                                             integrator.getNumSolventParticles(), inside0,
+                                                             args.flip_rate), flush=True)
     output = args.output or "shear_%g.csv" % args.shear
-    times, angles, alphas = [], [], []
-    steps_per_sample = int(round(0.05 * tau / 0.005))
+    times, angles, rotations = [], [], []
+    steps_per_sample = int(round(0.05 * tau / DT))
     samples = int(round(args.taus / 0.05))
     start = time.time()
     with open(output, "w") as out:
-        out.write("t_over_tau,asphericity,inclination,reduced_volume,area_error\n")
+        out.write("t_over_tau,asphericity,inclination,rotation_rate_per_ps,reduced_volume,area_error,volume_error,"
+                  "inside\n")
         for k in range(samples + 1):
             if k:
                 integrator.step(steps_per_sample)
-            p = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
+            state = context.getState(getPositions=True, getVelocities=True)
+            p = state.getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
+            v = state.getVelocities(asNumpy=True).value_in_unit(openmm.unit.nanometer / openmm.unit.picosecond)
             m = force.getMeasurements(context)
-            a, theta = analysis.asphericity(p), analysis.inclination_angle(p)
+            a, theta, omega = analysis.asphericity(p), analysis.inclination_angle(p), analysis.rotation_rate(p, v)
+            if p[:, 2].min() < 0 or p[:, 2].max() > box[2]:
+                print("warning: the vesicle reaches the Lees-Edwards boundary (z = 0 or %g nm)" % box[2], flush=True)
+            n_in = count_inside(p) if k % 20 == 0 or k == samples else -1
             times.append(k * 0.05)
-            alphas.append(a)
             angles.append(theta)
-            out.write("%.3f,%.4f,%.4f,%.4f,%.5f\n" % (k * 0.05, a, theta, analysis.reduced_volume(m.area, m.volume),
-                                                      m.area / area - 1))
+            rotations.append(omega)
+            out.write("%.3f,%.4f,%.4f,%.5f,%.4f,%.5f,%.5f,%d\n" % (
+                k * 0.05, a, theta, omega, analysis.reduced_volume(m.area, m.volume), m.area / area - 1,
+                m.volume / volume - 1, n_in))
+            out.flush()
             if k % 4 == 0:
-                print("t = %.2f tau: asphericity %.3f, theta %+.2f rad, V* %.3f (%.0f s)" % (
-                    k * 0.05, a, theta, analysis.reduced_volume(m.area, m.volume), time.time() - start), flush=True)
+                print("t = %.2f tau: asphericity %.3f, theta %+.2f rad, V* %.3f, area %+.2f %%, volume %+.2f %% "
+                      "(%.0f s)" % (k * 0.05, a, theta, analysis.reduced_volume(m.area, m.volume),
+                                    100 * (m.area / area - 1), 100 * (m.volume / volume - 1), time.time() - start),
+                      flush=True)
     elapsed = time.time() - start
-    print("motion: %s; %.1f s of wall time per tau on %s; %d steps subdivided, %d membrane bounces" % (
-        analysis.classify_motion(np.array(times), np.array(angles)), elapsed / args.taus, args.platform,
-        integrator.getNumSubdividedSteps(), integrator.getNumMembraneBounces()))
+    half = len(rotations) // 2
+    print("motion: %s; membrane rotation (second half) %.4f /ps = %.2f gamma/2; inside %d -> %d; "
+          "%.1f s of wall time per tau on %s; %d steps subdivided, %d membrane bounces" % (
+              analysis.classify_motion(np.array(times), np.array(angles)), np.mean(rotations[half:]),
+              np.mean(rotations[half:]) / (rate / 2), inside0, count_inside(p), elapsed / args.taus, args.platform,
+              integrator.getNumSubdividedSteps(), integrator.getNumMembraneBounces()))
 
 
 if __name__ == "__main__":

@@ -254,44 +254,95 @@ void MPCDSolvent::streamAndCollide(const std::vector<Vec3>& positions, std::vect
     }
 }
 
-void MPCDSolvent::selectNearMembrane(const MembraneBounce& membrane, double margin) {
+void MPCDSolvent::selectNearMembrane(MembraneBounce& membrane, double margin) {
     near.clear();
+    nearActive.clear();
+    nearClearance.clear();
+    nearPathSpeed.clear();
+    numLazy = 0;
     bulkTime = 0;
+    nearTime = 0;
     addNearMembrane(membrane, margin, 0.0);
 }
 
-void MPCDSolvent::addNearMembrane(const MembraneBounce& membrane, double margin, double elapsed) {
+void MPCDSolvent::addNearMembrane(MembraneBounce& membrane, double margin, double elapsed) {
     nearGeneration++;
     veto.solvent = this;
-    std::vector<char> isNear(solvent.size(), 0);
-    for (int i : near)
-        isNear[i] = 1;
+    veto.flipHeight = 0;
+    // Keep the particles that stream with the MD steps already; all others are chosen again.
+    std::vector<char> isActive(solvent.size(), 0);
+    size_t kept = 0;
+    for (size_t n = 0; n < near.size(); n++)
+        if (nearActive[n]) {
+            isActive[near[n]] = 1;
+            near[kept] = near[n];
+            nearActive[kept] = 1;
+            nearClearance[kept] = 0;
+            nearPathSpeed[kept] = 0;
+            kept++;
+        }
+    near.resize(kept);
+    nearActive.resize(kept);
+    nearClearance.resize(kept);
+    nearPathSpeed.resize(kept);
+    numLazy = 0;
     if (elapsed > bulkTime) {
         // Bring the others to the present: they stream freely (the membrane was out of their reach so far).
         mpcd::ParticleArrays p = solvent.view();
-        const double* g = nullptr;
-        if (settings.acceleration[0] != 0 || settings.acceleration[1] != 0 || settings.acceleration[2] != 0)
-            g = settings.acceleration;
+        const double* g = acceleration();
         for (int i = 0; i < solvent.size(); i++)
-            if (!isNear[i])
+            if (!isActive[i])
                 streamOne(p, i, time + elapsed, elapsed - bulkTime, g);
         bulkTime = elapsed;
     }
+    nearTime = elapsed;
     const double g = std::sqrt(settings.acceleration[0] * settings.acceleration[0] +
                                settings.acceleration[1] * settings.acceleration[1] +
                                settings.acceleration[2] * settings.acceleration[2]);
     const double remaining = settings.h - elapsed;
     for (int i = 0; i < solvent.size(); i++) {
-        if (isNear[i])
+        if (isActive[i])
             continue;
         const double r[3] = {solvent.x[i], solvent.y[i], solvent.z[i]};
         const double speed = std::sqrt(solvent.vx[i] * solvent.vx[i] + solvent.vy[i] * solvent.vy[i] +
                                        solvent.vz[i] * solvent.vz[i]);
         // Walls and bounces only turn a particle around: its path over the rest of the interval is at most
         // (|v| + g t) t long. The margin covers how far the membrane itself moves (the kernel checks it).
-        if (membrane.mayHit(r, (speed + g * remaining) * remaining + margin))
-            near.push_back(i);
+        const double pathSpeed = speed + g * remaining;
+        if (!membrane.mayHit(r, pathSpeed * remaining + margin))
+            continue;
+        // It waits with the others (lazy) for as long as its path plus the membrane's motion cannot reach
+        // across the clearance it has now.
+        near.push_back(i);
+        nearActive.push_back(0);
+        nearClearance.push_back(membrane.clearance(r, margin));
+        nearPathSpeed.push_back(pathSpeed);
+        numLazy++;
     }
+}
+
+void MPCDSolvent::activate(size_t n, double elapsed) {
+    if (nearActive[n])
+        return;
+    if (elapsed > bulkTime) {
+        mpcd::ParticleArrays p = solvent.view();
+        streamOne(p, near[n], time + elapsed, elapsed - bulkTime, acceleration());
+    }
+    nearActive[n] = 1;
+    numLazy--;
+}
+
+void MPCDSolvent::activateAll() {
+    if (numLazy == 0)
+        return;
+    for (size_t n = 0; n < near.size(); n++)
+        activate(n, nearTime);
+    nearGeneration++;
+}
+
+const double* MPCDSolvent::acceleration() const {
+    const double* g = settings.acceleration;
+    return g[0] != 0 || g[1] != 0 || g[2] != 0 ? g : nullptr;
 }
 
 void MPCDSolvent::streamOne(mpcd::ParticleArrays& p, int i, double tEnd, double dt, const double* g) {
@@ -308,50 +359,69 @@ void MPCDSolvent::streamOne(mpcd::ParticleArrays& p, int i, double tEnd, double 
 }
 
 void MPCDSolvent::saveNear(std::vector<double>& backup) const {
-    backup.resize(6 * near.size() + 1);
+    backup.resize(7 * near.size() + 3);
     for (size_t n = 0; n < near.size(); n++) {
         const int i = near[n];
-        double* q = &backup[6 * n];
+        double* q = &backup[7 * n];
         q[0] = solvent.x[i], q[1] = solvent.y[i], q[2] = solvent.z[i];
         q[3] = solvent.vx[i], q[4] = solvent.vy[i], q[5] = solvent.vz[i];
+        q[6] = nearActive[n];
     }
-    backup.back() = (double) membraneBounces;
+    double* tail = &backup[7 * near.size()];
+    tail[0] = (double) membraneBounces;
+    tail[1] = nearTime;
+    tail[2] = (double) numLazy;
 }
 
 void MPCDSolvent::restoreNear(const std::vector<double>& backup) {
+    if (backup.size() != 7 * near.size() + 3)
+        throw OpenMM::OpenMMException("MPCDIntegrator: internal error (near-membrane backup)");
     for (size_t n = 0; n < near.size(); n++) {
         const int i = near[n];
-        const double* q = &backup[6 * n];
+        const double* q = &backup[7 * n];
         solvent.x[i] = q[0], solvent.y[i] = q[1], solvent.z[i] = q[2];
         solvent.vx[i] = q[3], solvent.vy[i] = q[4], solvent.vz[i] = q[5];
+        nearActive[n] = (char) q[6];
     }
-    membraneBounces = (long long) backup.back();
+    const double* tail = &backup[7 * near.size()];
+    membraneBounces = (long long) tail[0];
+    nearTime = tail[1];
+    numLazy = (long long) tail[2];
     nearGeneration++;
 }
 
-void MPCDSolvent::streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, std::vector<Vec3>& velocities,
-                                     const std::vector<double>& masses) {
+void MPCDSolvent::streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, double displacement,
+                                     std::vector<Vec3>& velocities, const std::vector<double>& masses) {
     switch (settings.geometry) {
     case MPCDIntegrator::Capillary:
-        streamNear(cylinder, membrane, dt, tEnd, velocities, masses);
+        streamNear(cylinder, membrane, dt, tEnd, displacement, velocities, masses);
         break;
     case MPCDIntegrator::Slit:
-        streamNear(slit, membrane, dt, tEnd, velocities, masses);
+        streamNear(slit, membrane, dt, tEnd, displacement, velocities, masses);
         break;
     default:
-        streamNear(mpcd::Bulk(), membrane, dt, tEnd, velocities, masses);
+        streamNear(mpcd::Bulk(), membrane, dt, tEnd, displacement, velocities, masses);
     }
 }
 
 template <class G>
-void MPCDSolvent::streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd,
+void MPCDSolvent::streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd, double displacement,
                              std::vector<Vec3>& velocities, const std::vector<double>& masses) {
     mpcd::ParticleArrays p = solvent.view();
-    const double* g = nullptr;
-    if (settings.acceleration[0] != 0 || settings.acceleration[1] != 0 || settings.acceleration[2] != 0)
-        g = settings.acceleration;
+    const double* g = acceleration();
+    const double tStart = tEnd - dt;
+    const double membraneMotion = displacement + veto.flipHeight;
     nearGeneration++;
-    for (int i : near) {
+    for (size_t n = 0; n < near.size(); n++) {
+        if (!nearActive[n]) {
+            // Still out of reach by the end of this step: it waits (its path since bulkTime is at most
+            // pathSpeed (tEnd - bulkTime) long, and no point of the membrane has moved farther than
+            // membraneMotion from where it was then).
+            if (nearPathSpeed[n] * (tEnd - bulkTime) + membraneMotion < nearClearance[n])
+                continue;
+            activate(n, tStart);
+        }
+        const int i = near[n];
         double r[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]}, t = 0;
         const int bounces = membrane.bounce(r, v, t, settings.mass, velocities, masses);
         membraneBounces += bounces;
@@ -359,6 +429,7 @@ void MPCDSolvent::streamNear(const G& geometry, MembraneBounce& membrane, double
         p.vx[i] = v[0], p.vy[i] = v[1], p.vz[i] = v[2];
         mpcd::stream(geometry, box, le, time + tEnd, p, i, i + 1, dt - t, g); // the rest of the step, walls included
     }
+    nearTime = tEnd;
 }
 
 template <class G>
@@ -380,8 +451,11 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
     cells.reserve(p.count);
     const double offsetEnd = le.offset(box, tEnd);
     // The particles near a membrane have streamed with the MD steps already: keep them as they are.
+    // (Those still waiting, lazy, stream with the others.)
     nearState.resize(6 * near.size());
     for (size_t n = 0; n < near.size(); n++) {
+        if (!nearActive[n])
+            continue;
         const int i = near[n];
         double* q = &nearState[6 * n];
         q[0] = p.x[i], q[1] = p.y[i], q[2] = p.z[i], q[3] = p.vx[i], q[4] = p.vy[i], q[5] = p.vz[i];
@@ -399,12 +473,18 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         }
     });
     for (size_t n = 0; n < near.size(); n++) {
+        if (!nearActive[n])
+            continue;
         const int i = near[n];
         const double* q = &nearState[6 * n];
         p.x[i] = q[0], p.y[i] = q[1], p.z[i] = q[2], p.vx[i] = q[3], p.vy[i] = q[4], p.vz[i] = q[5];
         cells.assign(p, offsetEnd, i, i + 1);
     }
     near.clear();
+    nearActive.clear();
+    nearClearance.clear();
+    nearPathSpeed.clear();
+    numLazy = 0;
     bulkTime = 0;
     time = tEnd;
 
@@ -594,6 +674,11 @@ void MPCDSolvent::writeCheckpoint(std::ostream& out) const {
     writeValue(out, (int64_t) near.size());
     out.write(reinterpret_cast<const char*>(near.data()), near.size() * sizeof(int));
     writeValue(out, bulkTime);
+    writeValue(out, nearTime);
+    writeValue(out, veto.flipHeight);
+    out.write(nearActive.data(), nearActive.size());
+    writeArray(out, nearClearance);
+    writeArray(out, nearPathSpeed);
 }
 
 void MPCDSolvent::readCheckpoint(std::istream& in) {
@@ -641,6 +726,21 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     if (!(newBulkTime >= 0 && newBulkTime <= settings.h))
         fail("the checkpoint is corrupt");
     bulkTime = newBulkTime;
+    readValue(in, nearTime);
+    readValue(in, veto.flipHeight);
+    nearActive.resize(numNear);
+    in.read(nearActive.data(), numNear);
+    readArray(in, nearClearance);
+    readArray(in, nearPathSpeed);
+    if (!in)
+        fail("the checkpoint is truncated");
+    if ((int64_t) nearClearance.size() != numNear || (int64_t) nearPathSpeed.size() != numNear)
+        fail("the checkpoint is corrupt");
+    numLazy = 0;
+    for (char a : nearActive)
+        numLazy += !a;
+    veto.solvent = this;
+    nearGeneration++;
     solvent = std::move(s);
     ids = std::move(newIds);
     near = std::move(newNear);
@@ -650,6 +750,28 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
 bool MPCDSolvent::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
     if (solvent == nullptr || solvent->near.empty())
         return false;
+    // The particles still waiting are where they were at bulkTime: bring them to the present.
+    if (solvent->numLazy > 0 && solvent->nearTime > solvent->bulkTime)
+        solvent->activateAll();
+    if (!forbidden(i, j, k, l)) {
+        // The flip moves the surface from faces ijk, jil of the tetrahedron to faces ikl, jlk: by at most its
+        // height, the distance between the lines ij and kl.
+        const Vec3 n = (j - i).cross(l - k);
+        const double length = std::sqrt(n.dot(n));
+        double height;
+        if (length > 1e-12 * (j - i).dot(j - i))
+            height = std::abs((k - i).dot(n)) / length;
+        else {
+            const Vec3 u = (j - i) / std::sqrt((j - i).dot(j - i)), w = k - i;
+            height = std::sqrt(std::max(0.0, w.dot(w) - w.dot(u) * w.dot(u)));
+        }
+        flipHeight = std::max(flipHeight, height);
+        return false;
+    }
+    return true;
+}
+
+bool MPCDSolvent::Veto::forbidden(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
     const mpcd::Box& box = solvent->box;
     const double a = solvent->settings.cellSize;
     const int n[3] = {(int) std::lround(box.L[0] / a), (int) std::lround(box.L[1] / a), (int) std::lround(box.L[2] / a)};

@@ -127,8 +127,17 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
     normal.resize(numTriangles);
     offset.resize(numTriangles);
     vertexSpeed.resize(numTriangles);
+    centroid.resize(numTriangles);
+    radius.resize(numTriangles);
     for (int t = 0; t < numTriangles; t++) {
         const int* c = &corners[3 * t];
+        centroid[t] = (start[c[0]] + start[c[1]] + start[c[2]]) / 3.0;
+        double r2 = 0;
+        for (int k = 0; k < 3; k++) {
+            const Vec3 d = start[c[k]] - centroid[t];
+            r2 = std::max(r2, d.dot(d));
+        }
+        radius[t] = std::sqrt(r2);
         Vec3 n = (start[c[1]] - start[c[0]]).cross(start[c[2]] - start[c[0]]);
         const double length = std::sqrt(n.dot(n));
         normal[t] = length > 0 ? n / length : Vec3();
@@ -162,6 +171,39 @@ bool MembraneBounce::mayHit(const double* p0, double reach) const {
                 if (cellStart[c + 1] > cellStart[c])
                     return true;
     return false;
+}
+
+double MembraneBounce::clearance(const double* p0, double cap) {
+    if (corners.empty())
+        return cap;
+    Vec3 x;
+    for (int d = 0; d < 3; d++) {
+        x[d] = p0[d] - centre[d];
+        x[d] -= box[d] * std::round(x[d] / box[d]);
+        x[d] += centre[d];
+    }
+    // The triangles whose boxes touch the cells within cap of the particle: the others are farther than cap.
+    const int x0 = std::max(0, (int) std::floor((x[0] - cap - lo[0]) * inverseCell)),
+              x1 = std::min(nx - 1, (int) std::floor((x[0] + cap - lo[0]) * inverseCell));
+    const int y0 = std::max(0, (int) std::floor((x[1] - cap - lo[1]) * inverseCell)),
+              y1 = std::min(ny - 1, (int) std::floor((x[1] + cap - lo[1]) * inverseCell));
+    const int z0 = std::max(0, (int) std::floor((x[2] - cap - lo[2]) * inverseCell)),
+              z1 = std::min(nz - 1, (int) std::floor((x[2] + cap - lo[2]) * inverseCell));
+    query++;
+    double best = cap;
+    for (int z = z0; z <= z1; z++)
+        for (int y = y0; y <= y1; y++)
+            for (int c = (z * ny + y) * nx + x0; c <= (z * ny + y) * nx + x1; c++)
+                for (int k = cellStart[c]; k < cellStart[c + 1]; k++) {
+                    const int t = cellTriangles[k];
+                    if (stamp[t] == query)
+                        continue;
+                    stamp[t] = query;
+                    const Vec3 d = x - centroid[t];
+                    const double bound = std::max(std::abs(normal[t].dot(x) - offset[t]), std::sqrt(d.dot(d)) - radius[t]);
+                    best = std::min(best, bound);
+                }
+    return std::max(0.0, best);
 }
 
 bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, int& triangle, double& time,

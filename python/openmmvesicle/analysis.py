@@ -4,7 +4,7 @@ import math
 import numpy as np
 
 __all__ = ["reduced_volume", "equivalent_radius", "gyration_tensor", "asphericity", "principal_axes",
-           "inclination_angle", "classify_motion"]
+           "inclination_angle", "classify_motion", "inside", "rotation_rate"]
 
 
 def equivalent_radius(area):
@@ -127,3 +127,72 @@ def classify_motion(times, angles, drift_tolerance=0.2):
             and abs(slope) * (t[-1] - t[0]) < drift_tolerance):
         return "tank-treading"
     return "undetermined"
+
+
+def rotation_rate(positions, velocities, masses=None, vorticity_axis=1):
+    """Angular velocity (rad/ps) of the membrane's vertices about the vorticity axis through their centre of
+    mass: the least-squares rigid rotation, L / I = sum m (r x v)_axis / sum m |r_perp|^2 with r and v relative
+    to the centre of mass and r_perp the part of r across the axis.
+
+    A tank-treading vesicle keeps theta steady while its membrane rotates: this is then the tank-treading
+    angular frequency (physics.md section 6), in the sense of the flow's own rotation: for shear
+    v_x = rate * z (vorticity +rate about y) a rigid body would turn at +rate/2. Average it over many samples:
+    single samples carry the thermal motion.
+
+    positions, velocities: (N, 3) (nm, nm/ps); masses: None (equal) or (N,) amu; vorticity_axis: 0, 1 or 2
+    (default y, the convention of MPCDIntegrator.setShearRate).
+    """
+    x = _positions(positions, "rotation_rate")
+    v = _positions(velocities, "rotation_rate")
+    if v.shape != x.shape:
+        raise ValueError("rotation_rate: positions and velocities must have the same shape, got %s and %s"
+                         % (x.shape, v.shape))
+    if vorticity_axis not in (0, 1, 2):
+        raise ValueError("rotation_rate: vorticity_axis must be 0, 1 or 2, got %r" % (vorticity_axis,))
+    m = np.ones(len(x)) if masses is None else np.asarray(masses, dtype=float).reshape(-1)
+    if m.shape != (len(x),) or not np.all(m > 0):
+        raise ValueError("rotation_rate: masses must be %d positive numbers" % len(x))
+    r = x - (m[:, None] * x).sum(axis=0) / m.sum()
+    u = v - (m[:, None] * v).sum(axis=0) / m.sum()
+    a, b = [(vorticity_axis + 1) % 3, (vorticity_axis + 2) % 3]
+    momentum = np.sum(m * (r[:, a] * u[:, b] - r[:, b] * u[:, a]))
+    inertia = np.sum(m * (r[:, a] ** 2 + r[:, b] ** 2))
+    return float(momentum / inertia)
+
+
+def inside(points, vertices, triangles, box=None, chunk=2000):
+    """Which points lie inside a closed, outward-oriented triangulated surface (physics.md section 6: the
+    number of solvent particles inside a vesicle is ``inside(...).sum()``).
+
+    Winding number: the solid angles of the triangles seen from each point (Van Oosterom-Strackee) sum to
+    4 pi inside and 0 outside; a point counts as inside when the sum exceeds 2 pi.
+
+    points: (P, 3) positions (nm), e.g. ``MPCDIntegrator.getSolventPositions()``; vertices: (N, 3);
+    triangles: (M, 3) vertex indices, e.g. ``MembraneForce.getTrianglesInContext(context)``.
+    box: optional (3,) periodic box lengths: each point is then taken at its image nearest the surface's centre
+    (the solvent is wrapped into the box, the membrane's vertices are not).
+    Returns a (P,) boolean array.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    x = np.asarray(vertices, dtype=float).reshape(-1, 3)
+    t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    if len(t) == 0:
+        raise ValueError("inside: no triangles")
+    if t.min() < 0 or t.max() >= len(x):
+        raise ValueError("inside: a triangle index is out of range (%d vertices)" % len(x))
+    if not np.isfinite(p).all() or not np.isfinite(x).all():
+        raise ValueError("inside: positions must be finite")
+    if box is not None:
+        box = np.asarray(box, dtype=float).reshape(3)
+        centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
+        p = p - box * np.round((p - centre) / box)
+    result = np.zeros(len(p), dtype=bool)
+    for start in range(0, len(p), chunk):
+        q = p[start:start + chunk]
+        a, b, c = (x[t[:, k]][None] - q[:, None] for k in range(3))
+        la, lb, lc = (np.linalg.norm(r, axis=2) for r in (a, b, c))
+        numerator = np.einsum("ijk,ijk->ij", a, np.cross(b, c))
+        denominator = la * lb * lc + np.einsum("ijk,ijk->ij", a, b) * lc + \
+            np.einsum("ijk,ijk->ij", a, c) * lb + np.einsum("ijk,ijk->ij", b, c) * la
+        result[start:start + chunk] = 2 * np.arctan2(numerator, denominator).sum(axis=1) > 2 * math.pi
+    return result

@@ -12,7 +12,7 @@ import openmm
 
 from . import mesh
 
-__all__ = ["sphere", "membrane_force", "rbc_spring_network", "vesicle_system", "deflate"]
+__all__ = ["sphere", "membrane_force", "rbc_spring_network", "vesicle_system", "deflate", "align"]
 
 
 def _fibonacci_points(n):
@@ -289,6 +289,32 @@ def rbc_spring_network(triangles, positions, shear_modulus, offset=0, periodic_b
     return force
 
 
+def align(positions, longest=0, shortest=1):
+    """Rotate a membrane about its centroid so that the longest principal axis of its gyration tensor lies
+    along axis ``longest`` and the shortest along ``shortest`` (0, 1, 2 = x, y, z; distinct). A proper rotation
+    (no mirror image, so the triangles keep their outward orientation).
+
+    For shear flow along x with gradient z (MPCDIntegrator.setShearRate) the defaults put a discocyte's
+    symmetry axis along the vorticity y and its long axis along the flow: theta = 0.
+    Returns the rotated (N, 3) positions (nm).
+    """
+    from .analysis import principal_axes
+
+    x = np.asarray(positions, dtype=float)
+    if x.ndim != 2 or x.shape[1] != 3 or len(x) < 3 or not np.all(np.isfinite(x)):
+        raise ValueError("align: positions must be a finite (N, 3) array with N >= 3, got shape %s" % (x.shape,))
+    if longest not in (0, 1, 2) or shortest not in (0, 1, 2) or longest == shortest:
+        raise ValueError("align: longest and shortest must be distinct axes 0, 1, 2, got %r, %r" % (longest, shortest))
+    _, axes = principal_axes(x)          # rows: longest, middle, shortest
+    middle = 3 - longest - shortest
+    target = np.zeros((3, 3))
+    target[longest], target[middle], target[shortest] = axes[0], axes[1], axes[2]
+    if np.linalg.det(target) < 0:
+        target[middle] *= -1
+    centre = x.mean(axis=0)
+    return (x - centre) @ target.T + centre
+
+
 def vesicle_system(vertices, triangles, box, mass=1.0, kT=1.0, kappa=20.0, reduced_volume=None,
                    shear_modulus=None, **membrane_options):
     """A System holding one vesicle (or RBC) in a rectangular periodic box.
@@ -354,7 +380,7 @@ def vesicle_system(vertices, triangles, box, mass=1.0, kT=1.0, kappa=20.0, reduc
 
 
 def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0, kappa=20.0, step_size=0.005,
-            friction=1.0, flips=(0.5, 10), seed=1, platform="CPU", report=None):
+            friction=1.0, flips=(0.5, 10), seed=1, platform="CPU", report=None, shape="discocyte"):
     """Bring a closed membrane to the reduced volume V* = V / (4 pi R0^3 / 3), R0 = sqrt(A / 4 pi).
 
     The paper's membrane model (``membrane_force``) with bond flips runs without solvent under Langevin
@@ -366,6 +392,9 @@ def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0
     vertices: (N, 3) positions in nm; triangles: (M, 3) vertex indices, outward.
     kT (kJ/mol), kappa (in units of kT), friction (1/ps), flips = (attempts per bond, interval in steps).
     report: optional callable report(step, positions, measurements) called every 1000 steps.
+    shape: "discocyte" (the equilibrium shape at V* = 0.59: a free deflation) or "prolate" (metastable there:
+    while the volume is lowered the membrane is squeezed into a cylinder along z of radius 0.55 R0 by a soft
+    wall, which is removed for the ``hold`` steps; the vesicle stays elongated, asphericity about 0.7-0.8).
     Returns (positions (N, 3) in nm, triangles (M, 3)): the flips change the triangulation.
     """
     import openmm
@@ -376,6 +405,8 @@ def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0
         raise ValueError("deflate: reduced_volume must be in (0, 1], got %r" % (reduced_volume,))
     if steps < 1 or hold < 0:
         raise ValueError("deflate: steps must be >= 1 and hold >= 0")
+    if shape not in ("discocyte", "prolate"):
+        raise ValueError("deflate: shape must be 'discocyte' or 'prolate', got %r" % (shape,))
     t = _check_triangles(triangles, "triangles")
     x = np.asarray(vertices, dtype=float)
     area0 = mesh.area(x, t)
@@ -391,6 +422,16 @@ def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0
     force.setBondFlipSeed(seed)
     system.addForce(force)
     volume_stiffness, _ = force.getVolumeConstraint(0)
+    if shape == "prolate":
+        # A soft cylindrical wall around the z axis through the centre (off during the hold).
+        squeeze = openmm.CustomExternalForce(
+            "squeeze * step(rho - rc) * (rho - rc)^2; rho = sqrt((x - c)^2 + (y - c)^2)")
+        squeeze.addGlobalParameter("squeeze", 0.0)
+        squeeze.addGlobalParameter("rc", 0.55 * equivalent_radius(area0))
+        squeeze.addGlobalParameter("c", size / 2)
+        for i in range(len(x)):
+            squeeze.addParticle(i, [])
+        system.addForce(squeeze)
     integrator = MPCDIntegrator(kT, 10 * step_size, math.pi / 2, step_size)
     integrator.setSolventDensity(0)
     integrator.setFriction(friction)
@@ -405,6 +446,8 @@ def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0
         fraction = min(1.0, (done + chunk) / steps)
         force.setVolumeConstraint(volume_stiffness, volume0 + fraction * (target - volume0))
         force.updateParametersInContext(context)
+        if shape == "prolate":
+            context.setParameter("squeeze", 20.0 * kT if done < steps else 0.0)  # kJ/mol/nm^2
         integrator.step(chunk)
         done += chunk
         if report is not None:

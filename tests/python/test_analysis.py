@@ -109,3 +109,40 @@ def test_classify_motion_rejects_bad_input():
         analysis.classify_motion([0, 1, 2], [0, 0])
     with pytest.raises(ValueError):
         analysis.classify_motion([0, 1, 2], [0, float("nan"), 0])
+
+
+def test_inside_counts_points_in_a_closed_surface():
+    v, t = mesh.icosphere(2)
+    x = v * 3.0 + 5.0
+    rng = np.random.default_rng(1)
+    points = rng.uniform(0, 10, size=(4000, 3))
+    r = np.linalg.norm(points - 5.0, axis=1)
+    result = analysis.inside(points, x, t)
+    # The icosphere lies between the inscribed and circumscribed spheres: unambiguous away from the shell.
+    assert np.all(result[r < 2.8]) and not np.any(result[r > 3.01])
+    # Periodic images: shifting points by box lengths changes nothing when the box is given.
+    shifted = points + np.array([10.0, -10.0, 20.0])
+    assert np.array_equal(analysis.inside(shifted, x, t, box=(10, 10, 10)), result)
+    # Reversed orientation or a bad index is an error or gives nothing inside.
+    assert not np.any(analysis.inside(points, x, t[:, ::-1]))
+    with pytest.raises(ValueError, match="out of range"):
+        analysis.inside(points, x, t + 1000)
+
+
+def test_rotation_rate_of_a_rigid_rotation_about_each_axis():
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=(300, 3)) * [3.0, 1.0, 2.0] + 7.0
+    omega = 0.37
+    for axis in range(3):
+        w = np.zeros(3)
+        w[axis] = omega
+        r = x - x.mean(axis=0)
+        v = np.cross(w, r) + [0.5, -0.2, 0.1]            # a drift does not count
+        assert analysis.rotation_rate(x, v, vorticity_axis=axis) == pytest.approx(omega, rel=1e-12)
+    # Shear v_x = g z has vorticity +g about y: its rigid part turns at +g/2 (a ball of points).
+    p = rng.normal(size=(20000, 3))
+    v = np.zeros_like(p)
+    v[:, 0] = 0.2 * p[:, 2]
+    assert analysis.rotation_rate(p, v) == pytest.approx(0.1, abs=0.005)
+    with pytest.raises(ValueError, match="same shape"):
+        analysis.rotation_rate(x, v)

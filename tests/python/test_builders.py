@@ -335,3 +335,35 @@ def test_deflate_to_discocyte_at_paper_reduced_volume():
     assert abs(mesh.area(x, t2) / area0 - 1) < 0.01
     assert abs(mesh.volume(x, t2) / target - 1) < 0.01
     assert 0.1 < analysis.asphericity(x) < 0.35
+
+
+def test_deflate_to_prolate_on_request():
+    # The prolate is metastable at V* = 0.59: squeezed while deflating (10^4 steps), it stays elongated once
+    # released (5000 steps): asphericity measured 0.69-0.70 (162 vertices), against 0.17-0.20 for the free
+    # deflation; physics.md gives about 0.8 for the paper's 500-vertex prolate.
+    from openmmvesicle import analysis, builders, mesh
+    v, t = builders.sphere(162)
+    area0 = mesh.area(v, t)
+    x, t2 = builders.deflate(v, t, 0.59, steps=10000, hold=5000, seed=3, shape="prolate")
+    assert mesh.is_closed_oriented_manifold(t2)
+    assert abs(mesh.area(x, t2) / area0 - 1) < 0.01
+    assert abs(analysis.reduced_volume(mesh.area(x, t2), mesh.volume(x, t2)) / 0.59 - 1) < 0.02
+    assert analysis.asphericity(x) > 0.5
+    with pytest.raises(ValueError, match="shape"):
+        builders.deflate(v, t, 0.59, shape="stomatocyte")
+
+
+def test_align_puts_principal_axes_on_the_requested_axes():
+    from openmmvesicle import analysis, builders, mesh
+    v, t = mesh.icosphere(2)
+    x = v * [2.0, 5.0, 3.0]                                   # longest y, shortest x
+    c, s = math.cos(0.7), math.sin(0.7)
+    x = x @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]).T + [1.0, 2.0, 3.0]
+    y = builders.align(x, longest=0, shortest=1)
+    values, axes = analysis.principal_axes(y)
+    assert abs(axes[0][0]) == pytest.approx(1, abs=1e-9) and abs(axes[2][1]) == pytest.approx(1, abs=1e-9)
+    assert y.mean(axis=0) == pytest.approx(x.mean(axis=0), abs=1e-12)
+    assert mesh.volume(y, t) == pytest.approx(mesh.volume(x, t), rel=1e-12)   # proper rotation: still outward
+    assert analysis.inclination_angle(y) == pytest.approx(0, abs=1e-9)
+    with pytest.raises(ValueError, match="distinct"):
+        builders.align(x, longest=1, shortest=1)

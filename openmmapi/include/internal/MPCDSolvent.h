@@ -69,19 +69,21 @@ public:
      * (within |v| h + margin of its bounding box, the membrane given by membrane.setSurface). They stream with
      * the MD steps (streamNearMembrane), the others at the collision.
      */
-    void selectNearMembrane(const MembraneBounce& membrane, double margin);
+    void selectNearMembrane(MembraneBounce& membrane, double margin);
     /**
      * During a collision interval, elapsed (ps) after its start, when the membrane has moved farther than the
      * margin since the particles were chosen: stream the others freely to the present and add those that may
      * now reach the membrane (as selectNearMembrane, for the rest of the interval).
      */
-    void addNearMembrane(const MembraneBounce& membrane, double margin, double elapsed);
+    void addNearMembrane(MembraneBounce& membrane, double margin, double elapsed);
     /**
      * Stream the chosen particles by dt, bouncing from the membrane (set for this MD step), up to time tEnd
      * since the last collision. Vertex velocities receive the momentum.
      */
-    void streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, std::vector<OpenMM::Vec3>& velocities,
-                            const std::vector<double>& masses);
+    void streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, double displacement,
+                            std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses);
+    /** The most a bond flip allowed since the particles were chosen moved the surface (nm). */
+    double flipHeight() const { return veto.flipHeight; }
     /**
      * A veto for bond flips: a flip is forbidden when a solvent particle lies in the tetrahedron the surface
      * sweeps (it would change sides of the membrane). Every particle that can be there is one of those chosen
@@ -121,8 +123,14 @@ private:
     void step(const G& geometry, const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities,
               const std::vector<double>& masses, Executor& executor);
     template <class G>
-    void streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd,
+    void streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd, double displacement,
                     std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses);
+    /** Near particle n (waiting at bulkTime) joins the MD steps: it streams freely to elapsed. */
+    void activate(size_t n, double elapsed);
+    /** Every waiting near particle joins the MD steps, at nearTime. */
+    void activateAll();
+    /** The body force per mass, or nullptr if there is none. */
+    const double* acceleration() const;
     bool isOutside(const double* r) const;
     /** Stream particle i freely (walls, body force, Lees–Edwards) by dt, ending at time tEnd. */
     void streamOne(mpcd::ParticleArrays& p, int i, double tEnd, double dt, const double* g);
@@ -146,11 +154,19 @@ private:
     std::vector<int> near;        // particles streaming with the MD steps in this interval (near a membrane)
     long long nearGeneration = 0; // changes whenever the near particles move
     double bulkTime = 0;          // how far into the interval the other particles have streamed (ps)
+    double nearTime = 0;          // how far the near particles that stream with the MD steps have (ps)
+    // Per near particle: whether it streams with the MD steps (active) or still waits with the others at
+    // bulkTime (lazy); for a lazy one, its clearance from the membrane then and a bound on its speed.
+    std::vector<char> nearActive;
+    std::vector<double> nearClearance, nearPathSpeed;
+    long long numLazy = 0;
     struct Veto : FlipVeto {
         MPCDSolvent* solvent = nullptr;
         long long generation = -1;
         std::vector<int> cellStart, cellParticles;
+        double flipHeight = 0; // the largest height of the tetrahedra of the flips allowed since the selection
         bool forbids(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l) override;
+        bool forbidden(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l);
     } veto;
     std::vector<double> nearState; // their positions and velocities, kept while the others stream
     long long membraneBounces = 0;

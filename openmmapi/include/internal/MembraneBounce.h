@@ -45,6 +45,12 @@ public:
      */
     bool mayHit(const double* p0, double reach) const;
     /**
+     * A lower bound on the distance (nm) from a particle at p0 (wrapped into the box) to every triangle at the
+     * interval's start, at most cap (the triangles farther away are not looked at): for each triangle, the
+     * larger of the distance to its plane and to its bounding sphere.
+     */
+    double clearance(const double* p0, double cap);
+    /**
      * Move a particle from p0 with velocity v over the interval's part [0, h] with bounces from the membrane,
      * until it is past the last contact. On return p and v are the position and velocity after the last
      * bounce, t the time of it (0 if none); the caller streams the remaining h - t as usual. Vertex velocities
@@ -66,8 +72,8 @@ private:
     std::vector<int> stamp;                    // last query that tested each triangle
     // Per triangle, for a quick rejection: its unit normal and plane offset at the step's start, and the
     // largest speed of its vertices.
-    std::vector<OpenMM::Vec3> normal;
-    std::vector<double> offset, vertexSpeed;
+    std::vector<OpenMM::Vec3> normal, centroid;
+    std::vector<double> offset, vertexSpeed, radius;
     int query = 0;
 };
 

@@ -215,6 +215,7 @@ public:
         const int64_t numReference = (int64_t) nearReference.size();
         stream.write(reinterpret_cast<const char*>(&numReference), sizeof(numReference));
         stream.write(reinterpret_cast<const char*>(nearReference.data()), numReference * sizeof(OpenMM::Vec3));
+        stream.write(reinterpret_cast<const char*>(&nearDisplacement), sizeof(nearDisplacement));
         solvent.writeCheckpoint(stream);
         MembraneForceImpl::writeAll(*contextImpl, stream); // triangulations changed by bond flips
         stream << frictionRandom << ' ';
@@ -234,6 +235,7 @@ public:
             throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt");
         nearReference.resize(numReference);
         stream.read(reinterpret_cast<char*>(nearReference.data()), numReference * sizeof(OpenMM::Vec3));
+        stream.read(reinterpret_cast<char*>(&nearDisplacement), sizeof(nearDisplacement));
         solvent.readCheckpoint(stream);
         MembraneForceImpl::readAll(*contextImpl, stream);
         stream >> frictionRandom;
@@ -255,6 +257,7 @@ private:
             solvent.selectNearMembrane(bounce, NEAR_MEMBRANE_MARGIN);
         }
         nearReference = x;
+        nearDisplacement = 0;
         nearSelected = true;
     }
     /**
@@ -264,21 +267,24 @@ private:
      */
     void keepNearParticlesComplete(const MPCDIntegrator& integrator, double elapsed) {
         const std::vector<OpenMM::Vec3>& x = *referenceData(*contextImpl).positions;
-        const double limit = NEAR_MEMBRANE_MARGIN - FLIP_ALLOWANCE;
-        bool moved = false;
+        double largest = 0;
         for (int i : corners) {
             const OpenMM::Vec3 d = x[i] - nearReference[i];
-            if (d.dot(d) > limit * limit) {
-                moved = true;
-                break;
-            }
+            largest = std::max(largest, d.dot(d));
         }
-        if (!moved)
+        // Over the step the vertices move on straight lines, so no farther than at its start or its end.
+        nearDisplacement = std::max(nearDisplacement, std::sqrt(largest));
+        if (nearDisplacement + solvent.flipHeight() < NEAR_MEMBRANE_MARGIN)
             return;
         bounce.setSurface(corners, savedX, savedX, integrator.getCollisionTime() - elapsed, box,
                           0.5 * integrator.getCellSize());
         solvent.addNearMembrane(bounce, NEAR_MEMBRANE_MARGIN, elapsed);
         nearReference = savedX;
+        nearDisplacement = 0;
+        for (int i : corners) {
+            const OpenMM::Vec3 d = x[i] - savedX[i];
+            nearDisplacement = std::max(nearDisplacement, std::sqrt(d.dot(d)));
+        }
         nearReselections++;
     }
     /** The current triangles of every MembraneForce of the Context, one after another. */
@@ -325,7 +331,7 @@ private:
             solvent.saveNear(nearBackup[depth]);
             bounce.setSurface(corners, savedX, x, dt, box, 0.5 * integrator.getCellSize());
             const double kineticBefore = kineticEnergy(v);
-            solvent.streamNearMembrane(bounce, dt, elapsed + dt, v, masses);
+            solvent.streamNearMembrane(bounce, dt, elapsed + dt, nearDisplacement, v, masses);
             energyBefore += kineticEnergy(v) - kineticBefore;
         }
         bool crossed = false;
@@ -384,12 +390,13 @@ private:
     MPCDSolvent solvent;
     MembraneBounce bounce;
     std::vector<int> corners;                // the triangles of every MembraneForce, System particle indices
-    // The solvent particles that stream with the MD steps are those within their path length plus this margin
-    // (nm) of the membrane when they were chosen. No other particle can meet it while no vertex has moved
-    // farther than the margin less an allowance for bond flips (a flip moves the surface within the
-    // tetrahedron of its two triangles, by a small fraction of a bond length); beyond that more are chosen.
-    static constexpr double NEAR_MEMBRANE_MARGIN = 0.5, FLIP_ALLOWANCE = 0.2;
+    // The solvent particles near the membrane are those within their path length plus this margin (nm) of it
+    // when they were chosen. No other particle can meet it while no point of the surface has moved farther than
+    // the margin: the vertices' displacement plus the height of the bond flips' tetrahedra. Beyond that more
+    // are chosen.
+    static constexpr double NEAR_MEMBRANE_MARGIN = 0.5;
     std::vector<OpenMM::Vec3> nearReference; // the System's positions when the near particles were chosen
+    double nearDisplacement = 0;             // the largest distance of a vertex from there since
     long long nearReselections = 0;
     std::vector<double> masses;
     OpenMM::Vec3 box;
