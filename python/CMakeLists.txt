@@ -26,11 +26,12 @@ target_include_directories(vesicleplugin_python PRIVATE ${Python3_INCLUDE_DIRS} 
 target_link_libraries(vesicleplugin_python PRIVATE VesiclePlugin)
 target_compile_options(vesicleplugin_python PRIVATE -Wno-unused-parameter -Wno-missing-field-initializers)
 
-# The pure-Python modules, copied next to the extension.
-file(GLOB PYTHON_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/openmmvesicle/*.py)
+# The pure-Python modules and the package's data (calibrations), copied next to the extension.
+file(GLOB PYTHON_SOURCES RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/openmmvesicle
+  ${CMAKE_CURRENT_SOURCE_DIR}/openmmvesicle/*.py ${CMAKE_CURRENT_SOURCE_DIR}/openmmvesicle/data/*.csv)
 set(COPIED)
-foreach(src ${PYTHON_SOURCES})
-  get_filename_component(name ${src} NAME)
+foreach(name ${PYTHON_SOURCES})
+  set(src ${CMAKE_CURRENT_SOURCE_DIR}/openmmvesicle/${name})
   add_custom_command(OUTPUT ${PACKAGE_DIR}/${name}
     COMMAND ${CMAKE_COMMAND} -E copy ${src} ${PACKAGE_DIR}/${name} DEPENDS ${src})
   list(APPEND COPIED ${PACKAGE_DIR}/${name})

@@ -11,8 +11,9 @@ namespace {
 constexpr double CLEARANCE = 1e-9;
 constexpr int MAX_BOUNCES = 64;
 
-// Roots of c0 + c1 t + c2 t^2 + c3 t^3 in (lo, hi], smallest first: split at the critical points, then bisect
-// every interval with a sign change.
+// Roots of c0 + c1 t + c2 t^2 + c3 t^3 in (lo, hi], smallest first (all of them: the path can cross a triangle's
+// plane outside the triangle first and inside it later): split at the critical points, then bisect every
+// interval with a sign change.
 int cubicRoots(const double c[4], double lo, double hi, double* roots) {
     auto f = [&](double t) { return ((c[3] * t + c[2]) * t + c[1]) * t + c[0]; };
     double cuts[4] = {lo, hi, hi, hi};
@@ -48,7 +49,7 @@ int cubicRoots(const double c[4], double lo, double hi, double* roots) {
             fa = f(a + 1e-12 * (b - a)); // a root at the start itself is the contact we just left
         if (fb == 0) {
             roots[n++] = b;
-            return n;
+            continue;
         }
         if ((fa < 0) == (fb < 0))
             continue;
@@ -62,7 +63,6 @@ int cubicRoots(const double c[4], double lo, double hi, double* roots) {
                 b = m;
         }
         roots[n++] = 0.5 * (a + b);
-        return n; // the first root is all we need
     }
     return n;
 }
@@ -250,20 +250,26 @@ bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, in
                     const double coefficients[4] = {n0.dot(ra0), n0.dot(ra1) + n1.dot(ra0), n1.dot(ra1) + n2.dot(ra0),
                                                     n2.dot(ra1)};
                     double roots[3];
-                    if (cubicRoots(coefficients, tMin, time, roots) == 0)
-                        continue;
-                    const double tc = roots[0];
-                    // Barycentric coordinates of the particle in the triangle at tc.
-                    const Vec3 A = a0[ia] + da[ia] * tc, B = a0[ib] + da[ib] * tc, C = a0[ic] + da[ic] * tc;
-                    const Vec3 P = p0 + v * tc;
-                    const Vec3 e1 = B - A, e2 = C - A, q = P - A;
-                    const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2), q1 = q.dot(e1), q2 = q.dot(e2);
-                    const double det = d11 * d22 - d12 * d12;
-                    if (!(det > 0))
-                        continue;
-                    const double wb = (d22 * q1 - d12 * q2) / det, wc = (d11 * q2 - d12 * q1) / det, wa = 1 - wb - wc;
-                    const double eps = 1e-10;
-                    if (wa < -eps || wb < -eps || wc < -eps)
+                    const int numRoots = cubicRoots(coefficients, tMin, time, roots);
+                    // The first time the particle is in the plane and inside the triangle.
+                    double tc = -1, wa = 0, wb = 0, wc = 0;
+                    for (int r = 0; r < numRoots && tc < 0; r++) {
+                        const double tr = roots[r];
+                        // Barycentric coordinates of the particle in the triangle at tr.
+                        const Vec3 A = a0[ia] + da[ia] * tr, B = a0[ib] + da[ib] * tr, C = a0[ic] + da[ic] * tr;
+                        const Vec3 P = p0 + v * tr;
+                        const Vec3 e1 = B - A, e2 = C - A, q = P - A;
+                        const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2), q1 = q.dot(e1), q2 = q.dot(e2);
+                        const double det = d11 * d22 - d12 * d12;
+                        if (!(det > 0))
+                            continue;
+                        const double b = (d22 * q1 - d12 * q2) / det, c = (d11 * q2 - d12 * q1) / det, a = 1 - b - c;
+                        const double eps = 1e-10;
+                        if (a < -eps || b < -eps || c < -eps)
+                            continue;
+                        tc = tr, wa = a, wb = b, wc = c;
+                    }
+                    if (tc < 0)
                         continue;
                     time = tc;
                     triangle = t;
