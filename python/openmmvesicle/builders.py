@@ -316,7 +316,7 @@ def align(positions, longest=0, shortest=1):
 
 
 def vesicle_system(vertices, triangles, box, mass=1.0, kT=1.0, kappa=20.0, reduced_volume=None,
-                   shear_modulus=None, **membrane_options):
+                   shear_modulus=None, capillary_radius=None, **membrane_options):
     """A System holding one vesicle (or RBC) in a rectangular periodic box.
 
     One particle of ``mass`` (amu) per vertex; the positions are shifted so the vertices' centroid is at the
@@ -334,6 +334,9 @@ def vesicle_system(vertices, triangles, box, mass=1.0, kT=1.0, kappa=20.0, reduc
     kT : float (kJ/mol); kappa : float (units of kT)
     reduced_volume : None or float in (0, 1]
     shear_modulus : None or float (kJ/mol/nm^2)
+    capillary_radius : None or the radius R (nm) of the capillary the vesicle goes into (MPCDIntegrator.setCapillary,
+        along z through the box centre): every vertex must then lie at least 0.5 nm inside it (ValueError if not;
+        builders.align(x, longest=2) puts a vesicle's long axis along the capillary)
 
     Returns (system, positions, force): the openmm.System, the (N, 3) positions (nm) and the MembraneForce.
     """
@@ -355,6 +358,12 @@ def vesicle_system(vertices, triangles, box, mass=1.0, kT=1.0, kappa=20.0, reduc
     if np.any(x.min(axis=0) < 0) or np.any(x.max(axis=0) > b):
         raise ValueError("%s: the vesicle (extent %s nm) does not fit in the box %s nm"
                          % (name, np.ptp(x, axis=0).round(3).tolist(), b.tolist()))
+    if capillary_radius is not None:
+        radius = _check_number(capillary_radius, name + ": capillary_radius", "nm", positive=True)
+        rho = np.hypot(x[:, 0] - b[0] / 2, x[:, 1] - b[1] / 2).max()
+        if rho > radius - 0.5 or 2 * radius > min(b[0], b[1]):
+            raise ValueError("%s: the vesicle reaches %.3f nm from the capillary's axis: it does not fit 0.5 nm inside "
+                             "the radius %g nm (or the capillary not in the box %s nm)" % (name, rho, radius, b.tolist()))
     if "area" in membrane_options or "volume" in membrane_options:
         raise ValueError("%s: the area and volume targets are set from the mesh and reduced_volume" % name)
     A = mesh.area(x, t)

@@ -339,6 +339,49 @@ TEST(MPCDIntegrator, WallsKeepEveryParticleInside) {
     }
 }
 
+TEST(MPCDIntegrator, WallsHoldTheSystemsParticlesToo) {
+    // A vesicle's vertices must not leave a capillary or slit: the System's particles bounce back from the
+    // walls like the solvent (no solvent here, no forces: free particles at kT, some placed in the walls' way).
+    for (int geometry : {MPCDIntegrator::Capillary, MPCDIntegrator::Slit}) {
+        System system;
+        system.setDefaultPeriodicBoxVectors(Vec3(8, 0, 0), Vec3(0, 8, 0), Vec3(0, 0, 8));
+        std::vector<Vec3> x;
+        std::mt19937 rng(5);
+        std::uniform_real_distribution<double> u(-1.0, 1.0);
+        for (int i = 0; i < 200; i++) {
+            system.addParticle(1.0);
+            // Inside a radius (half-width) of 2: within 0.5 nm of the wall at 2.5.
+            Vec3 p(u(rng), u(rng), u(rng));
+            x.push_back(geometry == MPCDIntegrator::Capillary ? Vec3(4 + 1.4 * p[0], 4 + 1.4 * p[1], 4 + 4 * p[2])
+                                                              : Vec3(4 + 4 * p[0], 4 + 4 * p[1], 4 + 2 * p[2]));
+        }
+        MPCDIntegrator integrator(1.0, 0.1, ALPHA, 0.005);
+        integrator.setSolventDensity(0);
+        if (geometry == MPCDIntegrator::Capillary)
+            integrator.setCapillary(2.5);
+        else
+            integrator.setSlit(2.5);
+        Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
+        context.setPositions(x);
+        context.setVelocitiesToTemperature(10 * 120.272, 3); // fast: every particle meets a wall
+        const double kinetic = context.getState(State::Energy).getKineticEnergy();
+        for (int block = 0; block < 20; block++) {
+            integrator.step(50);
+            const std::vector<Vec3> y = context.getState(State::Positions).getPositions();
+            for (const Vec3& p : y) {
+                if (geometry == MPCDIntegrator::Capillary) {
+                    const double dx = p[0] - 4.0, dy = p[1] - 4.0;
+                    ASSERT_LE(dx * dx + dy * dy, 6.25 * (1 + 1e-12));
+                }
+                else
+                    ASSERT_LE(std::abs(p[2] - 4.0), 2.5 * (1 + 1e-12));
+            }
+        }
+        // Bounce-back reverses velocities: the kinetic energy is unchanged (no forces, no collisions).
+        EXPECT_NEAR(context.getState(State::Energy).getKineticEnergy(), kinetic, 1e-9 * kinetic);
+    }
+}
+
 TEST(MPCDIntegrator, CheckpointRestartsBitForBit) {
     Fluid f(5.0, 4, 5);
     f.integrator->setShearRate(0.05);

@@ -319,6 +319,11 @@ def test_vesicle_system():
         builders.vesicle_system(x, t, box, mass=0.0)
     with pytest.raises(ValueError):
         builders.vesicle_system(x, t, box, reduced_volume=1.5)
+    # In a capillary: the sphere of radius ~3.6 nm fits into R = 4.5 nm, not into R = 3.8 nm.
+    system, pos, force = builders.vesicle_system(x, t, box, capillary_radius=4.5)
+    assert np.hypot(pos[:, 0] - 8, pos[:, 1] - 9).max() < 4.0
+    with pytest.raises(ValueError, match="capillary"):
+        builders.vesicle_system(x, t, box, capillary_radius=3.8)
 
 
 def test_deflate_to_discocyte_at_paper_reduced_volume():

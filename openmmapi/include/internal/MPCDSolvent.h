@@ -90,6 +90,13 @@ public:
      * by selectNearMembrane(), whose positions are current during a collision interval.
      */
     FlipVeto& flipVeto() { return veto; }
+    /**
+     * Keep the System's particles inside the walls (capillary, slit): a particle whose drift from start (over
+     * dt with velocity v) ends outside is bounced back (v -> -v) at the wall like the solvent, and streams on
+     * for the rest of dt. x and v are changed in place. Returns the number of bounces.
+     */
+    long long confine(std::vector<OpenMM::Vec3>& x, std::vector<OpenMM::Vec3>& v, const std::vector<double>& masses,
+                      const std::vector<OpenMM::Vec3>& start, double dt) const;
     /** Copy (restore) the state of the particles near a membrane, to undo a rejected MD step. */
     void saveNear(std::vector<double>& backup) const;
     void restoreNear(const std::vector<double>& backup);

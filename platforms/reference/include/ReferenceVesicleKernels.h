@@ -320,6 +320,8 @@ private:
                 v[i] += f[i] * (0.5 * dt / masses[i]);
                 x[i] += v[i] * dt;
             }
+        // The walls of a capillary or slit hold the System's particles too (bounce-back, as the solvent).
+        wallBounces += solvent.confine(x, v, masses, savedX, dt);
         const bool membranes = !corners.empty();
         if (membranes) {
             // The solvent near a membrane streams with this step and bounces from its triangles, which moved
@@ -380,7 +382,7 @@ public:
     long long getNumSubdividedSteps() const override { return subdividedSteps; }
 
 private:
-    long long subdividedSteps = 0;
+    long long subdividedSteps = 0, wallBounces = 0;
     OpenMM::ContextImpl* contextImpl;
     static OpenMM::Vec3 checkedBox(const OpenMM::Vec3& a, const OpenMM::Vec3& b, const OpenMM::Vec3& c) {
         if (a[1] != 0 || a[2] != 0 || b[0] != 0 || b[2] != 0 || c[0] != 0 || c[1] != 0)
