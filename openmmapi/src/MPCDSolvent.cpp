@@ -342,6 +342,7 @@ void MPCDSolvent::addNearMembrane(MembraneBounce& membrane, double margin, doubl
         bulkTime = elapsed;
     }
     nearTime = elapsed;
+    nearMargin = margin;
     const double g = std::sqrt(settings.acceleration[0] * settings.acceleration[0] +
                                settings.acceleration[1] * settings.acceleration[1] +
                                settings.acceleration[2] * settings.acceleration[2]);
@@ -456,7 +457,8 @@ void MPCDSolvent::streamNear(const G& geometry, MembraneBounce& membrane, double
     mpcd::ParticleArrays p = solvent.view();
     const double* g = acceleration();
     const double tStart = tEnd - dt;
-    const double membraneMotion = displacement + veto.flipHeight;
+    // (Flips shorten the waiting particles' clearances where they happen: Veto::shortenClearances.)
+    const double membraneMotion = displacement;
     nearGeneration++;
     for (size_t n = 0; n < near.size(); n++) {
         if (!nearActive[n]) {
@@ -800,8 +802,11 @@ bool MPCDSolvent::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k, con
     if (solvent->numLazy > 0 && solvent->nearTime > solvent->bulkTime)
         solvent->activateAll();
     if (!forbidden(i, j, k, l)) {
-        // The flip moves the surface from faces ijk, jil of the tetrahedron to faces ikl, jlk: by at most its
-        // height, the distance between the lines ij and kl.
+        // The new triangles lie in the tetrahedron: a waiting particle is now at least as far from the surface
+        // as from the tetrahedron's bounding box.
+        shortenClearances(i, j, k, l);
+        // For the particles not chosen: the flip moves the surface from faces ijk, jil of the tetrahedron to faces
+        // ikl, jlk, by at most its height, the distance between the lines ij and kl.
         const Vec3 n = (j - i).cross(l - k);
         const double length = std::sqrt(n.dot(n));
         double height;
@@ -817,10 +822,11 @@ bool MPCDSolvent::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k, con
     return true;
 }
 
-bool MPCDSolvent::Veto::forbidden(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
+void MPCDSolvent::Veto::bin() {
     const mpcd::Box& box = solvent->box;
     const double a = solvent->settings.cellSize;
-    const int n[3] = {(int) std::lround(box.L[0] / a), (int) std::lround(box.L[1] / a), (int) std::lround(box.L[2] / a)};
+    for (int d = 0; d < 3; d++)
+        n[d] = (int) std::lround(box.L[d] / a);
     auto cellOf = [&](double x, int d) {
         int c = (int) std::floor(x / a) % n[d];
         return c < 0 ? c + n[d] : c;
@@ -840,9 +846,51 @@ bool MPCDSolvent::Veto::forbidden(const Vec3& i, const Vec3& j, const Vec3& k, c
         cellParticles.resize(solvent->near.size());
         std::vector<int> cursor(cellStart.begin(), cellStart.end() - 1);
         for (size_t q = 0; q < solvent->near.size(); q++)
-            cellParticles[cursor[cell[q]]++] = solvent->near[q];
+            cellParticles[cursor[cell[q]]++] = (int) q; // the near entry
         generation = solvent->nearGeneration;
     }
+}
+
+void MPCDSolvent::Veto::shortenClearances(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
+    if (solvent->numLazy == 0)
+        return;
+    bin();
+    const mpcd::Box& box = solvent->box;
+    const double a = solvent->settings.cellSize;
+    Vec3 lo = i, hi = i;
+    for (const Vec3& x : {j, k, l})
+        for (int d = 0; d < 3; d++) {
+            lo[d] = std::min(lo[d], x[d]);
+            hi[d] = std::max(hi[d], x[d]);
+        }
+    const Vec3 centre = (lo + hi) * 0.5;
+    // Clearances are at most the margin: only particles that close to the box can change.
+    const double reach = solvent->nearMargin;
+    for (int z = (int) std::floor((lo[2] - reach) / a); z <= (int) std::floor((hi[2] + reach) / a); z++)
+        for (int y = (int) std::floor((lo[1] - reach) / a); y <= (int) std::floor((hi[1] + reach) / a); y++)
+            for (int x = (int) std::floor((lo[0] - reach) / a); x <= (int) std::floor((hi[0] + reach) / a); x++) {
+                const int c = (((z % n[2]) + n[2]) % n[2] * n[1] + ((y % n[1]) + n[1]) % n[1]) * n[0] + ((x % n[0]) + n[0]) % n[0];
+                for (int s = cellStart[c]; s < cellStart[c + 1]; s++) {
+                    const int q = cellParticles[s];
+                    if (solvent->nearActive[q])
+                        continue;
+                    const int p = solvent->near[q];
+                    Vec3 r(solvent->solvent.x[p], solvent->solvent.y[p], solvent->solvent.z[p]);
+                    double d2 = 0;
+                    for (int d = 0; d < 3; d++) {
+                        r[d] += box.L[d] * std::round((centre[d] - r[d]) * box.invL[d]); // image nearest the flip
+                        const double out = std::max({lo[d] - r[d], r[d] - hi[d], 0.0});
+                        d2 += out * out;
+                    }
+                    solvent->nearClearance[q] = std::min(solvent->nearClearance[q], std::sqrt(d2));
+                }
+            }
+}
+
+bool MPCDSolvent::Veto::forbidden(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
+    bin();
+    const mpcd::Box& box = solvent->box;
+    const double a = solvent->settings.cellSize;
     Vec3 lo = i, hi = i;
     for (const Vec3& x : {j, k, l})
         for (int d = 0; d < 3; d++) {
@@ -857,7 +905,7 @@ bool MPCDSolvent::Veto::forbidden(const Vec3& i, const Vec3& j, const Vec3& k, c
             for (int x = (int) std::floor(lo[0] / a); x <= (int) std::floor(hi[0] / a); x++) {
                 const int c = (((z % n[2]) + n[2]) % n[2] * n[1] + ((y % n[1]) + n[1]) % n[1]) * n[0] + ((x % n[0]) + n[0]) % n[0];
                 for (int s = cellStart[c]; s < cellStart[c + 1]; s++) {
-                    const int p = cellParticles[s];
+                    const int p = solvent->near[cellParticles[s]];
                     Vec3 r(solvent->solvent.x[p], solvent->solvent.y[p], solvent->solvent.z[p]);
                     for (int d = 0; d < 3; d++)
                         r[d] += box.L[d] * std::round((centre[d] - r[d]) * box.invL[d]); // image nearest the flip

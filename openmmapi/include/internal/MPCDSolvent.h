@@ -167,6 +167,7 @@ private:
     std::vector<char> nearActive;
     std::vector<double> nearClearance, nearPathSpeed;
     long long numLazy = 0;
+    double nearMargin = 0.5; // the margin (and the largest clearance) of the last selection (nm)
     struct Veto : FlipVeto {
         MPCDSolvent* solvent = nullptr;
         long long generation = -1;
@@ -174,6 +175,11 @@ private:
         double flipHeight = 0; // the largest height of the tetrahedra of the flips allowed since the selection
         bool forbids(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l) override;
         bool forbidden(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l);
+        /** Bin the near particles into the collision cells (n per axis) if they moved since the last time. */
+        void bin();
+        /** After an allowed flip: the waiting particles' clearances become at most their distance from it. */
+        void shortenClearances(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l);
+        int n[3] = {1, 1, 1};
     } veto;
     std::vector<double> nearState; // their positions and velocities, kept while the others stream
     long long membraneBounces = 0;

@@ -322,20 +322,6 @@ private:
             }
         // The walls of a capillary or slit hold the System's particles too (bounce-back, as the solvent).
         wallBounces += solvent.confine(x, v, masses, savedX, dt);
-        const bool membranes = !corners.empty();
-        if (membranes) {
-            // The solvent near a membrane streams with this step and bounces from its triangles, which moved
-            // from savedX to x at exactly the vertices' present (half-step) velocities, so the exchange of
-            // momentum and energy with the vertices is exact. That exchange is no integration error.
-            keepNearParticlesComplete(integrator, elapsed);
-            if ((int) nearBackup.size() <= depth)
-                nearBackup.resize(depth + 1);
-            solvent.saveNear(nearBackup[depth]);
-            bounce.setSurface(corners, savedX, x, dt, box, 0.5 * integrator.getCellSize());
-            const double kineticBefore = kineticEnergy(v);
-            solvent.streamNearMembrane(bounce, dt, elapsed + dt, nearDisplacement, v, masses);
-            energyBefore += kineticEnergy(v) - kineticBefore;
-        }
         bool crossed = false;
         double energy = 0;
         try {
@@ -344,6 +330,21 @@ private:
             if (std::string(e.what()).find("energy is infinite") == std::string::npos || depth >= MAX_STEP_HALVINGS)
                 throw;
             crossed = true;
+        }
+        // The solvent near a membrane streams with this step and bounces from its triangles, which moved from
+        // savedX to x at exactly the vertices' present (half-step) velocities, so the exchange of momentum and
+        // energy with the vertices is exact: no integration error. The bounces change velocities only, not the
+        // forces, so a step that crossed a tether wall is rejected before the solvent moves.
+        const bool membranes = !corners.empty() && !crossed;
+        if (membranes) {
+            keepNearParticlesComplete(integrator, elapsed);
+            if ((int) nearBackup.size() <= depth)
+                nearBackup.resize(depth + 1);
+            solvent.saveNear(nearBackup[depth]);
+            bounce.setSurface(corners, savedX, x, dt, box, 0.5 * integrator.getCellSize());
+            const double kineticBefore = kineticEnergy(v);
+            solvent.streamNearMembrane(bounce, dt, elapsed + dt, nearDisplacement, v, masses);
+            energyBefore += kineticEnergy(v) - kineticBefore;
         }
         if (!crossed) {
             for (size_t i = 0; i < masses.size(); i++)
