@@ -48,8 +48,9 @@ def main():
     parser.add_argument("--vertices", type=int, default=500)
     parser.add_argument("--shape", choices=["discocyte", "prolate"], default="discocyte")
     parser.add_argument("--vesicle", default=None, help="prepared vesicle file (default vesicle_<shape>_v059.npz)")
-    parser.add_argument("--flip-rate", type=float, default=20.0,
-                        help="bond-flip attempts per bond per ps (default 20: eta*_mb near 0)")
+    parser.add_argument("--flip-rate", type=float, default=30.0,
+                        help="bond-flip attempts per bond per ps (default 30: the least viscous calibrated membrane, "
+                             "see openmmvesicle.calibration)")
     parser.add_argument("--box", type=float, nargs=3, default=(24, 16, 20), help="box edges (nm), flow x, gradient z")
     parser.add_argument("--output", default=None, help="CSV file (default shear_<gamma*>.csv)")
     parser.add_argument("--platform", default="CPU")

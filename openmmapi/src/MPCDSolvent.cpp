@@ -851,43 +851,8 @@ void MPCDSolvent::Veto::bin() {
     }
 }
 
-void MPCDSolvent::Veto::shortenClearances(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
-    if (solvent->numLazy == 0)
-        return;
-    bin();
-    const mpcd::Box& box = solvent->box;
-    const double a = solvent->settings.cellSize;
-    Vec3 lo = i, hi = i;
-    for (const Vec3& x : {j, k, l})
-        for (int d = 0; d < 3; d++) {
-            lo[d] = std::min(lo[d], x[d]);
-            hi[d] = std::max(hi[d], x[d]);
-        }
-    const Vec3 centre = (lo + hi) * 0.5;
-    // Clearances are at most the margin: only particles that close to the box can change.
-    const double reach = solvent->nearMargin;
-    for (int z = (int) std::floor((lo[2] - reach) / a); z <= (int) std::floor((hi[2] + reach) / a); z++)
-        for (int y = (int) std::floor((lo[1] - reach) / a); y <= (int) std::floor((hi[1] + reach) / a); y++)
-            for (int x = (int) std::floor((lo[0] - reach) / a); x <= (int) std::floor((hi[0] + reach) / a); x++) {
-                const int c = (((z % n[2]) + n[2]) % n[2] * n[1] + ((y % n[1]) + n[1]) % n[1]) * n[0] + ((x % n[0]) + n[0]) % n[0];
-                for (int s = cellStart[c]; s < cellStart[c + 1]; s++) {
-                    const int q = cellParticles[s];
-                    if (solvent->nearActive[q])
-                        continue;
-                    const int p = solvent->near[q];
-                    Vec3 r(solvent->solvent.x[p], solvent->solvent.y[p], solvent->solvent.z[p]);
-                    double d2 = 0;
-                    for (int d = 0; d < 3; d++) {
-                        r[d] += box.L[d] * std::round((centre[d] - r[d]) * box.invL[d]); // image nearest the flip
-                        const double out = std::max({lo[d] - r[d], r[d] - hi[d], 0.0});
-                        d2 += out * out;
-                    }
-                    solvent->nearClearance[q] = std::min(solvent->nearClearance[q], std::sqrt(d2));
-                }
-            }
-}
-
-bool MPCDSolvent::Veto::forbidden(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
+bool MPCDSolvent::Veto::forNearby(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l, double reach,
+                                  const std::function<bool(int, const Vec3&)>& visit) {
     bin();
     const mpcd::Box& box = solvent->box;
     const double a = solvent->settings.cellSize;
@@ -898,24 +863,51 @@ bool MPCDSolvent::Veto::forbidden(const Vec3& i, const Vec3& j, const Vec3& k, c
             hi[d] = std::max(hi[d], x[d]);
         }
     const Vec3 centre = (i + j + k + l) * 0.25;
-    auto orient = [](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) { return (b - a).cross(c - a).dot(d - a); };
-    const double volume = orient(i, j, k, l);
-    for (int z = (int) std::floor(lo[2] / a); z <= (int) std::floor(hi[2] / a); z++)
-        for (int y = (int) std::floor(lo[1] / a); y <= (int) std::floor(hi[1] / a); y++)
-            for (int x = (int) std::floor(lo[0] / a); x <= (int) std::floor(hi[0] / a); x++) {
+    for (int z = (int) std::floor((lo[2] - reach) / a); z <= (int) std::floor((hi[2] + reach) / a); z++)
+        for (int y = (int) std::floor((lo[1] - reach) / a); y <= (int) std::floor((hi[1] + reach) / a); y++)
+            for (int x = (int) std::floor((lo[0] - reach) / a); x <= (int) std::floor((hi[0] + reach) / a); x++) {
                 const int c = (((z % n[2]) + n[2]) % n[2] * n[1] + ((y % n[1]) + n[1]) % n[1]) * n[0] + ((x % n[0]) + n[0]) % n[0];
                 for (int s = cellStart[c]; s < cellStart[c + 1]; s++) {
-                    const int p = solvent->near[cellParticles[s]];
+                    const int q = cellParticles[s], p = solvent->near[q];
                     Vec3 r(solvent->solvent.x[p], solvent->solvent.y[p], solvent->solvent.z[p]);
                     for (int d = 0; d < 3; d++)
                         r[d] += box.L[d] * std::round((centre[d] - r[d]) * box.invL[d]); // image nearest the flip
-                    // Inside the tetrahedron: on the same side of each face as the opposite vertex.
-                    const double s0 = orient(r, j, k, l), s1 = orient(i, r, k, l), s2 = orient(i, j, r, l),
-                                 s3 = orient(i, j, k, r);
-                    if (volume > 0 ? (s0 >= 0 && s1 >= 0 && s2 >= 0 && s3 >= 0)
-                                   : (s0 <= 0 && s1 <= 0 && s2 <= 0 && s3 <= 0))
+                    if (visit(q, r))
                         return true;
                 }
             }
     return false;
+}
+
+void MPCDSolvent::Veto::shortenClearances(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
+    if (solvent->numLazy == 0)
+        return;
+    Vec3 lo = i, hi = i;
+    for (const Vec3& x : {j, k, l})
+        for (int d = 0; d < 3; d++) {
+            lo[d] = std::min(lo[d], x[d]);
+            hi[d] = std::max(hi[d], x[d]);
+        }
+    // Clearances are at most the margin: only particles that close to the box can change.
+    forNearby(i, j, k, l, solvent->nearMargin, [&](int q, const Vec3& r) {
+        if (!solvent->nearActive[q]) {
+            double d2 = 0;
+            for (int d = 0; d < 3; d++) {
+                const double out = std::max({lo[d] - r[d], r[d] - hi[d], 0.0});
+                d2 += out * out;
+            }
+            solvent->nearClearance[q] = std::min(solvent->nearClearance[q], std::sqrt(d2));
+        }
+        return false;
+    });
+}
+
+bool MPCDSolvent::Veto::forbidden(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
+    auto orient = [](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) { return (b - a).cross(c - a).dot(d - a); };
+    const double volume = orient(i, j, k, l);
+    return forNearby(i, j, k, l, 0.0, [&](int, const Vec3& r) {
+        // Inside the tetrahedron: on the same side of each face as the opposite vertex.
+        const double s0 = orient(r, j, k, l), s1 = orient(i, r, k, l), s2 = orient(i, j, r, l), s3 = orient(i, j, k, r);
+        return volume > 0 ? (s0 >= 0 && s1 >= 0 && s2 >= 0 && s3 >= 0) : (s0 <= 0 && s1 <= 0 && s2 <= 0 && s3 <= 0);
+    });
 }

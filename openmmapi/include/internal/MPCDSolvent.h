@@ -14,6 +14,7 @@
 #include "internal/mpcd/WallImages.h"
 #include "openmm/Vec3.h"
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <vector>
 
@@ -179,6 +180,12 @@ private:
         void bin();
         /** After an allowed flip: the waiting particles' clearances become at most their distance from it. */
         void shortenClearances(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l);
+        /**
+         * Call visit(near entry, position: the image nearest the flip) for the near particles in the collision
+         * cells within reach of the bounding box of i, j, k, l, until it returns true (then true).
+         */
+        bool forNearby(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l,
+                       double reach, const std::function<bool(int, const OpenMM::Vec3&)>& visit);
         int n[3] = {1, 1, 1};
     } veto;
     std::vector<double> nearState; // their positions and velocities, kept while the others stream
