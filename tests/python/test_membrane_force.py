@@ -238,3 +238,24 @@ def test_bond_flips_api(platform):
     assert not np.array_equal(tri, t)
     with pytest.raises(openmm.OpenMMException, match="kT must be positive"):
         force.setBondFlips(0.0, 1.0)
+
+
+def test_reference_and_cpu_make_the_same_flips_for_the_same_seed():
+    # Issue: the Reference and CPU platforms give the same flips for the same seed (at fixed positions, where
+    # only the flips' random numbers and energies decide), and another seed gives other flips.
+    system, force, x, t = make_vesicle(subdivisions=2, radius=3.3, kappa=2.0, tether=False)
+    force.setTetherParameters(0.0, 0.67, 0.85, 1.15, 2.0)   # no tether energy; l_max 2 nm lets flips happen on the
+    rng = np.random.default_rng(7)                          # regular mesh (its new bonds are ~1.7 bonds long)
+    x = x + rng.uniform(-0.05, 0.05, x.shape)
+    results = []
+    for name, seed in (("Reference", 5), ("CPU", 5), ("CPU", 6)):
+        force.setBondFlips(1.0, 1.0, 1)
+        force.setBondFlipSeed(seed)
+        context, integ = context_for(system, x, openmm.Platform.getPlatformByName(name))
+        accepted = force.attemptBondFlips(context, 2000)
+        results.append((accepted, np.array(force.getTrianglesInContext(context))))
+        del context
+    assert results[0][0] > 0
+    assert results[0][0] == results[1][0]
+    np.testing.assert_array_equal(results[0][1], results[1][1])
+    assert not np.array_equal(results[0][1], results[2][1])
