@@ -438,44 +438,64 @@ void MPCDSolvent::restoreNear(const std::vector<double>& backup) {
 }
 
 void MPCDSolvent::streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, double displacement,
-                                     std::vector<Vec3>& velocities, const std::vector<double>& masses) {
+                                     std::vector<Vec3>& velocities, const std::vector<double>& masses,
+                                     Executor& executor) {
     switch (settings.geometry) {
     case MPCDIntegrator::Capillary:
-        streamNear(cylinder, membrane, dt, tEnd, displacement, velocities, masses);
+        streamNear(cylinder, membrane, dt, tEnd, displacement, velocities, masses, executor);
         break;
     case MPCDIntegrator::Slit:
-        streamNear(slit, membrane, dt, tEnd, displacement, velocities, masses);
+        streamNear(slit, membrane, dt, tEnd, displacement, velocities, masses, executor);
         break;
     default:
-        streamNear(mpcd::Bulk(), membrane, dt, tEnd, displacement, velocities, masses);
+        streamNear(mpcd::Bulk(), membrane, dt, tEnd, displacement, velocities, masses, executor);
     }
 }
 
 template <class G>
 void MPCDSolvent::streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd, double displacement,
-                             std::vector<Vec3>& velocities, const std::vector<double>& masses) {
+                             std::vector<Vec3>& velocities, const std::vector<double>& masses, Executor& executor) {
     mpcd::ParticleArrays p = solvent.view();
     const double* g = acceleration();
     const double tStart = tEnd - dt;
     // (Flips shorten the waiting particles' clearances where they happen: Veto::shortenClearances.)
     const double membraneMotion = displacement;
     nearGeneration++;
-    for (size_t n = 0; n < near.size(); n++) {
-        if (!nearActive[n]) {
-            // Still out of reach by the end of this step: it waits (its path since bulkTime is at most
-            // pathSpeed (tEnd - bulkTime) long, and no point of the membrane has moved farther than
-            // membraneMotion from where it was then).
-            if (nearPathSpeed[n] * (tEnd - bulkTime) + membraneMotion < nearClearance[n])
-                continue;
-            activate(n, tStart);
+    // Each thread takes a range of the near particles; their impulses for the vertices are applied afterwards in
+    // the particles' order, so the result does not depend on the number of threads.
+    const int numThreads = executor.numThreads();
+    if ((int) nearThreads.size() < numThreads)
+        nearThreads.resize(numThreads);
+    executor.run([&](int k) {
+        NearThread& work = nearThreads[k];
+        work.impulses.clear();
+        work.bounces = 0;
+        work.activated = 0;
+        int begin, end;
+        Executor::splitRange((int) near.size(), numThreads, k, begin, end);
+        for (int n = begin; n < end; n++) {
+            const int i = near[n];
+            if (!nearActive[n]) {
+                // Still out of reach by the end of this step: it waits (its path since bulkTime is at most
+                // pathSpeed (tEnd - bulkTime) long, and no vertex has moved farther than membraneMotion since).
+                if (nearPathSpeed[n] * (tEnd - bulkTime) + membraneMotion < nearClearance[n])
+                    continue;
+                if (tStart > bulkTime)
+                    streamOne(p, i, time + tStart, tStart - bulkTime, g);
+                nearActive[n] = 1;
+                work.activated++;
+            }
+            double r[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]}, t = 0;
+            work.bounces += membrane.bounce(r, v, t, settings.mass, masses, work.scratch, work.impulses);
+            p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2];
+            p.vx[i] = v[0], p.vy[i] = v[1], p.vz[i] = v[2];
+            mpcd::stream(geometry, box, le, time + tEnd, p, i, i + 1, dt - t, g); // the rest of the step, walls included
         }
-        const int i = near[n];
-        double r[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]}, t = 0;
-        const int bounces = membrane.bounce(r, v, t, settings.mass, velocities, masses);
-        membraneBounces += bounces;
-        p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2];
-        p.vx[i] = v[0], p.vy[i] = v[1], p.vz[i] = v[2];
-        mpcd::stream(geometry, box, le, time + tEnd, p, i, i + 1, dt - t, g); // the rest of the step, walls included
+    });
+    for (int k = 0; k < numThreads; k++) {
+        MembraneBounce::apply(nearThreads[k].impulses, velocities, masses);
+        membraneBounces += nearThreads[k].bounces;
+        numLazy -= nearThreads[k].activated;
     }
     nearTime = tEnd;
 }

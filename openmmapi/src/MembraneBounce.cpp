@@ -122,8 +122,6 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
     cellTriangles.resize(count[numCells]);
     for (int t = 0; t < numTriangles; t++)
         forCells(t, [&](int c) { cellTriangles[count[c]++] = t; });
-    stamp.assign(numTriangles, -1);
-    query = 0;
     normal.resize(numTriangles);
     offset.resize(numTriangles);
     vertexSpeed.resize(numTriangles);
@@ -189,16 +187,19 @@ double MembraneBounce::clearance(const double* p0, double cap) {
               y1 = std::min(ny - 1, (int) std::floor((x[1] + cap - lo[1]) * inverseCell));
     const int z0 = std::max(0, (int) std::floor((x[2] - cap - lo[2]) * inverseCell)),
               z1 = std::min(nz - 1, (int) std::floor((x[2] + cap - lo[2]) * inverseCell));
-    query++;
+    Scratch& scratch = serialScratch;
+    if (scratch.stamp.size() != corners.size() / 3)
+        scratch.stamp.assign(corners.size() / 3, -1);
+    scratch.query++;
     double best = cap;
     for (int z = z0; z <= z1; z++)
         for (int y = y0; y <= y1; y++)
             for (int c = (z * ny + y) * nx + x0; c <= (z * ny + y) * nx + x1; c++)
                 for (int k = cellStart[c]; k < cellStart[c + 1]; k++) {
                     const int t = cellTriangles[k];
-                    if (stamp[t] == query)
+                    if (scratch.stamp[t] == scratch.query)
                         continue;
-                    stamp[t] = query;
+                    scratch.stamp[t] = scratch.query;
                     const Vec3 d = x - centroid[t];
                     const double bound = std::max(std::abs(normal[t].dot(x) - offset[t]), std::sqrt(d.dot(d)) - radius[t]);
                     best = std::min(best, bound);
@@ -207,7 +208,7 @@ double MembraneBounce::clearance(const double* p0, double cap) {
 }
 
 bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, int& triangle, double& time,
-                                  double* weights) {
+                                  double* weights, Scratch& scratch) const {
     // Grid cells covered by the rest of the path.
     Vec3 plo = p0 + v * tMin, phi = plo;
     const Vec3 pend = p0 + v * h;
@@ -221,7 +222,9 @@ bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, in
               y1 = std::min(ny - 1, (int) std::floor((phi[1] - lo[1]) * inverseCell));
     const int z0 = std::max(0, (int) std::floor((plo[2] - lo[2]) * inverseCell)),
               z1 = std::min(nz - 1, (int) std::floor((phi[2] - lo[2]) * inverseCell));
-    query++;
+    if (scratch.stamp.size() != corners.size() / 3)
+        scratch.stamp.assign(corners.size() / 3, -1);
+    scratch.query++;
     time = h;
     triangle = -1;
     const double speed = std::sqrt(v.dot(v));
@@ -231,9 +234,9 @@ bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, in
                 const int c = (z * ny + y) * nx + x;
                 for (int k = cellStart[c]; k < cellStart[c + 1]; k++) {
                     const int t = cellTriangles[k];
-                    if (stamp[t] == query)
+                    if (scratch.stamp[t] == scratch.query)
                         continue;
-                    stamp[t] = query;
+                    scratch.stamp[t] = scratch.query;
                     // Quick rejection: the triangle's points move no faster than its fastest vertex, so the particle
                     // (at distance d from the triangle's plane at time 0, at its position at tMin) can only reach
                     // it if d <= vmax time + |v| (time - tMin).
@@ -281,8 +284,16 @@ bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, in
     return triangle >= 0;
 }
 
-int MembraneBounce::bounce(double* p, double* v, double& t, double mass, std::vector<Vec3>& vertexVelocities,
+void MembraneBounce::apply(const std::vector<Impulse>& impulses, std::vector<Vec3>& vertexVelocities,
                            const std::vector<double>& vertexMasses) {
+    for (const Impulse& b : impulses)
+        for (int k = 0; k < 3; k++)
+            if (vertexMasses[b.corners[k]] > 0)
+                vertexVelocities[b.corners[k]] -= b.J * (b.weights[k] / vertexMasses[b.corners[k]]);
+}
+
+int MembraneBounce::bounce(double* p, double* v, double& t, double mass, const std::vector<double>& vertexMasses,
+                           Scratch& scratch, std::vector<Impulse>& impulses) const {
     // Work in the membrane's frame: the periodic image of the particle nearest the membrane's centre.
     Vec3 shift;
     for (int d = 0; d < 3; d++) {
@@ -300,7 +311,7 @@ int MembraneBounce::bounce(double* p, double* v, double& t, double mass, std::ve
         double time, w[3];
         // The particle left its last contact a distance CLEARANCE off the triangle, so the search can start at
         // that contact: the distance to the plane there is far above round-off and has the right sign.
-        if (!firstContact(p0, vel, t0, triangle, time, w)) {
+        if (!firstContact(p0, vel, t0, triangle, time, w, scratch)) {
             stuck = false;
             break;
         }
@@ -323,9 +334,7 @@ int MembraneBounce::bounce(double* p, double* v, double& t, double mass, std::ve
         const double mu = mass / (1 + mass * inverseM);
         const Vec3 J = (vel - wall) * (-2 * mu);
         const Vec3 newVel = vel + J / mass;
-        for (int k = 0; k < 3; k++)
-            if (vertexMasses[c[k]] > 0)
-                vertexVelocities[c[k]] -= J * (w[k] / vertexMasses[c[k]]);
+        impulses.push_back(Impulse{{c[0], c[1], c[2]}, {w[0], w[1], w[2]}, J});
         // Put the particle a hair off the triangle on the side it came from (the relative velocity was
         // pointing through it), so that no later test can take it for the other side.
         const Vec3 A = a0[c[0]] + da[c[0]] * time, B = a0[c[1]] + da[c[1]] * time, C = a0[c[2]] + da[c[2]] * time;

@@ -129,3 +129,29 @@ def test_shear_profile_with_numpy_helpers():
     slope, intercept = np.polyfit(z - L / 2, u, 1)
     assert slope == pytest.approx(rate, rel=0.1)
     assert abs(intercept) < 0.03
+
+
+def test_vesicle_in_solvent_is_the_same_on_reference_and_cpu_with_two_threads():
+    # The near-membrane solvent streams on the CPU platform's threads; the impulses reach the vertices in the
+    # particles' order, so the run is the same bit for bit as on the Reference platform.
+    from openmmvesicle import builders, mesh
+    v, t = mesh.icosphere(2)
+    runs = []
+    for name, properties in (("Reference", {}), ("CPU", {"Threads": "2"})):
+        system, x, force = builders.vesicle_system(v * 3.3, t, (10, 10, 10), flips=(0.5, 20))
+        force.setBondFlipSeed(4)
+        integrator = ov.MPCDIntegrator(1.0, 0.1, math.radians(130), 0.005)
+        integrator.setThermostat(True)
+        integrator.setRandomNumberSeed(4)
+        context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(name), properties)
+        context.setPositions(x)
+        context.setVelocitiesToTemperature(120.27, 4)
+        integrator.step(300)
+        state = context.getState(getPositions=True, getVelocities=True)
+        runs.append((state.getPositions(asNumpy=True)._value, state.getVelocities(asNumpy=True)._value,
+                     integrator.getSolventPositions(), np.array(force.getTrianglesInContext(context)),
+                     integrator.getNumMembraneBounces()))
+        del context
+    assert runs[0][4] > 100
+    for a, b in zip(runs[0], runs[1]):
+        np.testing.assert_array_equal(a, b)

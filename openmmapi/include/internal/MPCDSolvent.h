@@ -82,7 +82,8 @@ public:
      * since the last collision. Vertex velocities receive the momentum.
      */
     void streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, double displacement,
-                            std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses);
+                            std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses,
+                            Executor& executor);
     /** The most a bond flip allowed since the particles were chosen moved the surface (nm). */
     double flipHeight() const { return veto.flipHeight; }
     /**
@@ -132,7 +133,14 @@ private:
               const std::vector<double>& masses, Executor& executor);
     template <class G>
     void streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd, double displacement,
-                    std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses);
+                    std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses, Executor& executor);
+    /** Per thread of streamNear: its triangle search state, the impulses for the vertices, its counts. */
+    struct NearThread {
+        MembraneBounce::Scratch scratch;
+        std::vector<MembraneBounce::Impulse> impulses;
+        long long bounces = 0, activated = 0;
+    };
+    std::vector<NearThread> nearThreads;
     /** Near particle n (waiting at bulkTime) joins the MD steps: it streams freely to elapsed. */
     void activate(size_t n, double elapsed);
     /** Every waiting near particle joins the MD steps, at nearTime. */

@@ -26,6 +26,17 @@ namespace VesiclePlugin {
  */
 class MembraneBounce {
 public:
+    /** One bounce's momentum for the vertices: vertex velocity c[k] changes by -J w[k] / m_c[k]. */
+    struct Impulse {
+        int corners[3];
+        double weights[3];
+        OpenMM::Vec3 J;
+    };
+    /** What one thread needs to search the triangles (which triangles it has tested for the current query). */
+    struct Scratch {
+        std::vector<int> stamp;
+        int query = 0;
+    };
     /**
      * Set the membrane for the coming streaming interval.
      *
@@ -53,15 +64,21 @@ public:
     /**
      * Move a particle from p0 with velocity v over the interval's part [0, h] with bounces from the membrane,
      * until it is past the last contact. On return p and v are the position and velocity after the last
-     * bounce, t the time of it (0 if none); the caller streams the remaining h - t as usual. Vertex velocities
-     * (indexed by System particle) receive the momentum the particle lost. Returns the number of bounces.
+     * bounce, t the time of it (0 if none); the caller streams the remaining h - t as usual. The momentum the
+     * particle lost is appended to impulses, for the vertices (apply()); it does not change this step's path of
+     * the triangles. Safe to call from several threads at once, each with its own scratch. Returns the number
+     * of bounces.
      */
-    int bounce(double* p, double* v, double& t, double mass, std::vector<OpenMM::Vec3>& vertexVelocities,
-               const std::vector<double>& vertexMasses);
+    int bounce(double* p, double* v, double& t, double mass, const std::vector<double>& vertexMasses,
+               Scratch& scratch, std::vector<Impulse>& impulses) const;
+    /** Give the impulses to the vertices' velocities (indexed by System particle), in order. */
+    static void apply(const std::vector<Impulse>& impulses, std::vector<OpenMM::Vec3>& vertexVelocities,
+                      const std::vector<double>& vertexMasses);
 
 private:
     bool firstContact(const OpenMM::Vec3& p0, const OpenMM::Vec3& v, double tMin, int& triangle, double& time,
-                      double* weights);
+                      double* weights, Scratch& scratch) const;
+    Scratch serialScratch; // for clearance()
     std::vector<int> corners;
     std::vector<OpenMM::Vec3> a0, da; // vertex position at the interval's start and its velocity, per System particle
     double h = 0;
@@ -69,12 +86,10 @@ private:
     double cellSize = 1, inverseCell = 1;
     int nx = 0, ny = 0, nz = 0;
     std::vector<int> cellStart, cellTriangles; // triangles whose swept box touches each cell
-    std::vector<int> stamp;                    // last query that tested each triangle
     // Per triangle, for a quick rejection: its unit normal and plane offset at the step's start, and the
     // largest speed of its vertices.
     std::vector<OpenMM::Vec3> normal, centroid;
     std::vector<double> offset, vertexSpeed, radius;
-    int query = 0;
 };
 
 } // namespace VesiclePlugin

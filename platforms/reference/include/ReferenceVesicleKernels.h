@@ -343,7 +343,7 @@ private:
             solvent.saveNear(nearBackup[depth]);
             bounce.setSurface(corners, savedX, x, dt, box, 0.5 * integrator.getCellSize());
             const double kineticBefore = kineticEnergy(v);
-            solvent.streamNearMembrane(bounce, dt, elapsed + dt, nearDisplacement, v, masses);
+            solvent.streamNearMembrane(bounce, dt, elapsed + dt, nearDisplacement, v, masses, executor(context));
             energyBefore += kineticEnergy(v) - kineticBefore;
         }
         if (!crossed) {
