@@ -23,7 +23,7 @@ import numpy as np
 import openmm
 
 import openmmvesicle as ov
-from openmmvesicle import analysis, builders, flows, io, mesh
+from openmmvesicle import analysis, builders, calibration, flows, io, mesh
 
 KT = 1.0
 DT = 0.005
@@ -41,6 +41,14 @@ def prepared_vesicle(path, vertices, shape):
     return x, t
 
 
+def _eta_star(flip_rate, eta0, r0):
+    """The calibrated eta*_mb of a flip rate, as text ('outside the calibration' if it is)."""
+    try:
+        return "%.3f" % calibration.membrane_viscosity(flip_rate, eta0, r0)
+    except ValueError:
+        return "outside the calibration"
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--shear", type=float, default=0.5, help="reduced shear rate gamma* (default 0.5)")
@@ -51,6 +59,8 @@ def main():
     parser.add_argument("--flip-rate", type=float, default=30.0,
                         help="bond-flip attempts per bond per ps (default 30: the least viscous calibrated membrane, "
                              "see openmmvesicle.calibration)")
+    parser.add_argument("--eta-mb", type=float, default=None,
+                        help="reduced membrane viscosity eta*_mb instead of --flip-rate (openmmvesicle.calibration)")
     parser.add_argument("--box", type=float, nargs=3, default=(24, 16, 20), help="box edges (nm), flow x, gradient z")
     parser.add_argument("--output", default=None, help="CSV file (default shear_<gamma*>.csv)")
     parser.add_argument("--platform", default="CPU")
@@ -64,6 +74,8 @@ def main():
     eta0 = flows.srd_viscosity(10, KT, 1.0, 0.1, math.radians(130))[2]
     tau = eta0 * r0 ** 3 / (20.0 * KT)
     rate = args.shear / tau
+    if args.eta_mb is not None:
+        args.flip_rate = calibration.flip_rate(args.eta_mb, eta0, r0)
     # Flips every 10 steps, as many attempts per bond as the rate asks for.
     interval = 10
     system, x, force = builders.vesicle_system(builders.align(x), t, args.box, kT=KT, kappa=20.0,
@@ -87,9 +99,9 @@ def main():
 
     inside0 = count_inside(x)
     print("R0 = %.2f nm, tau = %.1f ps, gamma* = %.2f (rate %.5f/ps), %d vertices, %d solvent particles "
-          "(%d inside), %g flip attempts per bond per ps" % (r0, tau, args.shear, rate, len(x),
-                                                             integrator.getNumSolventParticles(), inside0,
-                                                             args.flip_rate), flush=True)
+          "(%d inside), %g flip attempts per bond per ps (eta*_mb %s)" % (
+              r0, tau, args.shear, rate, len(x), integrator.getNumSolventParticles(), inside0, args.flip_rate,
+              _eta_star(args.flip_rate, eta0, r0)), flush=True)
     output = args.output or "shear_%g.csv" % args.shear
     times, angles, rotations = [], [], []
     steps_per_sample = int(round(0.05 * tau / DT))

@@ -6,6 +6,11 @@ membrane (about 500 vertices, bonds about 1 nm, kappa = 20 kT, vertex mass 1 amu
 ``scripts/calibrate_membrane_viscosity.py`` (see its docstring for the method). eta_mb is a property of the
 membrane model alone; the reduced eta*_mb = eta_mb / (eta0 R0) also depends on the solvent viscosity eta0 and
 the vesicle size R0, which the functions below take as parameters.
+
+The measured range: flip rates 1 to 30 per ps give eta_mb = 36 to 9 amu/ps (eta*_mb = 0.72 to 0.18 for
+eta0 = 8.70 and R0 = 5.83 nm); slower flips were not told apart from a solid network by the method (the
+table keeps them, marked resolved = 0) and faster ones were not measured. Outside the range the functions
+raise ValueError rather than extrapolate.
 """
 import math
 import os
@@ -42,10 +47,13 @@ def membrane_viscosity_table(path=None):
 
 
 def _fluid_rows():
-    """Flip rates (> 0) and eta_mb of the table, for interpolation in log-log."""
+    """Flip rates and eta_mb of the resolved rows of the table (those told apart from a solid network), for
+    interpolation in log-log."""
     table, _ = membrane_viscosity_table()
     rate, eta = table["flip_rate_per_ps"], table["eta_mb"]
     keep = (rate > 0) & np.isfinite(eta) & (eta > 0)
+    if "resolved" in table:
+        keep &= table["resolved"] > 0
     return rate[keep], eta[keep]
 
 
@@ -55,7 +63,9 @@ def membrane_viscosity(rate, solvent_viscosity=None, radius=None):
     With solvent_viscosity eta0 (amu/(nm ps)) and radius R0 (nm) returns eta*_mb = eta_mb / (eta0 R0) instead."""
     r, e = _fluid_rows()
     rate = float(rate)
-    if not r[0] <= rate <= r[-1]:
+    if r[0] * (1 - 1e-12) <= rate <= r[-1] * (1 + 1e-12):
+        rate = min(max(rate, r[0]), r[-1])
+    else:
         raise ValueError("membrane_viscosity: flip rate %g per ps is outside the calibrated range [%g, %g]"
                          % (rate, r[0], r[-1]))
     eta = math.exp(np.interp(math.log(rate), np.log(r), np.log(e)))
@@ -78,7 +88,9 @@ def flip_rate(eta_star, solvent_viscosity, radius):
     if np.any(np.diff(e) >= 0):
         raise ValueError("flip_rate: the calibration table is not monotonic in the flip rate")
     eta = float(eta_star) * solvent_viscosity * radius
-    if not e[-1] <= eta <= e[0]:
+    if e[-1] * (1 - 1e-12) <= eta <= e[0] * (1 + 1e-12):
+        eta = min(max(eta, e[-1]), e[0])   # the ends themselves, up to round-off
+    else:
         raise ValueError("flip_rate: eta*_mb = %g (eta_mb = %g amu/ps) is outside the calibrated range "
                          "eta*_mb in [%g, %g] for these eta0 and R0" % (
                              eta_star, eta, e[-1] / (solvent_viscosity * radius), e[0] / (solvent_viscosity * radius)))
