@@ -61,7 +61,9 @@ def main():
                              "see openmmvesicle.calibration)")
     parser.add_argument("--eta-mb", type=float, default=None,
                         help="reduced membrane viscosity eta*_mb instead of --flip-rate (openmmvesicle.calibration)")
-    parser.add_argument("--box", type=float, nargs=3, default=(24, 16, 20), help="box edges (nm), flow x, gradient z")
+    parser.add_argument("--box", type=float, nargs=3, default=(36, 16, 24),
+                        help="box edges (nm), flow x, gradient z (default 36 16 24: a prolate at V* = 0.59 is about "
+                             "4.5 R0 = 26 nm long)")
     parser.add_argument("--output", default=None, help="CSV file (default shear_<gamma*>.csv)")
     parser.add_argument("--platform", default="CPU")
     parser.add_argument("--threads", default=None, help="CPU platform threads (default: OpenMM's choice)")
@@ -76,8 +78,9 @@ def main():
     rate = args.shear / tau
     if args.eta_mb is not None:
         args.flip_rate = calibration.flip_rate(args.eta_mb, eta0, r0)
-    # Flips every 10 steps, as many attempts per bond as the rate asks for.
-    interval = 10
+    # Flips once per collision interval (20 steps), as many attempts per bond as the rate asks for: at the
+    # interval's start the solvent near the membrane is where the flips' veto needs it, at no cost.
+    interval = int(round(0.1 / DT))
     system, x, force = builders.vesicle_system(builders.align(x), t, args.box, kT=KT, kappa=20.0,
                                                flips=(args.flip_rate * interval * DT, interval))
     force.setBondFlipSeed(args.seed)

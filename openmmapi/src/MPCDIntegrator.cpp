@@ -275,6 +275,7 @@ void MPCDIntegrator::step(int steps) {
     if (context == nullptr)
         throw OpenMMException("MPCDIntegrator: this integrator is not bound to a Context");
     for (int i = 0; i < steps; i++) {
+        kernel.getAs<IntegrateMPCDStepKernel>().prepareStep(*context, *this);
         if (context->updateContextState())
             forcesValid = false;
         kernel.getAs<IntegrateMPCDStepKernel>().execute(*context, *this, forcesValid);

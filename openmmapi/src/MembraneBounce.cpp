@@ -1,6 +1,8 @@
 #include "internal/MembraneBounce.h"
+#include "openmm/OpenMMException.h"
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 using namespace VesiclePlugin;
 using OpenMM::Vec3;
@@ -10,6 +12,9 @@ namespace {
 // The distance (nm) from a triangle at which a bounced particle is left, and the most bounces in one step.
 constexpr double CLEARANCE = 1e-9;
 constexpr int MAX_BOUNCES = 64;
+// How far (nm) the solvent that may meet a membrane can be from it: its path in a collision interval plus the
+// near-membrane margin, rounded up.
+constexpr double PERIODIC_REACH = 1.0;
 
 // Roots of c0 + c1 t + c2 t^2 + c3 t^3 in (lo, hi], smallest first (all of them: the path can cross a triangle's
 // plane outside the triangle first and inside it later): split at the critical points, then bisect every
@@ -70,7 +75,8 @@ int cubicRoots(const double c[4], double lo, double hi, double* roots) {
 } // namespace
 
 void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::vector<Vec3>& start,
-                                const std::vector<Vec3>& end, double interval, const Vec3& boxLengths, double size) {
+                                const std::vector<Vec3>& end, double interval, const Vec3& boxLengths, double size,
+                                bool shearedZ) {
     corners = newCorners;
     h = interval;
     box = boxLengths;
@@ -92,6 +98,28 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
                 hi[d] = std::max(hi[d], x[d]);
             }
     centre = (lo + hi) * 0.5;
+    // The solvent is compared with the membrane at its periodic image nearest the membrane's centre: that image
+    // must be unique for every particle within reach, and with Lees–Edwards shear the membrane must not reach
+    // the sheared z boundary (its images there are shifted along x).
+    static const char* axes = "xyz";
+    for (int d = 0; d < 3; d++) {
+        const double extent = hi[d] - lo[d];
+        if (extent + 2 * PERIODIC_REACH >= box[d]) {
+            std::ostringstream message;
+            message << "MPCDIntegrator: a membrane spans " << extent << " nm along " << axes[d]
+                    << ", too much for the periodic box of " << box[d] << " nm (the solvent near it would meet its "
+                    << "periodic image): keep every membrane below the box length less " << 2 * PERIODIC_REACH
+                    << " nm along each axis (use a larger box)";
+            throw OpenMM::OpenMMException(message.str());
+        }
+    }
+    if (shearedZ && (lo[2] < PERIODIC_REACH || hi[2] > box[2] - PERIODIC_REACH)) {
+        std::ostringstream message;
+        message << "MPCDIntegrator: a membrane reaches the Lees-Edwards boundary (its vertices span z = " << lo[2]
+                << " to " << hi[2] << " nm; they must stay within " << PERIODIC_REACH << " nm of neither z = 0 nor z = "
+                << box[2] << " nm)";
+        throw OpenMM::OpenMMException(message.str());
+    }
     nx = (int) ((hi[0] - lo[0]) * inverseCell) + 1;
     ny = (int) ((hi[1] - lo[1]) * inverseCell) + 1;
     nz = (int) ((hi[2] - lo[2]) * inverseCell) + 1;

@@ -170,7 +170,8 @@ def inside(points, vertices, triangles, box=None, chunk=2000):
     points: (P, 3) positions (nm), e.g. ``MPCDIntegrator.getSolventPositions()``; vertices: (N, 3);
     triangles: (M, 3) vertex indices, e.g. ``MembraneForce.getTrianglesInContext(context)``.
     box: optional (3,) periodic box lengths: each point is then taken at its image nearest the surface's centre
-    (the solvent is wrapped into the box, the membrane's vertices are not).
+    (the solvent is wrapped into the box, the membrane's vertices are not); the surface must span less than
+    the box along every axis (ValueError otherwise).
     Returns a (P,) boolean array.
     """
     p = np.asarray(points, dtype=float).reshape(-1, 3)
@@ -184,6 +185,10 @@ def inside(points, vertices, triangles, box=None, chunk=2000):
         raise ValueError("inside: positions must be finite")
     if box is not None:
         box = np.asarray(box, dtype=float).reshape(3)
+        extent = np.ptp(x, axis=0)
+        if np.any(extent >= box):
+            raise ValueError("inside: the surface spans %s nm, not less than the box %s nm along every axis: "
+                             "its periodic images overlap" % (extent.round(3).tolist(), box.tolist()))
         centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
         p = p - box * np.round((p - centre) / box)
     result = np.zeros(len(p), dtype=bool)

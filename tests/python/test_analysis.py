@@ -127,6 +127,8 @@ def test_inside_counts_points_in_a_closed_surface():
     assert not np.any(analysis.inside(points, x, t[:, ::-1]))
     with pytest.raises(ValueError, match="out of range"):
         analysis.inside(points, x, t + 1000)
+    with pytest.raises(ValueError, match="periodic images overlap"):
+        analysis.inside(points, x, t, box=(5.5, 10, 10))
 
 
 def test_rotation_rate_of_a_rigid_rotation_about_each_axis():

@@ -155,3 +155,20 @@ def test_vesicle_in_solvent_is_the_same_on_reference_and_cpu_with_two_threads():
     assert runs[0][4] > 100
     for a, b in zip(runs[0], runs[1]):
         np.testing.assert_array_equal(a, b)
+
+
+def test_membrane_too_large_for_the_box_or_at_the_lees_edwards_boundary_raises():
+    # The solvent meets a membrane at the membrane's nearest periodic image: a membrane spanning nearly a box
+    # length, or reaching a sheared z boundary, would let solvent through silently. Both are errors.
+    from openmmvesicle import builders, mesh
+    v, t = mesh.icosphere(2)
+    for box, shear, shift, message in (((8.0, 12.0, 12.0), 0.0, 0.0, "too much for the periodic box"),
+                                       ((12.0, 12.0, 12.0), 0.01, 5.0, "Lees-Edwards boundary")):
+        system, x, force = builders.vesicle_system(v * 3.3, t, box)
+        integrator = ov.MPCDIntegrator(1.0, 0.1, math.radians(130), 0.005)
+        integrator.setShearRate(shear)
+        context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+        context.setPositions(x + [0.0, 0.0, shift])      # shift: the top of the vesicle at z = 14.3 > Lz
+        with pytest.raises(openmm.OpenMMException, match=message):
+            integrator.step(1)
+        del context

@@ -46,9 +46,12 @@ public:
      * @param h         the interval (ps)
      * @param box       the periodic box lengths (nm)
      * @param cellSize  the size of the cells of the triangle grid (nm)
+     * @param shearedZ  whether the z boundary is a Lees–Edwards one
+     * Raises an OpenMMException if a membrane is too large for the box, or reaches a Lees–Edwards boundary.
      */
     void setSurface(const std::vector<int>& corners, const std::vector<OpenMM::Vec3>& start,
-                    const std::vector<OpenMM::Vec3>& end, double h, const OpenMM::Vec3& box, double cellSize);
+                    const std::vector<OpenMM::Vec3>& end, double h, const OpenMM::Vec3& box, double cellSize,
+                    bool shearedZ = false);
     bool empty() const { return corners.empty(); }
     /**
      * Whether a particle at p0 (wrapped into the box) is within reach (nm) of the membrane's bounding box,

@@ -147,16 +147,8 @@ public:
         std::vector<OpenMM::Vec3>& v = *data.velocities;
         const double dt = integrator.getStepSize();
         energyTolerance = integrator.getStepEnergyTolerance() > 0 ? integrator.getStepEnergyTolerance() : integrator.getKT();
-        if (!vetoInstalled) {
-            // Flips must not carry solvent across the membrane: the solvent vetoes them.
-            for (OpenMM::ForceImpl* impl : context.getForceImpls())
-                if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl))
-                    membrane->setFlipVeto(&solvent.flipVeto());
-            vetoInstalled = true;
-        }
-        if (!nearSelected)
-            selectNearMembranes(context, integrator);
-        else if (!corners.empty())
+        prepareStep(context, integrator);
+        if (!corners.empty())
             gatherCorners(context); // bond flips may have changed the triangles since the interval began
         if (!forcesValid)
             potentialEnergy = context.calcForcesAndEnergy(true, true, groups);
@@ -182,6 +174,18 @@ public:
             // the next step already see it.
             selectNearMembranes(context, integrator);
         }
+    }
+    void prepareStep(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) override {
+        solvent.updateSettings(MPCDSettings::fromIntegrator(integrator));
+        if (!vetoInstalled) {
+            // Flips must not carry solvent across the membrane: the solvent vetoes them.
+            for (OpenMM::ForceImpl* impl : context.getForceImpls())
+                if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl))
+                    membrane->setFlipVeto(&solvent.flipVeto());
+            vetoInstalled = true;
+        }
+        if (!nearSelected)
+            selectNearMembranes(context, integrator);
     }
     double computeKineticEnergy(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) override {
         const std::vector<OpenMM::Vec3>& v = *referenceData(context).velocities;
@@ -253,7 +257,8 @@ private:
         const std::vector<OpenMM::Vec3>& x = *referenceData(context).positions;
         gatherCorners(context);
         if (!corners.empty()) {
-            bounce.setSurface(corners, x, x, integrator.getCollisionTime(), box, 0.5 * integrator.getCellSize());
+            bounce.setSurface(corners, x, x, integrator.getCollisionTime(), box, 0.5 * integrator.getCellSize(),
+                              sheared(integrator));
             solvent.selectNearMembrane(bounce, NEAR_MEMBRANE_MARGIN);
         }
         nearReference = x;
@@ -277,7 +282,7 @@ private:
         if (nearDisplacement + solvent.flipHeight() < NEAR_MEMBRANE_MARGIN)
             return;
         bounce.setSurface(corners, savedX, savedX, integrator.getCollisionTime() - elapsed, box,
-                          0.5 * integrator.getCellSize());
+                          0.5 * integrator.getCellSize(), sheared(integrator));
         solvent.addNearMembrane(bounce, NEAR_MEMBRANE_MARGIN, elapsed);
         nearReference = savedX;
         nearDisplacement = 0;
@@ -286,6 +291,10 @@ private:
             nearDisplacement = std::max(nearDisplacement, std::sqrt(d.dot(d)));
         }
         nearReselections++;
+    }
+    /** Whether the z boundary is a Lees–Edwards one (shear now, or an offset left by earlier shear). */
+    bool sheared(const MPCDIntegrator& integrator) const {
+        return integrator.getShearRate() != 0 || solvent.shearOffset() != 0;
     }
     /** The current triangles of every MembraneForce of the Context, one after another. */
     void gatherCorners(OpenMM::ContextImpl& context) {
@@ -341,7 +350,7 @@ private:
             if ((int) nearBackup.size() <= depth)
                 nearBackup.resize(depth + 1);
             solvent.saveNear(nearBackup[depth]);
-            bounce.setSurface(corners, savedX, x, dt, box, 0.5 * integrator.getCellSize());
+            bounce.setSurface(corners, savedX, x, dt, box, 0.5 * integrator.getCellSize(), sheared(integrator));
             const double kineticBefore = kineticEnergy(v);
             solvent.streamNearMembrane(bounce, dt, elapsed + dt, nearDisplacement, v, masses, executor(context));
             energyBefore += kineticEnergy(v) - kineticBefore;
