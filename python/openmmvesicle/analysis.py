@@ -192,12 +192,15 @@ def inside(points, vertices, triangles, box=None, chunk=2000):
         centre = 0.5 * (x.min(axis=0) + x.max(axis=0))
         p = p - box * np.round((p - centre) / box)
     result = np.zeros(len(p), dtype=bool)
-    for start in range(0, len(p), chunk):
-        q = p[start:start + chunk]
+    # Only points in the surface's bounding box can be inside it.
+    candidates = np.nonzero(np.all((p >= x.min(axis=0)) & (p <= x.max(axis=0)), axis=1))[0]
+    for start in range(0, len(candidates), chunk):
+        which = candidates[start:start + chunk]
+        q = p[which]
         a, b, c = (x[t[:, k]][None] - q[:, None] for k in range(3))
         la, lb, lc = (np.linalg.norm(r, axis=2) for r in (a, b, c))
         numerator = np.einsum("ijk,ijk->ij", a, np.cross(b, c))
         denominator = la * lb * lc + np.einsum("ijk,ijk->ij", a, b) * lc + \
             np.einsum("ijk,ijk->ij", a, c) * lb + np.einsum("ijk,ijk->ij", b, c) * la
-        result[start:start + chunk] = 2 * np.arctan2(numerator, denominator).sum(axis=1) > 2 * math.pi
+        result[which] = 2 * np.arctan2(numerator, denominator).sum(axis=1) > 2 * math.pi
     return result
