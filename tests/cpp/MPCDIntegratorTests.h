@@ -342,6 +342,7 @@ TEST(MPCDIntegrator, WallsKeepEveryParticleInside) {
 TEST(MPCDIntegrator, WallsHoldTheSystemsParticlesToo) {
     // A vesicle's vertices must not leave a capillary or slit: the System's particles bounce back from the
     // walls like the solvent (no solvent here, no forces: free particles at kT, some placed in the walls' way).
+    loadPlugins();
     for (int geometry : {MPCDIntegrator::Capillary, MPCDIntegrator::Slit}) {
         System system;
         system.setDefaultPeriodicBoxVectors(Vec3(8, 0, 0), Vec3(0, 8, 0), Vec3(0, 0, 8));
