@@ -110,12 +110,15 @@ def main():
     steps_per_sample = int(round(0.05 * tau / DT))
     samples = int(round(args.taus / 0.05))
     start = time.time()
+    stepping = 0.0  # wall time in integrator.step only (no analysis)
     with open(output, "w") as out:
         out.write("t_over_tau,asphericity,inclination,rotation_rate_per_ps,reduced_volume,area_error,volume_error,"
                   "inside\n")
         for k in range(samples + 1):
             if k:
+                before = time.time()
                 integrator.step(steps_per_sample)
+                stepping += time.time() - before
             state = context.getState(getPositions=True, getVelocities=True)
             p = state.getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
             v = state.getVelocities(asNumpy=True).value_in_unit(openmm.unit.nanometer / openmm.unit.picosecond)
@@ -138,11 +141,15 @@ def main():
                       flush=True)
     elapsed = time.time() - start
     half = len(rotations) // 2
-    print("motion: %s; membrane rotation (second half) %.4f /ps = %.2f gamma/2; inside %d -> %d; "
-          "%.1f s of wall time per tau on %s; %d steps subdivided, %d membrane bounces" % (
-              analysis.classify_motion(np.array(times), np.array(angles)), np.mean(rotations[half:]),
+    # The motion after the start-up transient: the second half of the run.
+    motion = analysis.classify_motion(np.array(times[half:]) * tau, np.array(angles[half:])) \
+        if len(times) - half >= 3 else "too short to say"
+    print("motion (second half): %s, theta %.3f +- %.3f rad; membrane rotation %.4f /ps = %.2f gamma/2; "
+          "inside %d -> %d; %.1f s of wall time per tau on %s (%.1f s in integrator.step), %d steps subdivided, "
+          "%d membrane bounces" % (
+              motion, np.mean(angles[half:]), np.std(angles[half:]), np.mean(rotations[half:]),
               np.mean(rotations[half:]) / (rate / 2), inside0, count_inside(p), elapsed / args.taus, args.platform,
-              integrator.getNumSubdividedSteps(), integrator.getNumMembraneBounces()))
+              stepping / args.taus, integrator.getNumSubdividedSteps(), integrator.getNumMembraneBounces()))
 
 
 if __name__ == "__main__":

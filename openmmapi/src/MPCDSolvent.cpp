@@ -462,11 +462,14 @@ void MPCDSolvent::streamNear(const G& geometry, MembraneBounce& membrane, double
     const double membraneMotion = displacement;
     nearGeneration++;
     // Each thread takes a range of the near particles; their impulses for the vertices are applied afterwards in
-    // the particles' order, so the result does not depend on the number of threads.
-    const int numThreads = executor.numThreads();
+    // the particles' order, so the result does not depend on the number of threads. Below
+    // MIN_NEAR_FOR_THREADS particles one thread is faster.
+    Executor serial;
+    Executor& run = near.size() >= MIN_NEAR_FOR_THREADS ? executor : serial;
+    const int numThreads = run.numThreads();
     if ((int) nearThreads.size() < numThreads)
         nearThreads.resize(numThreads);
-    executor.run([&](int k) {
+    run.run([&](int k) {
         NearThread& work = nearThreads[k];
         work.impulses.clear();
         work.bounces = 0;

@@ -131,14 +131,18 @@ def test_shear_profile_with_numpy_helpers():
     assert abs(intercept) < 0.03
 
 
-def test_vesicle_in_solvent_is_the_same_on_reference_and_cpu_with_two_threads():
-    # The near-membrane solvent streams on the CPU platform's threads; the impulses reach the vertices in the
-    # particles' order, so the run is the same bit for bit as on the Reference platform.
+@pytest.mark.parametrize("subdivisions, radius, box, steps", [(2, 3.3, 10, 300), (4, 13.28, 32, 40)])
+def test_vesicle_in_solvent_is_the_same_on_reference_and_cpu_with_two_threads(subdivisions, radius, box, steps):
+    # The near-membrane solvent streams on the CPU platform's threads when there is much of it (the 2562-vertex
+    # vesicle: ~40000 near particles; the 162-vertex one streams on one thread); the impulses reach the vertices
+    # in the particles' order, so the run is the same bit for bit as on the Reference platform, up to the
+    # membrane force: from 2000 vertices on it is summed on the threads too, which changes the last bits
+    # (MembraneForceTests: CPU = Reference to 1e-10); then the runs agree to round-off over these 40 steps.
     from openmmvesicle import builders, mesh
-    v, t = mesh.icosphere(2)
+    v, t = mesh.icosphere(subdivisions)
     runs = []
     for name, properties in (("Reference", {}), ("CPU", {"Threads": "2"})):
-        system, x, force = builders.vesicle_system(v * 3.3, t, (10, 10, 10), flips=(0.5, 20))
+        system, x, force = builders.vesicle_system(v * radius, t, (box, box, box), flips=(0.5, 20))
         force.setBondFlipSeed(4)
         integrator = ov.MPCDIntegrator(1.0, 0.1, math.radians(130), 0.005)
         integrator.setThermostat(True)
@@ -146,7 +150,7 @@ def test_vesicle_in_solvent_is_the_same_on_reference_and_cpu_with_two_threads():
         context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(name), properties)
         context.setPositions(x)
         context.setVelocitiesToTemperature(120.27, 4)
-        integrator.step(300)
+        integrator.step(steps)
         state = context.getState(getPositions=True, getVelocities=True)
         runs.append((state.getPositions(asNumpy=True)._value, state.getVelocities(asNumpy=True)._value,
                      integrator.getSolventPositions(), np.array(force.getTrianglesInContext(context)),
@@ -154,7 +158,10 @@ def test_vesicle_in_solvent_is_the_same_on_reference_and_cpu_with_two_threads():
         del context
     assert runs[0][4] > 100
     for a, b in zip(runs[0], runs[1]):
-        np.testing.assert_array_equal(a, b)
+        if subdivisions < 4:
+            np.testing.assert_array_equal(a, b)
+        else:
+            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9)
 
 
 def test_membrane_too_large_for_the_box_or_at_the_lees_edwards_boundary_raises():

@@ -141,6 +141,9 @@ private:
         long long bounces = 0, activated = 0;
     };
     std::vector<NearThread> nearThreads;
+    // Below this many near particles streamNear runs on one thread: at ~11000 (a 500-vertex vesicle) two threads
+    // made a shear run slower, 210 s per tau against 162 s on one (examples/vesicle_in_shear.py).
+    static constexpr size_t MIN_NEAR_FOR_THREADS = 30000;
     /** Near particle n (waiting at bulkTime) joins the MD steps: it streams freely to elapsed. */
     void activate(size_t n, double elapsed);
     /** Every waiting near particle joins the MD steps, at nearTime. */
