@@ -185,18 +185,25 @@ bool MembraneBounce::mayHit(const double* p0, double reach) const {
             return false;
     }
     // Only cells that hold triangles count: the particle must be within reach of one.
-    const int x0 = std::max(0, (int) std::floor((x[0] - reach - lo[0]) * inverseCell)),
-              x1 = std::min(nx - 1, (int) std::floor((x[0] + reach - lo[0]) * inverseCell));
-    const int y0 = std::max(0, (int) std::floor((x[1] - reach - lo[1]) * inverseCell)),
-              y1 = std::min(ny - 1, (int) std::floor((x[1] + reach - lo[1]) * inverseCell));
-    const int z0 = std::max(0, (int) std::floor((x[2] - reach - lo[2]) * inverseCell)),
-              z1 = std::min(nz - 1, (int) std::floor((x[2] + reach - lo[2]) * inverseCell));
+    int x0, x1, y0, y1, z0, z1;
+    cellRange(Vec3(x[0] - reach, x[1] - reach, x[2] - reach), Vec3(x[0] + reach, x[1] + reach, x[2] + reach),
+              x0, x1, y0, y1, z0, z1);
     for (int z = z0; z <= z1; z++)
         for (int y = y0; y <= y1; y++)
             for (int c = (z * ny + y) * nx + x0; c <= (z * ny + y) * nx + x1; c++)
                 if (cellStart[c + 1] > cellStart[c])
                     return true;
     return false;
+}
+
+void MembraneBounce::cellRange(const Vec3& a, const Vec3& b, int& x0, int& x1, int& y0, int& y1, int& z0,
+                               int& z1) const {
+    x0 = std::max(0, (int) std::floor((a[0] - lo[0]) * inverseCell));
+    x1 = std::min(nx - 1, (int) std::floor((b[0] - lo[0]) * inverseCell));
+    y0 = std::max(0, (int) std::floor((a[1] - lo[1]) * inverseCell));
+    y1 = std::min(ny - 1, (int) std::floor((b[1] - lo[1]) * inverseCell));
+    z0 = std::max(0, (int) std::floor((a[2] - lo[2]) * inverseCell));
+    z1 = std::min(nz - 1, (int) std::floor((b[2] - lo[2]) * inverseCell));
 }
 
 double MembraneBounce::clearance(const double* p0, double cap) {
@@ -209,12 +216,8 @@ double MembraneBounce::clearance(const double* p0, double cap) {
         x[d] += centre[d];
     }
     // The triangles whose boxes touch the cells within cap of the particle: the others are farther than cap.
-    const int x0 = std::max(0, (int) std::floor((x[0] - cap - lo[0]) * inverseCell)),
-              x1 = std::min(nx - 1, (int) std::floor((x[0] + cap - lo[0]) * inverseCell));
-    const int y0 = std::max(0, (int) std::floor((x[1] - cap - lo[1]) * inverseCell)),
-              y1 = std::min(ny - 1, (int) std::floor((x[1] + cap - lo[1]) * inverseCell));
-    const int z0 = std::max(0, (int) std::floor((x[2] - cap - lo[2]) * inverseCell)),
-              z1 = std::min(nz - 1, (int) std::floor((x[2] + cap - lo[2]) * inverseCell));
+    int x0, x1, y0, y1, z0, z1;
+    cellRange(x - Vec3(cap, cap, cap), x + Vec3(cap, cap, cap), x0, x1, y0, y1, z0, z1);
     Scratch& scratch = serialScratch;
     if (scratch.stamp.size() != corners.size() / 3)
         scratch.stamp.assign(corners.size() / 3, -1);
@@ -244,12 +247,8 @@ bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, in
         plo[d] = std::min(plo[d], pend[d]);
         phi[d] = std::max(phi[d], pend[d]);
     }
-    const int x0 = std::max(0, (int) std::floor((plo[0] - lo[0]) * inverseCell)),
-              x1 = std::min(nx - 1, (int) std::floor((phi[0] - lo[0]) * inverseCell));
-    const int y0 = std::max(0, (int) std::floor((plo[1] - lo[1]) * inverseCell)),
-              y1 = std::min(ny - 1, (int) std::floor((phi[1] - lo[1]) * inverseCell));
-    const int z0 = std::max(0, (int) std::floor((plo[2] - lo[2]) * inverseCell)),
-              z1 = std::min(nz - 1, (int) std::floor((phi[2] - lo[2]) * inverseCell));
+    int x0, x1, y0, y1, z0, z1;
+    cellRange(plo, phi, x0, x1, y0, y1, z0, z1);
     if (scratch.stamp.size() != corners.size() / 3)
         scratch.stamp.assign(corners.size() / 3, -1);
     scratch.query++;

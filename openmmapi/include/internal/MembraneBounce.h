@@ -82,6 +82,9 @@ private:
     bool firstContact(const OpenMM::Vec3& p0, const OpenMM::Vec3& v, double tMin, int& triangle, double& time,
                       double* weights, Scratch& scratch) const;
     Scratch serialScratch; // for clearance()
+    /** The grid cells (clipped to the grid) that the box [a, b] touches, inclusive ranges. */
+    void cellRange(const OpenMM::Vec3& a, const OpenMM::Vec3& b, int& x0, int& x1, int& y0, int& y1, int& z0,
+                   int& z1) const;
     std::vector<int> corners;
     std::vector<OpenMM::Vec3> a0, da; // vertex position at the interval's start and its velocity, per System particle
     double h = 0;
