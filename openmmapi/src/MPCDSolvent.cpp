@@ -452,6 +452,11 @@ void MPCDSolvent::streamNearMembrane(MembraneBounce& membrane, double dt, double
     }
 }
 
+namespace {
+const double ZERO_ACCELERATION[3] = {0.0, 0.0, 0.0};
+constexpr int MAX_WALL_PASSES = 16;
+} // namespace
+
 template <class G>
 void MPCDSolvent::streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd, double displacement,
                              std::vector<Vec3>& velocities, const std::vector<double>& masses, Executor& executor) {
@@ -488,11 +493,28 @@ void MPCDSolvent::streamNear(const G& geometry, MembraneBounce& membrane, double
                 nearActive[n] = 1;
                 work.activated++;
             }
-            double r[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]}, t = 0;
-            work.bounces += membrane.bounce(r, v, t, settings.mass, masses, work.scratch, work.impulses);
+            double r[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]};
+            // The body force as a kick at the step's start: the path within the step is then straight, as the
+            // contact test with the moving triangles assumes (a parabola could carry a particle that has just
+            // bounced back across). Over an MD step this differs from the exact parabola by g dt^2 / 2.
+            if (g != nullptr)
+                for (int d = 0; d < 3; d++)
+                    v[d] += g[d] * dt;
+            // Membrane contacts, then the walls; after a wall bounce the new path is tested against the
+            // membrane again, for the rest of the step.
+            double t = 0;
+            for (int pass = 0; pass < MAX_WALL_PASSES; pass++) {
+                work.bounces += membrane.bounce(r, v, t, settings.mass, masses, work.scratch, work.impulses);
+                const double left = geometry.detectCollision(r, v, dt - t, ZERO_ACCELERATION);
+                if (!(left > 0))
+                    break;
+                t = dt - left;
+            }
+            if (G::hasWalls && geometry.isOutside(r))
+                geometry.clampInside(r);
+            mpcd::wrapParticle(box, le.offset(box, time + tEnd), le.velocityJump(box), r[0], r[1], r[2], v[0]);
             p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2];
             p.vx[i] = v[0], p.vy[i] = v[1], p.vz[i] = v[2];
-            mpcd::stream(geometry, box, le, time + tEnd, p, i, i + 1, dt - t, g); // the rest of the step, walls included
         }
     });
     for (int k = 0; k < numThreads; k++) {

@@ -329,7 +329,7 @@ int MembraneBounce::bounce(double* p, double* v, double& t, double mass, const s
     }
     Vec3 start = Vec3(p[0], p[1], p[2]) + shift, vel(v[0], v[1], v[2]);
     // The path from start, with velocity vel, began at time t0; p0 is where it would have been at time 0.
-    double t0 = 0;
+    double t0 = t;
     int bounces = 0;
     bool stuck = true; // until the search finds no further contact
     for (; bounces < MAX_BOUNCES; bounces++) {

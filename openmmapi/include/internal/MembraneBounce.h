@@ -65,9 +65,10 @@ public:
      */
     double clearance(const double* p0, double cap);
     /**
-     * Move a particle from p0 with velocity v over the interval's part [0, h] with bounces from the membrane,
-     * until it is past the last contact. On return p and v are the position and velocity after the last
-     * bounce, t the time of it (0 if none); the caller streams the remaining h - t as usual. The momentum the
+     * Move a particle from p (at time t of the step, on entry) with velocity v over the rest of the step, up to
+     * h, with bounces from the membrane, until it is past the last contact. On return p and v are the position
+     * and velocity after the last bounce and t the time of it (unchanged if none); the caller streams the
+     * remaining h - t on a straight line (walls apart). The momentum the
      * particle lost is appended to impulses, for the vertices (apply()); it does not change this step's path of
      * the triangles. Safe to call from several threads at once, each with its own scratch. Returns the number
      * of bounces.

@@ -1,0 +1,44 @@
+"""A vesicle carried by Poiseuille flow in a capillary: the walls hold its vertices, the membrane holds the solvent."""
+import math
+
+import numpy as np
+import openmm
+
+import openmmvesicle as ov
+from openmmvesicle import analysis, builders, flows, mesh
+
+
+def test_vesicle_in_capillary_flow_is_carried_downstream_and_stays_impermeable():
+    # A 162-vertex vesicle (radius 3.3 nm) in a capillary of radius 5 nm, g = 0.05 nm/ps^2 along z, 10^4 MD steps
+    # (50 ps). The body force acts on the solvent near the membrane as a kick per MD step (straight paths for
+    # the contact test) and a particle bouncing from the wall is tested against the membrane again: before
+    # both, one particle crossed within 2000 steps (measured).
+    v, t = mesh.icosphere(2)
+    box = np.array([14.0, 14.0, 16.0])
+    system, x, force = builders.vesicle_system(v * 3.3, t, box, capillary_radius=5.0, flips=(0.5, 20))
+    integrator = ov.MPCDIntegrator(1.0, 0.1, math.radians(130), 0.005)
+    integrator.setCapillary(5.0)
+    integrator.setBodyAcceleration(0, 0, 0.05)
+    integrator.setThermostat(True)
+    integrator.setRandomNumberSeed(2)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    context.setPositions(x)
+    context.setVelocitiesToTemperature(120.27, 2)
+
+    def state():
+        p = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
+        inside = analysis.inside(integrator.getSolventPositions(), p, force.getTrianglesInContext(context), box)
+        return int(inside.sum()), p
+
+    inside0, p0 = state()
+    for _ in range(10):
+        integrator.step(1000)
+        inside, p = state()
+        assert inside == inside0
+        assert np.hypot(p[:, 0] - 7, p[:, 1] - 7).max() < 5.0
+    # Carried by the flow: the centre line moves at v_max = n m g R^2 / (4 eta) (0.36 nm/ps), the mean at half
+    # that; the vesicle moved 10.6 nm in 50 ps (measured), between the two.
+    eta = flows.srd_viscosity(10, 1.0, 1.0, 0.1, math.radians(130))[2]
+    v_max = 10 * 0.05 * 25 / (4 * eta)
+    moved = p[:, 2].mean() - p0[:, 2].mean()
+    assert 0.3 * v_max * 50 < moved < v_max * 50 + 2.0
