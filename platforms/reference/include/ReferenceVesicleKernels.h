@@ -290,7 +290,6 @@ private:
             const OpenMM::Vec3 d = x[i] - savedX[i];
             nearDisplacement = std::max(nearDisplacement, std::sqrt(d.dot(d)));
         }
-        nearReselections++;
     }
     /** Whether the z boundary is a Lees–Edwards one (shear now, or an offset left by earlier shear). */
     bool sheared(const MPCDIntegrator& integrator) const {
@@ -330,7 +329,7 @@ private:
                 x[i] += v[i] * dt;
             }
         // The walls of a capillary or slit hold the System's particles too (bounce-back, as the solvent).
-        wallBounces += solvent.confine(x, v, masses, savedX, dt);
+        solvent.confine(x, v, masses, savedX, dt);
         bool crossed = false;
         double energy = 0;
         try {
@@ -392,7 +391,7 @@ public:
     long long getNumSubdividedSteps() const override { return subdividedSteps; }
 
 private:
-    long long subdividedSteps = 0, wallBounces = 0;
+    long long subdividedSteps = 0;
     OpenMM::ContextImpl* contextImpl;
     static OpenMM::Vec3 checkedBox(const OpenMM::Vec3& a, const OpenMM::Vec3& b, const OpenMM::Vec3& c) {
         if (a[1] != 0 || a[2] != 0 || b[0] != 0 || b[2] != 0 || c[0] != 0 || c[1] != 0)
@@ -409,7 +408,6 @@ private:
     static constexpr double NEAR_MEMBRANE_MARGIN = 0.5;
     std::vector<OpenMM::Vec3> nearReference; // the System's positions when the near particles were chosen
     double nearDisplacement = 0;             // the largest distance of a vertex from there since
-    long long nearReselections = 0;
     std::vector<double> masses;
     OpenMM::Vec3 box;
     int stepsPerCollision = 1, stepsSinceCollision = 0;
