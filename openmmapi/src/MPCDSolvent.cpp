@@ -7,6 +7,7 @@
 #include <istream>
 #include <ostream>
 #include <sstream>
+#include <type_traits>
 
 using namespace VesiclePlugin;
 using OpenMM::OpenMMException;
@@ -230,14 +231,7 @@ void MPCDSolvent::updateSettings(const MPCDSettings& s) {
 }
 
 bool MPCDSolvent::isOutside(const double* r) const {
-    switch (settings.geometry) {
-    case MPCDIntegrator::Capillary:
-        return cylinder.isOutside(r);
-    case MPCDIntegrator::Slit:
-        return slit.isOutside(r);
-    default:
-        return false;
-    }
+    return withGeometry([&](const auto& geometry) { return geometry.isOutside(r); });
 }
 
 template <class G>
@@ -276,31 +270,18 @@ static long long bounceFromWalls(const G& geometry, const mpcd::Box& box, std::v
 
 long long MPCDSolvent::confine(std::vector<Vec3>& x, std::vector<Vec3>& v, const std::vector<double>& masses,
                                const std::vector<Vec3>& start, double dt) const {
-    switch (settings.geometry) {
-    case MPCDIntegrator::Capillary:
-        return bounceFromWalls(cylinder, box, x, v, masses, start, dt);
-    case MPCDIntegrator::Slit:
-        return bounceFromWalls(slit, box, x, v, masses, start, dt);
-    default:
-        return 0;
-    }
+    return withGeometry([&](const auto& geometry) {
+        return std::decay_t<decltype(geometry)>::hasWalls ? bounceFromWalls(geometry, box, x, v, masses, start, dt)
+                                                          : 0LL;
+    });
 }
 
 void MPCDSolvent::streamAndCollide(const std::vector<Vec3>& positions, std::vector<Vec3>& velocities,
                                    const std::vector<double>& masses, Executor& executor) {
-    switch (settings.geometry) {
-    case MPCDIntegrator::Capillary:
-        step(cylinder, positions, velocities, masses, executor);
-        break;
-    case MPCDIntegrator::Slit:
-        step(slit, positions, velocities, masses, executor);
-        break;
-    default:
-        step(mpcd::Bulk(), positions, velocities, masses, executor);
-    }
+    withGeometry([&](const auto& geometry) { step(geometry, positions, velocities, masses, executor); });
 }
 
-void MPCDSolvent::selectNearMembrane(MembraneBounce& membrane, double margin) {
+void MPCDSolvent::clearNear() {
     near.clear();
     nearActive.clear();
     nearClearance.clear();
@@ -308,6 +289,10 @@ void MPCDSolvent::selectNearMembrane(MembraneBounce& membrane, double margin) {
     numLazy = 0;
     bulkTime = 0;
     nearTime = 0;
+}
+
+void MPCDSolvent::selectNearMembrane(MembraneBounce& membrane, double margin) {
+    clearNear();
     addNearMembrane(membrane, margin, 0.0);
 }
 
@@ -393,16 +378,7 @@ const double* MPCDSolvent::acceleration() const {
 }
 
 void MPCDSolvent::streamOne(mpcd::ParticleArrays& p, int i, double tEnd, double dt, const double* g) {
-    switch (settings.geometry) {
-    case MPCDIntegrator::Capillary:
-        mpcd::stream(cylinder, box, le, tEnd, p, i, i + 1, dt, g);
-        break;
-    case MPCDIntegrator::Slit:
-        mpcd::stream(slit, box, le, tEnd, p, i, i + 1, dt, g);
-        break;
-    default:
-        mpcd::stream(mpcd::Bulk(), box, le, tEnd, p, i, i + 1, dt, g);
-    }
+    withGeometry([&](const auto& geometry) { mpcd::stream(geometry, box, le, tEnd, p, i, i + 1, dt, g); });
 }
 
 void MPCDSolvent::saveNear(std::vector<double>& backup) const {
@@ -440,16 +416,9 @@ void MPCDSolvent::restoreNear(const std::vector<double>& backup) {
 void MPCDSolvent::streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, double displacement,
                                      std::vector<Vec3>& velocities, const std::vector<double>& masses,
                                      Executor& executor) {
-    switch (settings.geometry) {
-    case MPCDIntegrator::Capillary:
-        streamNear(cylinder, membrane, dt, tEnd, displacement, velocities, masses, executor);
-        break;
-    case MPCDIntegrator::Slit:
-        streamNear(slit, membrane, dt, tEnd, displacement, velocities, masses, executor);
-        break;
-    default:
-        streamNear(mpcd::Bulk(), membrane, dt, tEnd, displacement, velocities, masses, executor);
-    }
+    withGeometry([&](const auto& geometry) {
+        streamNear(geometry, membrane, dt, tEnd, displacement, velocities, masses, executor);
+    });
 }
 
 namespace {
@@ -573,12 +542,7 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         p.x[i] = q[0], p.y[i] = q[1], p.z[i] = q[2], p.vx[i] = q[3], p.vy[i] = q[4], p.vz[i] = q[5];
         cells.assign(p, offsetEnd, i, i + 1);
     }
-    near.clear();
-    nearActive.clear();
-    nearClearance.clear();
-    nearPathSpeed.clear();
-    numLazy = 0;
-    bulkTime = 0;
+    clearNear();
     time = tEnd;
 
     // The System's particles that move (mass > 0) join the collision, wrapped into the box like the solvent.

@@ -3,6 +3,8 @@ import math
 
 import numpy as np
 
+from .mesh import positions_nm
+
 __all__ = ["reduced_volume", "equivalent_radius", "gyration_tensor", "asphericity", "principal_axes",
            "inclination_angle", "classify_motion", "inside", "rotation_rate"]
 
@@ -35,12 +37,7 @@ def asphericity(positions):
 
 
 def _positions(positions, name):
-    x = np.asarray(positions, dtype=float)
-    if x.ndim != 2 or x.shape[1] != 3 or len(x) < 2:
-        raise ValueError("%s: positions must be an (N, 3) array (nm) with N >= 2, got shape %s" % (name, x.shape))
-    if not np.all(np.isfinite(x)):
-        raise ValueError("%s: positions hold NaN or infinite values" % name)
-    return x
+    return positions_nm(positions, name, minimum=2)
 
 
 def principal_axes(positions):

@@ -259,16 +259,9 @@ def rbc_spring_network(triangles, positions, shear_modulus, offset=0, periodic_b
     """
     name = "rbc_spring_network"
     t = _check_triangles(triangles, name)
-    x = positions
-    if openmm.unit.is_quantity(x):
-        x = x.value_in_unit(openmm.unit.nanometer)
-    x = np.asarray(x, dtype=float)
-    if x.ndim != 2 or x.shape[1] != 3:
-        raise ValueError("%s: positions must be an (N, 3) array (nm), got shape %s" % (name, x.shape))
+    x = mesh.positions_nm(positions, name)
     if t.max() >= len(x):
         raise ValueError("%s: a triangle uses vertex %d but there are only %d positions" % (name, t.max(), len(x)))
-    if not np.all(np.isfinite(x)):
-        raise ValueError("%s: positions hold NaN or infinite values" % name)
     mu = _check_number(shear_modulus, name + ": shear_modulus", "kJ/mol/nm^2")
     offset = _check_index(offset, name + ": offset")
     e = mesh.edges(t)
@@ -300,9 +293,7 @@ def align(positions, longest=0, shortest=1):
     """
     from .analysis import principal_axes
 
-    x = np.asarray(positions, dtype=float)
-    if x.ndim != 2 or x.shape[1] != 3 or len(x) < 3 or not np.all(np.isfinite(x)):
-        raise ValueError("align: positions must be a finite (N, 3) array with N >= 3, got shape %s" % (x.shape,))
+    x = mesh.positions_nm(positions, "align", minimum=3)
     if longest not in (0, 1, 2) or shortest not in (0, 1, 2) or longest == shortest:
         raise ValueError("align: longest and shortest must be distinct axes 0, 1, 2, got %r, %r" % (longest, shortest))
     _, axes = principal_axes(x)          # rows: longest, middle, shortest
@@ -341,12 +332,7 @@ def vesicle_system(vertices, triangles, box, mass=1.0, kT=1.0, kappa=20.0, reduc
     Returns (system, positions, force): the openmm.System, the (N, 3) positions (nm) and the MembraneForce.
     """
     name = "vesicle_system"
-    x = vertices
-    if openmm.unit.is_quantity(x):
-        x = x.value_in_unit(openmm.unit.nanometer)
-    x = np.asarray(x, dtype=float)
-    if x.ndim != 2 or x.shape[1] != 3:
-        raise ValueError("%s: vertices must be an (N, 3) array (nm), got shape %s" % (name, x.shape))
+    x = mesh.positions_nm(vertices, name, "vertices")
     t = _check_triangles(triangles, name)
     if t.max() >= len(x) or len(np.unique(t)) != len(x):
         raise ValueError("%s: the triangles must use every vertex and no other (%d vertices)" % (name, len(x)))
@@ -417,7 +403,7 @@ def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0
     if shape not in ("discocyte", "prolate"):
         raise ValueError("deflate: shape must be 'discocyte' or 'prolate', got %r" % (shape,))
     t = _check_triangles(triangles, "triangles")
-    x = np.asarray(vertices, dtype=float)
+    x = mesh.positions_nm(vertices, "deflate", "vertices")
     area0 = mesh.area(x, t)
     volume0 = mesh.volume(x, t)
     target = reduced_volume * 4 * math.pi * equivalent_radius(area0) ** 3 / 3

@@ -7,24 +7,15 @@ import json
 
 import numpy as np
 
+from .mesh import positions_nm
+
 __all__ = ["save_vesicle", "load_vesicle", "write_ply", "write_vtk"]
 
 _FORMAT = "openmmvesicle-vesicle-1"
 
 
 def _as_mesh(positions, triangles, name):
-    try:
-        import openmm.unit as u
-
-        if u.is_quantity(positions):
-            positions = positions.value_in_unit(u.nanometer)
-    except ImportError:  # pragma: no cover
-        pass
-    x = np.asarray(positions, dtype=float)
-    if x.ndim != 2 or x.shape[1] != 3 or len(x) == 0:
-        raise ValueError("%s: positions must be a non-empty (N, 3) array (nm), got shape %s" % (name, x.shape))
-    if not np.all(np.isfinite(x)):
-        raise ValueError("%s: positions hold NaN or infinite values" % name)
+    x = positions_nm(positions, name)
     t = np.asarray(triangles)
     if t.ndim != 2 or t.shape[1] != 3:
         raise ValueError("%s: triangles must be an (M, 3) array, got shape %s" % (name, t.shape))

@@ -5,7 +5,26 @@ Triangles are listed counterclockwise seen from outside (outward normals), the c
 """
 import numpy as np
 
-__all__ = ["icosphere", "edges", "area", "volume", "mean_bond_length", "is_closed_oriented_manifold"]
+__all__ = ["icosphere", "edges", "area", "volume", "mean_bond_length", "is_closed_oriented_manifold", "positions_nm"]
+
+
+def positions_nm(positions, name, what="positions", minimum=1):
+    """Positions as a finite (N, 3) float array in nm, N >= minimum: accepts numpy arrays, lists and
+    openmm.unit quantities (converted to nm). ValueError naming ``name`` and ``what`` otherwise."""
+    try:
+        import openmm.unit as u
+
+        if u.is_quantity(positions):
+            positions = positions.value_in_unit(u.nanometer)
+    except ImportError:  # pragma: no cover
+        pass
+    x = np.asarray(positions, dtype=float)
+    if x.ndim != 2 or x.shape[1] != 3 or len(x) < minimum:
+        raise ValueError("%s: %s must be an (N, 3) array (nm) with N >= %d, got shape %s"
+                         % (name, what, minimum, x.shape))
+    if not np.all(np.isfinite(x)):
+        raise ValueError("%s: %s hold NaN or infinite values" % (name, what))
+    return x
 
 
 def icosphere(subdivisions):

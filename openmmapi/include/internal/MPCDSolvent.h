@@ -151,6 +151,20 @@ private:
     /** The body force per mass, or nullptr if there is none. */
     const double* acceleration() const;
     bool isOutside(const double* r) const;
+    /** fn(geometry) with the geometry of the settings (Cylinder, Slit or Bulk), returning what fn returns. */
+    template <class F>
+    decltype(auto) withGeometry(F&& fn) const {
+        switch (settings.geometry) {
+        case MPCDIntegrator::Capillary:
+            return fn(cylinder);
+        case MPCDIntegrator::Slit:
+            return fn(slit);
+        default:
+            return fn(mpcd::Bulk());
+        }
+    }
+    /** Forget the near particles: none streams with the MD steps, the others are at the interval's start. */
+    void clearNear();
     /** Stream particle i freely (walls, body force, Lees–Edwards) by dt, ending at time tEnd. */
     void streamOne(mpcd::ParticleArrays& p, int i, double tEnd, double dt, const double* g);
     /** Three stored per-particle arrays as 3 numbers per particle in the user's order (see ids). */

@@ -6,6 +6,7 @@
 #include "internal/MembraneCalculator.h"
 #include "internal/MembraneForceImpl.h"
 #include "openmm/OpenMMException.h"
+#include <algorithm>
 #include <istream>
 #include <ostream>
 #include "openmm/internal/ContextImpl.h"
@@ -141,13 +142,11 @@ public:
         auto& data = referenceData(context);
         if (checkedBox(data.periodicBoxVectors[0], data.periodicBoxVectors[1], data.periodicBoxVectors[2]) != box)
             throw OpenMM::OpenMMException("MPCDIntegrator: the periodic box cannot change during a run");
-        solvent.updateSettings(MPCDSettings::fromIntegrator(integrator));
         const int groups = integrator.getIntegrationForceGroups();
         std::vector<OpenMM::Vec3>& x = *data.positions;
         std::vector<OpenMM::Vec3>& v = *data.velocities;
         const double dt = integrator.getStepSize();
         energyTolerance = integrator.getStepEnergyTolerance() > 0 ? integrator.getStepEnergyTolerance() : integrator.getKT();
-        prepareStep(context, integrator);
         if (!corners.empty())
             gatherCorners(context); // bond flips may have changed the triangles since the interval began
         if (!forcesValid)
@@ -175,6 +174,7 @@ public:
             selectNearMembranes(context, integrator);
         }
     }
+    /** MPCDIntegrator::step calls it before every execute(): the settings and the near solvent are current. */
     void prepareStep(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) override {
         solvent.updateSettings(MPCDSettings::fromIntegrator(integrator));
         if (!vetoInstalled) {
@@ -233,6 +233,7 @@ public:
             throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt");
         corners.resize(n);
         stream.read(reinterpret_cast<char*>(corners.data()), n * sizeof(int));
+        findMembraneVertices();
         int64_t numReference = 0;
         stream.read(reinterpret_cast<char*>(&numReference), sizeof(numReference));
         if (!stream || (numReference != 0 && numReference != (int64_t) masses.size()))
@@ -263,6 +264,7 @@ private:
         }
         nearReference = x;
         nearDisplacement = 0;
+        findMembraneVertices();
         nearSelected = true;
     }
     /**
@@ -273,7 +275,7 @@ private:
     void keepNearParticlesComplete(const MPCDIntegrator& integrator, double elapsed) {
         const std::vector<OpenMM::Vec3>& x = *referenceData(*contextImpl).positions;
         double largest = 0;
-        for (int i : corners) {
+        for (int i : membraneVertices) {
             const OpenMM::Vec3 d = x[i] - nearReference[i];
             largest = std::max(largest, d.dot(d));
         }
@@ -285,11 +287,18 @@ private:
                           0.5 * integrator.getCellSize(), sheared(integrator));
         solvent.addNearMembrane(bounce, NEAR_MEMBRANE_MARGIN, elapsed);
         nearReference = savedX;
-        nearDisplacement = 0;
-        for (int i : corners) {
+        largest = 0;
+        for (int i : membraneVertices) {
             const OpenMM::Vec3 d = x[i] - savedX[i];
-            nearDisplacement = std::max(nearDisplacement, std::sqrt(d.dot(d)));
+            largest = std::max(largest, d.dot(d));
         }
+        nearDisplacement = std::sqrt(largest);
+    }
+    /** The membranes' vertices, from the triangles (bond flips change the triangles, never this set). */
+    void findMembraneVertices() {
+        membraneVertices.assign(corners.begin(), corners.end());
+        std::sort(membraneVertices.begin(), membraneVertices.end());
+        membraneVertices.erase(std::unique(membraneVertices.begin(), membraneVertices.end()), membraneVertices.end());
     }
     /** Whether the z boundary is a Lees–Edwards one (shear now, or an offset left by earlier shear). */
     bool sheared(const MPCDIntegrator& integrator) const {
@@ -407,7 +416,8 @@ private:
     // are chosen.
     static constexpr double NEAR_MEMBRANE_MARGIN = 0.5;
     std::vector<OpenMM::Vec3> nearReference; // the System's positions when the near particles were chosen
-    double nearDisplacement = 0;             // the largest distance of a vertex from there since
+    double nearDisplacement = 0;
+    std::vector<int> membraneVertices;       // the System particles that are membrane vertices             // the largest distance of a vertex from there since
     std::vector<double> masses;
     OpenMM::Vec3 box;
     int stepsPerCollision = 1, stepsSinceCollision = 0;
