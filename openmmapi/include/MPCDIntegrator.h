@@ -157,16 +157,22 @@ public:
     void resetShearStress();
 
     /**
-     * The number of velocity-Verlet steps that were undone and redone as two half steps (recursively, up to
-     * 2^20 pieces) because they changed the energy of the System's particles by more than kT or would have taken
-     * a membrane bond past l_max or a pair past l_min: the tether walls are steep only within a few 1e-3 nm,
-     * and a step that crosses them is never taken.
+     * The number of sub-steps of the membranes' tether walls that were undone and redone as two halves.
+     *
+     * Each step integrates the steep parts of the MembraneForces' tether and excluded-volume potentials (within
+     * a third of l_max - l_c0 of l_max, and of l_c1 - l_min of l_min, switched on smoothly) in sub-steps within
+     * the step (r-RESPA): everything else (bending, constraints, the rest of the tethers, every other force) acts
+     * as a half kick at the step's start and end. A sub-step that would take a bond past l_max or a pair past
+     * l_min, or that changes the kinetic plus steep potential energy by more than the step energy tolerance, is
+     * redone as two halves (recursively, up to 2^20 pieces): only the few bonds and pairs within reach of a wall
+     * are evaluated again, never the other forces or the solvent. The walls are steep only within a few
+     * 1e-3 nm, and a step that crosses them is never taken.
      */
     long long getNumSubdividedSteps() const;
     /**
-     * The largest change of energy (kinetic plus potential of the integrated force groups, kJ/mol) that one
-     * velocity-Verlet step may make before it is redone as two half steps; 0 (the default) means kT. Steps that
-     * would take a membrane past its tether limits are always redone.
+     * The largest change of energy (kinetic plus the steep tether potential, kJ/mol) that one sub-step of the
+     * tether walls may make before it is redone as two halves; 0 (the default) means kT. Sub-steps that would
+     * take a membrane past its tether limits are always redone.
      */
     double getStepEnergyTolerance() const { return stepEnergyTolerance; }
     void setStepEnergyTolerance(double tolerance);

@@ -4,6 +4,7 @@
 #include "MPCDIntegrator.h"
 #include "MembraneForce.h"
 #include "openmm/KernelImpl.h"
+#include "openmm/Vec3.h"
 #include "openmm/System.h"
 #include <iosfwd>
 #include <string>
@@ -29,6 +30,19 @@ public:
     virtual void initialize(const OpenMM::System& system, const MembraneForce& force) = 0;
     /** Add the forces (if includeForces) to the Context's force array and return the energy (kJ/mol). */
     virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
+    /**
+     * Add only the tether and excluded-volume forces to forces (indexed by System particle) and return their
+     * energy, infinite (with failure set to a message naming the pair) if a bond or pair has crossed its limit.
+     */
+    virtual double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
+                                  std::string* failure) = 0;
+    /** Choose the tether interactions that can act while no vertex moves farther than margin/2 (nm). */
+    virtual void selectSteepTethers(OpenMM::ContextImpl& context, double margin) = 0;
+    /** computeTethers() over those alone. */
+    virtual double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
+                                       std::string* failure) = 0;
+    /** Add the forces of all other terms (bending, area and volume constraints) and return their energy. */
+    virtual double computeSmooth(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces) = 0;
     /** Copy the force's parameters (not its triangles) into the kernel. */
     virtual void copyParametersToContext(OpenMM::ContextImpl& context, const MembraneForce& force) = 0;
     /** Area, volume and energy terms of every membrane at the current positions. */
@@ -67,6 +81,8 @@ public:
     virtual void execute(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator, bool& forcesValid) = 0;
     /** The kinetic energy of the System's particles (kJ/mol). */
     virtual double computeKineticEnergy(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) = 0;
+    /** The user has set new positions for the System's particles. */
+    virtual void positionsChanged() = 0;
     virtual int getNumSolventParticles() const = 0;
     virtual std::vector<double> getSolventPositions() const = 0;
     virtual std::vector<double> getSolventVelocities() const = 0;

@@ -269,6 +269,8 @@ double MPCDIntegrator::computeKineticEnergy() {
 
 void MPCDIntegrator::stateChanged(State::DataType changed) {
     forcesValid = false;
+    if (changed == State::Positions && context != nullptr)
+        kernel.getAs<IntegrateMPCDStepKernel>().positionsChanged();
 }
 
 void MPCDIntegrator::step(int steps) {

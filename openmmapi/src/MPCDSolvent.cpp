@@ -236,10 +236,13 @@ bool MPCDSolvent::isOutside(const double* r) const {
 
 template <class G>
 static long long bounceFromWalls(const G& geometry, const mpcd::Box& box, std::vector<Vec3>& x, std::vector<Vec3>& v,
-                                 const std::vector<double>& masses, const std::vector<Vec3>& start, double dt) {
+                                 const std::vector<double>& masses, const std::vector<Vec3>& start, double dt,
+                                 const std::vector<int>* only) {
     long long bounces = 0;
     const double zero[3] = {0, 0, 0};
-    for (size_t i = 0; i < x.size(); i++) {
+    const size_t count = only != nullptr ? only->size() : x.size();
+    for (size_t n = 0; n < count; n++) {
+        const size_t i = only != nullptr ? (size_t) (*only)[n] : n;
         if (masses[i] <= 0)
             continue;
         // The walls are tested in the box ([0, L) along every axis); System positions are not wrapped.
@@ -269,107 +272,18 @@ static long long bounceFromWalls(const G& geometry, const mpcd::Box& box, std::v
 }
 
 long long MPCDSolvent::confine(std::vector<Vec3>& x, std::vector<Vec3>& v, const std::vector<double>& masses,
-                               const std::vector<Vec3>& start, double dt) const {
+                               const std::vector<Vec3>& start, double dt, const std::vector<int>* only) const {
     return withGeometry([&](const auto& geometry) {
-        return std::decay_t<decltype(geometry)>::hasWalls ? bounceFromWalls(geometry, box, x, v, masses, start, dt)
-                                                          : 0LL;
+        return std::decay_t<decltype(geometry)>::hasWalls
+                   ? bounceFromWalls(geometry, box, x, v, masses, start, dt, only)
+                   : 0LL;
     });
 }
 
 void MPCDSolvent::streamAndCollide(const std::vector<Vec3>& positions, std::vector<Vec3>& velocities,
-                                   const std::vector<double>& masses, Executor& executor) {
-    withGeometry([&](const auto& geometry) { step(geometry, positions, velocities, masses, executor); });
-}
-
-void MPCDSolvent::clearNear() {
-    near.clear();
-    nearActive.clear();
-    nearClearance.clear();
-    nearPathSpeed.clear();
-    numLazy = 0;
-    bulkTime = 0;
-    nearTime = 0;
-}
-
-void MPCDSolvent::selectNearMembrane(MembraneBounce& membrane, double margin) {
-    clearNear();
-    addNearMembrane(membrane, margin, 0.0);
-}
-
-void MPCDSolvent::addNearMembrane(MembraneBounce& membrane, double margin, double elapsed) {
-    nearGeneration++;
-    veto.solvent = this;
-    veto.flipHeight = 0;
-    // Keep the particles that stream with the MD steps already; all others are chosen again.
-    std::vector<char> isActive(solvent.size(), 0);
-    size_t kept = 0;
-    for (size_t n = 0; n < near.size(); n++)
-        if (nearActive[n]) {
-            isActive[near[n]] = 1;
-            near[kept] = near[n];
-            nearActive[kept] = 1;
-            nearClearance[kept] = 0;
-            nearPathSpeed[kept] = 0;
-            kept++;
-        }
-    near.resize(kept);
-    nearActive.resize(kept);
-    nearClearance.resize(kept);
-    nearPathSpeed.resize(kept);
-    numLazy = 0;
-    if (elapsed > bulkTime) {
-        // Bring the others to the present: they stream freely (the membrane was out of their reach so far).
-        mpcd::ParticleArrays p = solvent.view();
-        const double* g = acceleration();
-        for (int i = 0; i < solvent.size(); i++)
-            if (!isActive[i])
-                streamOne(p, i, time + elapsed, elapsed - bulkTime, g);
-        bulkTime = elapsed;
-    }
-    nearTime = elapsed;
-    nearMargin = margin;
-    const double g = std::sqrt(settings.acceleration[0] * settings.acceleration[0] +
-                               settings.acceleration[1] * settings.acceleration[1] +
-                               settings.acceleration[2] * settings.acceleration[2]);
-    const double remaining = settings.h - elapsed;
-    for (int i = 0; i < solvent.size(); i++) {
-        if (isActive[i])
-            continue;
-        const double r[3] = {solvent.x[i], solvent.y[i], solvent.z[i]};
-        const double speed = std::sqrt(solvent.vx[i] * solvent.vx[i] + solvent.vy[i] * solvent.vy[i] +
-                                       solvent.vz[i] * solvent.vz[i]);
-        // Walls and bounces only turn a particle around: its path over the rest of the interval is at most
-        // (|v| + g t) t long. The margin covers how far the membrane itself moves (the kernel checks it).
-        const double pathSpeed = speed + g * remaining;
-        if (!membrane.mayHit(r, pathSpeed * remaining + margin))
-            continue;
-        // It waits with the others (lazy) for as long as its path plus the membrane's motion cannot reach
-        // across the clearance it has now.
-        near.push_back(i);
-        nearActive.push_back(0);
-        nearClearance.push_back(membrane.clearance(r, margin));
-        nearPathSpeed.push_back(pathSpeed);
-        numLazy++;
-    }
-}
-
-void MPCDSolvent::activate(size_t n, double elapsed) {
-    if (nearActive[n])
-        return;
-    if (elapsed > bulkTime) {
-        mpcd::ParticleArrays p = solvent.view();
-        streamOne(p, near[n], time + elapsed, elapsed - bulkTime, acceleration());
-    }
-    nearActive[n] = 1;
-    numLazy--;
-}
-
-void MPCDSolvent::activateAll() {
-    if (numLazy == 0)
-        return;
-    for (size_t n = 0; n < near.size(); n++)
-        activate(n, nearTime);
-    nearGeneration++;
+                                   const std::vector<double>& masses, const std::vector<int>& done,
+                                   Executor& executor) {
+    withGeometry([&](const auto& geometry) { step(geometry, positions, velocities, masses, done, executor); });
 }
 
 const double* MPCDSolvent::acceleration() const {
@@ -377,172 +291,79 @@ const double* MPCDSolvent::acceleration() const {
     return g[0] != 0 || g[1] != 0 || g[2] != 0 ? g : nullptr;
 }
 
-void MPCDSolvent::streamOne(mpcd::ParticleArrays& p, int i, double tEnd, double dt, const double* g) {
-    withGeometry([&](const auto& geometry) { mpcd::stream(geometry, box, le, tEnd, p, i, i + 1, dt, g); });
+void MPCDSolvent::streamFree(double tEnd, const std::vector<int>& done, Executor& executor) {
+    if (!(tEnd >= bulkTime && tEnd <= settings.h * (1 + 1e-12)))
+        fail("internal error: the solvent cannot stream to " + std::to_string(tEnd) + " ps into the interval");
+    if (tEnd == bulkTime)
+        return;
+    withGeometry([&](const auto& geometry) { streamAll(geometry, time + tEnd, tEnd - bulkTime, done, false, executor); });
+    bulkTime = tEnd;
 }
 
-void MPCDSolvent::saveNear(std::vector<double>& backup) const {
-    backup.resize(7 * near.size() + 3);
-    for (size_t n = 0; n < near.size(); n++) {
-        const int i = near[n];
-        double* q = &backup[7 * n];
-        q[0] = solvent.x[i], q[1] = solvent.y[i], q[2] = solvent.z[i];
-        q[3] = solvent.vx[i], q[4] = solvent.vy[i], q[5] = solvent.vz[i];
-        q[6] = nearActive[n];
-    }
-    double* tail = &backup[7 * near.size()];
-    tail[0] = (double) membraneBounces;
-    tail[1] = nearTime;
-    tail[2] = (double) numLazy;
-}
-
-void MPCDSolvent::restoreNear(const std::vector<double>& backup) {
-    if (backup.size() != 7 * near.size() + 3)
-        throw OpenMM::OpenMMException("MPCDIntegrator: internal error (near-membrane backup)");
-    for (size_t n = 0; n < near.size(); n++) {
-        const int i = near[n];
-        const double* q = &backup[7 * n];
-        solvent.x[i] = q[0], solvent.y[i] = q[1], solvent.z[i] = q[2];
-        solvent.vx[i] = q[3], solvent.vy[i] = q[4], solvent.vz[i] = q[5];
-        nearActive[n] = (char) q[6];
-    }
-    const double* tail = &backup[7 * near.size()];
-    membraneBounces = (long long) tail[0];
-    nearTime = tail[1];
-    numLazy = (long long) tail[2];
-    nearGeneration++;
-}
-
-void MPCDSolvent::streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, double displacement,
-                                     std::vector<Vec3>& velocities, const std::vector<double>& masses,
-                                     Executor& executor) {
-    withGeometry([&](const auto& geometry) {
-        streamNear(geometry, membrane, dt, tEnd, displacement, velocities, masses, executor);
-    });
-}
-
-namespace {
-const double ZERO_ACCELERATION[3] = {0.0, 0.0, 0.0};
-constexpr int MAX_WALL_PASSES = 16;
-} // namespace
-
-template <class G>
-void MPCDSolvent::streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd, double displacement,
-                             std::vector<Vec3>& velocities, const std::vector<double>& masses, Executor& executor) {
+void MPCDSolvent::streamParticle(int i, double t) {
     mpcd::ParticleArrays p = solvent.view();
     const double* g = acceleration();
-    const double tStart = tEnd - dt;
-    // (Flips shorten the waiting particles' clearances where they happen: Veto::shortenClearances.)
-    const double membraneMotion = displacement;
-    nearGeneration++;
-    // Each thread takes a range of the near particles; their impulses for the vertices are applied afterwards in
-    // the particles' order, so the result does not depend on the number of threads. Below
-    // MIN_NEAR_FOR_THREADS particles one thread is faster.
-    Executor serial;
-    Executor& run = near.size() >= MIN_NEAR_FOR_THREADS ? executor : serial;
-    const int numThreads = run.numThreads();
-    if ((int) nearThreads.size() < numThreads)
-        nearThreads.resize(numThreads);
-    run.run([&](int k) {
-        NearThread& work = nearThreads[k];
-        work.impulses.clear();
-        work.bounces = 0;
-        work.activated = 0;
+    withGeometry([&](const auto& geometry) { mpcd::stream(geometry, box, le, time + t, p, i, i + 1, t - bulkTime, g); });
+}
+
+template <class G>
+void MPCDSolvent::streamAll(const G& geometry, double tEnd, double dt, const std::vector<int>& done, bool binAtEnd,
+                            Executor& executor) {
+    mpcd::ParticleArrays p = solvent.view();
+    const double* g = acceleration();
+    const int numThreads = executor.numThreads();
+    // The particles the coupling has streamed already are kept as they are (saved, streamed with the
+    // others, restored: cheaper than a test per particle).
+    doneState.resize(6 * done.size());
+    for (size_t n = 0; n < done.size(); n++) {
+        const int i = done[n];
+        double* q = &doneState[6 * n];
+        q[0] = p.x[i], q[1] = p.y[i], q[2] = p.z[i], q[3] = p.vx[i], q[4] = p.vy[i], q[5] = p.vz[i];
+    }
+    const double offsetEnd = le.offset(box, tEnd);
+    executor.run([&](int k) {
         int begin, end;
-        Executor::splitRange((int) near.size(), numThreads, k, begin, end);
-        for (int n = begin; n < end; n++) {
-            const int i = near[n];
-            if (!nearActive[n]) {
-                // Still out of reach by the end of this step: it waits (its path since bulkTime is at most
-                // pathSpeed (tEnd - bulkTime) long, and no vertex has moved farther than membraneMotion since).
-                if (nearPathSpeed[n] * (tEnd - bulkTime) + membraneMotion < nearClearance[n])
-                    continue;
-                if (tStart > bulkTime)
-                    streamOne(p, i, time + tStart, tStart - bulkTime, g);
-                nearActive[n] = 1;
-                work.activated++;
-            }
-            double r[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]};
-            // The body force as a kick at the step's start: the path within the step is then straight, as the
-            // contact test with the moving triangles assumes (a parabola could carry a particle that has just
-            // bounced back across). Over an MD step this differs from the exact parabola by g dt^2 / 2.
-            if (g != nullptr)
-                for (int d = 0; d < 3; d++)
-                    v[d] += g[d] * dt;
-            // Membrane contacts, then the walls; after a wall bounce the new path is tested against the
-            // membrane again, for the rest of the step.
-            double t = 0;
-            for (int pass = 0; pass < MAX_WALL_PASSES; pass++) {
-                work.bounces += membrane.bounce(r, v, t, settings.mass, masses, work.scratch, work.impulses);
-                const double left = geometry.detectCollision(r, v, dt - t, ZERO_ACCELERATION);
-                if (!(left > 0))
-                    break;
-                t = dt - left;
-            }
-            if (G::hasWalls && geometry.isOutside(r))
-                geometry.clampInside(r);
-            mpcd::wrapParticle(box, le.offset(box, time + tEnd), le.velocityJump(box), r[0], r[1], r[2], v[0]);
-            p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2];
-            p.vx[i] = v[0], p.vy[i] = v[1], p.vz[i] = v[2];
+        Executor::splitRange(p.count, numThreads, k, begin, end);
+        // Stream and bin in chunks that stay in cache: the grid shift and the Lees–Edwards offset at the end of
+        // the streaming are known beforehand.
+        const int chunk = 2048;
+        for (int b = begin; b < end; b += chunk) {
+            const int e = std::min(end, b + chunk);
+            mpcd::stream(geometry, box, le, tEnd, p, b, e, dt, g);
+            if (binAtEnd)
+                cells.assign(p, offsetEnd, b, e);
         }
     });
-    for (int k = 0; k < numThreads; k++) {
-        MembraneBounce::apply(nearThreads[k].impulses, velocities, masses);
-        membraneBounces += nearThreads[k].bounces;
-        numLazy -= nearThreads[k].activated;
+    for (size_t n = 0; n < done.size(); n++) {
+        const int i = done[n];
+        const double* q = &doneState[6 * n];
+        p.x[i] = q[0], p.y[i] = q[1], p.z[i] = q[2], p.vx[i] = q[3], p.vy[i] = q[4], p.vz[i] = q[5];
+        if (binAtEnd)
+            cells.assign(p, offsetEnd, i, i + 1);
     }
-    nearTime = tEnd;
+    version++;
 }
 
 template <class G>
 void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, std::vector<Vec3>& velocities,
-                       const std::vector<double>& masses, Executor& executor) {
+                       const std::vector<double>& masses, const std::vector<int>& done, Executor& executor) {
     const int numThreads = executor.numThreads();
     mpcd::ParticleArrays p = solvent.view();
-    const double* g = nullptr;
-    if (settings.acceleration[0] != 0 || settings.acceleration[1] != 0 || settings.acceleration[2] != 0)
-        g = settings.acceleration;
     const double tEnd = time + settings.h;
     const bool measureStress = !G::hasWalls && le.shearRate != 0;
     flux.assign(numThreads, 0.0);
-    // Stream and bin in chunks that stay in cache: the grid shift and the Lees–Edwards offset at the end of the
-    // streaming step are known beforehand.
+    if (measureStress)
+        executor.run([&](int k) {
+            int begin, end;
+            Executor::splitRange(p.count, numThreads, k, begin, end);
+            flux[k] = kineticFlux(begin, end);
+        });
     double shift[3];
     mpcd::CellList::drawShift(settings.seed, collisions, settings.cellSize, shift);
     cells.setShift(shift);
     cells.reserve(p.count);
-    const double offsetEnd = le.offset(box, tEnd);
-    // The particles near a membrane have streamed with the MD steps already: keep them as they are.
-    // (Those still waiting, lazy, stream with the others.)
-    nearState.resize(6 * near.size());
-    for (size_t n = 0; n < near.size(); n++) {
-        if (!nearActive[n])
-            continue;
-        const int i = near[n];
-        double* q = &nearState[6 * n];
-        q[0] = p.x[i], q[1] = p.y[i], q[2] = p.z[i], q[3] = p.vx[i], q[4] = p.vy[i], q[5] = p.vz[i];
-    }
-    executor.run([&](int k) {
-        int begin, end;
-        Executor::splitRange(p.count, numThreads, k, begin, end);
-        if (measureStress)
-            flux[k] = kineticFlux(begin, end);
-        const int chunk = 2048;
-        for (int b = begin; b < end; b += chunk) {
-            const int e = std::min(end, b + chunk);
-            mpcd::stream(geometry, box, le, tEnd, p, b, e, settings.h - bulkTime, g);
-            cells.assign(p, offsetEnd, b, e);
-        }
-    });
-    for (size_t n = 0; n < near.size(); n++) {
-        if (!nearActive[n])
-            continue;
-        const int i = near[n];
-        const double* q = &nearState[6 * n];
-        p.x[i] = q[0], p.y[i] = q[1], p.z[i] = q[2], p.vx[i] = q[3], p.vy[i] = q[4], p.vz[i] = q[5];
-        cells.assign(p, offsetEnd, i, i + 1);
-    }
-    clearNear();
+    streamAll(geometry, tEnd, settings.h - bulkTime, done, true, executor);
+    bulkTime = 0;
     time = tEnd;
 
     // The System's particles that move (mass > 0) join the collision, wrapped into the box like the solvent.
@@ -573,8 +394,10 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         soluteWrap[k] = (int) nz;
     }
     cells.sortParallel(p.count, numThreads, [&](const std::function<void(int)>& fn) { executor.run(fn); });
-    if (collisions % SORT_INTERVAL == 0)
+    if (collisions % SORT_INTERVAL == 0) {
         cells.reorderParticles(p, ids.data());
+        version++;
+    }
     mpcd::ParticleArrays sv = solutes.view();
     if (ns > 0)
         soluteCells.build(sv, offset, shift);
@@ -687,8 +510,7 @@ void MPCDSolvent::setPositions(const std::vector<double>& r) {
     }
     solvent = std::move(s);
     resetIds(ids, n);
-    near.clear();
-    nearGeneration++;
+    version++;
     cells.reserve(n);
 }
 
@@ -714,7 +536,7 @@ double MPCDSolvent::kineticEnergy() const {
 
 void MPCDSolvent::writeCheckpoint(std::ostream& out) const {
     writeValue(out, CHECKPOINT_MAGIC);
-    writeValue(out, (int64_t) 2); // version
+    writeValue(out, (int64_t) 3); // version
     writeValue(out, collisions);
     writeValue(out, time);
     writeValue(out, le.shearRate);
@@ -728,14 +550,7 @@ void MPCDSolvent::writeCheckpoint(std::ostream& out) const {
     writeArray(out, solvent.vz);
     writeValue(out, (int64_t) ids.size());
     out.write(reinterpret_cast<const char*>(ids.data()), ids.size() * sizeof(int));
-    writeValue(out, (int64_t) near.size());
-    out.write(reinterpret_cast<const char*>(near.data()), near.size() * sizeof(int));
     writeValue(out, bulkTime);
-    writeValue(out, nearTime);
-    writeValue(out, veto.flipHeight);
-    out.write(nearActive.data(), nearActive.size());
-    writeArray(out, nearClearance);
-    writeArray(out, nearPathSpeed);
 }
 
 void MPCDSolvent::readCheckpoint(std::istream& in) {
@@ -744,8 +559,8 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     if (magic != CHECKPOINT_MAGIC)
         fail("not an MPCDIntegrator checkpoint");
     readValue(in, version);
-    if (version != 2)
-        fail("unsupported checkpoint version " + std::to_string(version));
+    if (version != 3)
+        fail("unsupported checkpoint version " + std::to_string(version) + " (this build reads version 3)");
     readValue(in, collisions);
     readValue(in, time);
     readValue(in, le.shearRate);
@@ -770,153 +585,13 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     in.read(reinterpret_cast<char*>(newIds.data()), n * sizeof(int));
     if (!in)
         fail("the checkpoint is truncated");
-    int64_t numNear;
-    readValue(in, numNear);
-    if (numNear < 0 || numNear > (int64_t) n)
-        fail("the checkpoint is corrupt");
-    std::vector<int> newNear(numNear);
-    in.read(reinterpret_cast<char*>(newNear.data()), numNear * sizeof(int));
     double newBulkTime;
     readValue(in, newBulkTime);
-    if (!in)
-        fail("the checkpoint is truncated");
     if (!(newBulkTime >= 0 && newBulkTime <= settings.h))
         fail("the checkpoint is corrupt");
     bulkTime = newBulkTime;
-    readValue(in, nearTime);
-    readValue(in, veto.flipHeight);
-    nearActive.resize(numNear);
-    in.read(nearActive.data(), numNear);
-    readArray(in, nearClearance);
-    readArray(in, nearPathSpeed);
-    if (!in)
-        fail("the checkpoint is truncated");
-    if ((int64_t) nearClearance.size() != numNear || (int64_t) nearPathSpeed.size() != numNear)
-        fail("the checkpoint is corrupt");
-    numLazy = 0;
-    for (char a : nearActive)
-        numLazy += !a;
-    veto.solvent = this;
-    nearGeneration++;
     solvent = std::move(s);
     ids = std::move(newIds);
-    near = std::move(newNear);
+    this->version++;
     cells.reserve((int) n);
-}
-
-bool MPCDSolvent::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
-    if (solvent == nullptr || solvent->near.empty())
-        return false;
-    // The particles still waiting are where they were at bulkTime: bring them to the present.
-    if (solvent->numLazy > 0 && solvent->nearTime > solvent->bulkTime)
-        solvent->activateAll();
-    if (!forbidden(i, j, k, l)) {
-        // The new triangles lie in the tetrahedron: a waiting particle is now at least as far from the surface
-        // as from the tetrahedron's bounding box.
-        shortenClearances(i, j, k, l);
-        // For the particles not chosen: the flip moves the surface from faces ijk, jil of the tetrahedron to faces
-        // ikl, jlk, by at most its height, the distance between the lines ij and kl.
-        const Vec3 n = (j - i).cross(l - k);
-        const double length = std::sqrt(n.dot(n));
-        double height;
-        if (length > 1e-12 * (j - i).dot(j - i))
-            height = std::abs((k - i).dot(n)) / length;
-        else {
-            const Vec3 u = (j - i) / std::sqrt((j - i).dot(j - i)), w = k - i;
-            height = std::sqrt(std::max(0.0, w.dot(w) - w.dot(u) * w.dot(u)));
-        }
-        flipHeight = std::max(flipHeight, height);
-        return false;
-    }
-    return true;
-}
-
-void MPCDSolvent::Veto::bin() {
-    const mpcd::Box& box = solvent->box;
-    const double a = solvent->settings.cellSize;
-    for (int d = 0; d < 3; d++)
-        n[d] = (int) std::lround(box.L[d] / a);
-    auto cellOf = [&](double x, int d) {
-        int c = (int) std::floor(x / a) % n[d];
-        return c < 0 ? c + n[d] : c;
-    };
-    if (generation != solvent->nearGeneration) {
-        // Bin the near particles (wrapped positions) into the collision cells.
-        cellStart.assign(n[0] * n[1] * n[2] + 1, 0);
-        std::vector<int> cell(solvent->near.size());
-        for (size_t q = 0; q < solvent->near.size(); q++) {
-            const int p = solvent->near[q];
-            cell[q] = (cellOf(solvent->solvent.z[p], 2) * n[1] + cellOf(solvent->solvent.y[p], 1)) * n[0] +
-                      cellOf(solvent->solvent.x[p], 0);
-            cellStart[cell[q] + 1]++;
-        }
-        for (size_t c = 1; c < cellStart.size(); c++)
-            cellStart[c] += cellStart[c - 1];
-        cellParticles.resize(solvent->near.size());
-        std::vector<int> cursor(cellStart.begin(), cellStart.end() - 1);
-        for (size_t q = 0; q < solvent->near.size(); q++)
-            cellParticles[cursor[cell[q]]++] = (int) q; // the near entry
-        generation = solvent->nearGeneration;
-    }
-}
-
-bool MPCDSolvent::Veto::forNearby(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l, double reach,
-                                  const std::function<bool(int, const Vec3&)>& visit) {
-    bin();
-    const mpcd::Box& box = solvent->box;
-    const double a = solvent->settings.cellSize;
-    Vec3 lo = i, hi = i;
-    for (const Vec3& x : {j, k, l})
-        for (int d = 0; d < 3; d++) {
-            lo[d] = std::min(lo[d], x[d]);
-            hi[d] = std::max(hi[d], x[d]);
-        }
-    const Vec3 centre = (i + j + k + l) * 0.25;
-    for (int z = (int) std::floor((lo[2] - reach) / a); z <= (int) std::floor((hi[2] + reach) / a); z++)
-        for (int y = (int) std::floor((lo[1] - reach) / a); y <= (int) std::floor((hi[1] + reach) / a); y++)
-            for (int x = (int) std::floor((lo[0] - reach) / a); x <= (int) std::floor((hi[0] + reach) / a); x++) {
-                const int c = (((z % n[2]) + n[2]) % n[2] * n[1] + ((y % n[1]) + n[1]) % n[1]) * n[0] + ((x % n[0]) + n[0]) % n[0];
-                for (int s = cellStart[c]; s < cellStart[c + 1]; s++) {
-                    const int q = cellParticles[s], p = solvent->near[q];
-                    Vec3 r(solvent->solvent.x[p], solvent->solvent.y[p], solvent->solvent.z[p]);
-                    for (int d = 0; d < 3; d++)
-                        r[d] += box.L[d] * std::round((centre[d] - r[d]) * box.invL[d]); // image nearest the flip
-                    if (visit(q, r))
-                        return true;
-                }
-            }
-    return false;
-}
-
-void MPCDSolvent::Veto::shortenClearances(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
-    if (solvent->numLazy == 0)
-        return;
-    Vec3 lo = i, hi = i;
-    for (const Vec3& x : {j, k, l})
-        for (int d = 0; d < 3; d++) {
-            lo[d] = std::min(lo[d], x[d]);
-            hi[d] = std::max(hi[d], x[d]);
-        }
-    // Clearances are at most the margin: only particles that close to the box can change.
-    forNearby(i, j, k, l, solvent->nearMargin, [&](int q, const Vec3& r) {
-        if (!solvent->nearActive[q]) {
-            double d2 = 0;
-            for (int d = 0; d < 3; d++) {
-                const double out = std::max({lo[d] - r[d], r[d] - hi[d], 0.0});
-                d2 += out * out;
-            }
-            solvent->nearClearance[q] = std::min(solvent->nearClearance[q], std::sqrt(d2));
-        }
-        return false;
-    });
-}
-
-bool MPCDSolvent::Veto::forbidden(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
-    auto orient = [](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) { return (b - a).cross(c - a).dot(d - a); };
-    const double volume = orient(i, j, k, l);
-    return forNearby(i, j, k, l, 0.0, [&](int, const Vec3& r) {
-        // Inside the tetrahedron: on the same side of each face as the opposite vertex.
-        const double s0 = orient(r, j, k, l), s1 = orient(i, r, k, l), s2 = orient(i, j, r, l), s3 = orient(i, j, k, r);
-        return volume > 0 ? (s0 >= 0 && s1 >= 0 && s2 >= 0 && s3 >= 0) : (s0 <= 0 && s1 <= 0 && s2 <= 0 && s3 <= 0);
-    });
 }

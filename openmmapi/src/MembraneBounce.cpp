@@ -58,46 +58,50 @@ int cubicRoots(const double c[4], double lo, double hi, double* roots) {
         }
         if ((fa < 0) == (fb < 0))
             continue;
-        for (int it = 0; it < 60; it++) {
-            const double m = 0.5 * (a + b), fm = f(m);
+        // Regula falsi with the Illinois modification (the bracket always holds a sign change), ending when the
+        // bracket is below 1e-14 of the interval: far below the 1e-9 nm clearance at any speed.
+        const double tolerance = 1e-14 * (hi - lo);
+        int side = 0;
+        for (int it = 0; it < 100 && b - a > tolerance; it++) {
+            double m = (a * fb - b * fa) / (fb - fa);
+            if (!(m > a && m < b))
+                m = 0.5 * (a + b);
+            const double fm = f(m);
+            if (fm == 0) {
+                a = b = m;
+                break;
+            }
             if ((fm < 0) == (fa < 0)) {
                 a = m;
                 fa = fm;
+                if (side == -1)
+                    fb *= 0.5;
+                side = -1;
             }
-            else
+            else {
                 b = m;
+                fb = fm;
+                if (side == 1)
+                    fa *= 0.5;
+                side = 1;
+            }
         }
         roots[n++] = 0.5 * (a + b);
     }
     return n;
 }
 
+inline int fastFloor(double x) {
+    return MembraneBounce::fastFloor(x);
+}
+
+inline double imageShift(double x, double c, double L, double inverseL) {
+    return MembraneBounce::imageShift(x, c, L, inverseL);
+}
+
 } // namespace
 
-void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::vector<Vec3>& start,
-                                const std::vector<Vec3>& end, double interval, const Vec3& boxLengths, double size,
-                                bool shearedZ) {
-    corners = newCorners;
-    h = interval;
-    box = boxLengths;
-    cellSize = size;
-    inverseCell = 1.0 / size;
-    a0 = start;
-    da.resize(start.size());
-    for (size_t i = 0; i < start.size(); i++)
-        da[i] = (end[i] - start[i]) / h;
-    cellStart.clear();
-    cellTriangles.clear();
-    if (corners.empty())
-        return;
-    lo = hi = start[corners[0]];
-    for (int p : corners)
-        for (const Vec3& x : {start[p], end[p]})
-            for (int d = 0; d < 3; d++) {
-                lo[d] = std::min(lo[d], x[d]);
-                hi[d] = std::max(hi[d], x[d]);
-            }
-    centre = (lo + hi) * 0.5;
+void MembraneBounce::checkFits(const Vec3& lo, const Vec3& hi, const Vec3& box, bool shearedZ) {
     // The solvent is compared with the membrane at its periodic image nearest the membrane's centre: that image
     // must be unique for every particle within reach, and with Lees–Edwards shear the membrane must not reach
     // the sheared z boundary (its images there are shifted along x).
@@ -120,20 +124,79 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
                 << box[2] << " nm)";
         throw OpenMM::OpenMMException(message.str());
     }
+}
+
+void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::vector<Vec3>& start,
+                                const std::vector<Vec3>& end, double interval, const Vec3& boxLengths, double size,
+                                bool shearedZ, int dilation) {
+    corners = newCorners;
+    h = interval;
+    box = boxLengths;
+    for (int d = 0; d < 3; d++)
+        inverseBox[d] = 1.0 / box[d];
+    cellSize = size;
+    inverseCell = 1.0 / size;
+    cellStart.clear();
+    cellTriangles.clear();
+    reachable.clear();
+    nearCells.clear();
+    reachDilation = 0;
+    if (corners.empty())
+        return;
+    a0 = start;
+    da.resize(start.size());
+    for (int p : corners)
+        da[p] = (end[p] - start[p]) / h;
+    lo = hi = start[corners[0]];
+    for (int p : corners)
+        for (const Vec3& x : {start[p], end[p]})
+            for (int d = 0; d < 3; d++) {
+                lo[d] = std::min(lo[d], x[d]);
+                hi[d] = std::max(hi[d], x[d]);
+            }
+    centre = (lo + hi) * 0.5;
+    checkFits(lo, hi, box, shearedZ);
     nx = (int) ((hi[0] - lo[0]) * inverseCell) + 1;
     ny = (int) ((hi[1] - lo[1]) * inverseCell) + 1;
     nz = (int) ((hi[2] - lo[2]) * inverseCell) + 1;
     const int numCells = nx * ny * nz, numTriangles = (int) corners.size() / 3;
     // Each triangle goes into the cells its swept bounding box touches (two passes: count, then fill).
-    std::vector<int> count(numCells + 1, 0);
-    auto forCells = [&](int t, auto&& fn) {
-        Vec3 tlo = start[corners[3 * t]], thi = tlo;
+    triangleLo.resize(numTriangles);
+    triangleHi.resize(numTriangles);
+    normal.resize(numTriangles);
+    offset.resize(numTriangles);
+    vertexSpeed.resize(numTriangles);
+    centroid.resize(numTriangles);
+    radius.resize(numTriangles);
+    count.assign(numCells + 1, 0);
+    for (int t = 0; t < numTriangles; t++) {
+        const int* c = &corners[3 * t];
+        Vec3 tlo = start[c[0]], thi = tlo;
         for (int k = 0; k < 3; k++)
-            for (const Vec3& x : {start[corners[3 * t + k]], end[corners[3 * t + k]]})
+            for (const Vec3& x : {start[c[k]], end[c[k]]})
                 for (int d = 0; d < 3; d++) {
                     tlo[d] = std::min(tlo[d], x[d]);
                     thi[d] = std::max(thi[d], x[d]);
                 }
+        triangleLo[t] = tlo;
+        triangleHi[t] = thi;
+        const Vec3 n = (start[c[1]] - start[c[0]]).cross(start[c[2]] - start[c[0]]);
+        const double length = std::sqrt(n.dot(n));
+        normal[t] = length > 0 ? n / length : Vec3();
+        offset[t] = normal[t].dot(start[c[0]]);
+        vertexSpeed[t] = std::sqrt(std::max({da[c[0]].dot(da[c[0]]), da[c[1]].dot(da[c[1]]), da[c[2]].dot(da[c[2]])}));
+        if (dilation <= 0)
+            continue; // only the selection of near particles needs clearance()
+        centroid[t] = (start[c[0]] + start[c[1]] + start[c[2]]) / 3.0;
+        double r2 = 0;
+        for (int k = 0; k < 3; k++) {
+            const Vec3 d = start[c[k]] - centroid[t];
+            r2 = std::max(r2, d.dot(d));
+        }
+        radius[t] = std::sqrt(r2);
+    }
+    auto forCells = [&](int t, auto&& fn) {
+        const Vec3 tlo = triangleLo[t], thi = triangleHi[t];
         const int x0 = (int) ((tlo[0] - lo[0]) * inverseCell), x1 = std::min(nx - 1, (int) ((thi[0] - lo[0]) * inverseCell));
         const int y0 = (int) ((tlo[1] - lo[1]) * inverseCell), y1 = std::min(ny - 1, (int) ((thi[1] - lo[1]) * inverseCell));
         const int z0 = (int) ((tlo[2] - lo[2]) * inverseCell), z1 = std::min(nz - 1, (int) ((thi[2] - lo[2]) * inverseCell));
@@ -150,75 +213,55 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
     cellTriangles.resize(count[numCells]);
     for (int t = 0; t < numTriangles; t++)
         forCells(t, [&](int c) { cellTriangles[count[c]++] = t; });
-    normal.resize(numTriangles);
-    offset.resize(numTriangles);
-    vertexSpeed.resize(numTriangles);
-    centroid.resize(numTriangles);
-    radius.resize(numTriangles);
-    for (int t = 0; t < numTriangles; t++) {
-        const int* c = &corners[3 * t];
-        centroid[t] = (start[c[0]] + start[c[1]] + start[c[2]]) / 3.0;
-        double r2 = 0;
-        for (int k = 0; k < 3; k++) {
-            const Vec3 d = start[c[k]] - centroid[t];
-            r2 = std::max(r2, d.dot(d));
+    if (dilation <= 0)
+        return;
+    // Whether a cell lies within `dilation` cells (along every axis) of one that holds a triangle: a path no longer
+    // than that many cells from a point in cell c can only reach triangles of those cells. Three passes of a 1-D
+    // maximum filter.
+    reachDilation = dilation;
+    auto dilate = [&](std::vector<char>& mask, int by) {
+        std::vector<char> pass(numCells);
+        const int stride[3] = {1, nx, nx * ny}, extent[3] = {nx, ny, nz};
+        for (int axis = 0; axis < 3; axis++) {
+            for (int c = 0; c < numCells; c++) {
+                const int coordinate = (c / stride[axis]) % extent[axis];
+                char any = 0;
+                for (int k = std::max(0, coordinate - by); k <= std::min(extent[axis] - 1, coordinate + by) && !any; k++)
+                    any = mask[c + (k - coordinate) * stride[axis]];
+                pass[c] = any;
+            }
+            mask.swap(pass);
         }
-        radius[t] = std::sqrt(r2);
-        Vec3 n = (start[c[1]] - start[c[0]]).cross(start[c[2]] - start[c[0]]);
-        const double length = std::sqrt(n.dot(n));
-        normal[t] = length > 0 ? n / length : Vec3();
-        offset[t] = normal[t].dot(start[c[0]]);
-        vertexSpeed[t] = std::sqrt(std::max({da[c[0]].dot(da[c[0]]), da[c[1]].dot(da[c[1]]), da[c[2]].dot(da[c[2]])}));
-    }
+    };
+    nearCells.assign(numCells, 0);
+    for (int c = 0; c < numCells; c++)
+        nearCells[c] = cellStart[c + 1] > cellStart[c];
+    dilate(nearCells, 1);
+    reachable = nearCells;
+    if (dilation > 1)
+        dilate(reachable, dilation - 1);
 }
 
-bool MembraneBounce::mayHit(const double* p0, double reach) const {
-    if (corners.empty())
-        return false;
-    double x[3];
-    for (int d = 0; d < 3; d++) {
-        // The image of the particle nearest the membrane's centre.
-        x[d] = p0[d] - centre[d];
-        x[d] -= box[d] * std::round(x[d] / box[d]);
-        x[d] += centre[d];
-        if (x[d] < lo[d] - reach || x[d] > hi[d] + reach)
-            return false;
-    }
-    // Only cells that hold triangles count: the particle must be within reach of one.
-    int x0, x1, y0, y1, z0, z1;
-    cellRange(Vec3(x[0] - reach, x[1] - reach, x[2] - reach), Vec3(x[0] + reach, x[1] + reach, x[2] + reach),
-              x0, x1, y0, y1, z0, z1);
-    for (int z = z0; z <= z1; z++)
-        for (int y = y0; y <= y1; y++)
-            for (int c = (z * ny + y) * nx + x0; c <= (z * ny + y) * nx + x1; c++)
-                if (cellStart[c + 1] > cellStart[c])
-                    return true;
-    return false;
-}
-
-void MembraneBounce::cellRange(const Vec3& a, const Vec3& b, int& x0, int& x1, int& y0, int& y1, int& z0,
-                               int& z1) const {
-    x0 = std::max(0, (int) std::floor((a[0] - lo[0]) * inverseCell));
-    x1 = std::min(nx - 1, (int) std::floor((b[0] - lo[0]) * inverseCell));
-    y0 = std::max(0, (int) std::floor((a[1] - lo[1]) * inverseCell));
-    y1 = std::min(ny - 1, (int) std::floor((b[1] - lo[1]) * inverseCell));
-    z0 = std::max(0, (int) std::floor((a[2] - lo[2]) * inverseCell));
-    z1 = std::min(nz - 1, (int) std::floor((b[2] - lo[2]) * inverseCell));
-}
-
-double MembraneBounce::clearance(const double* p0, double cap) {
+double MembraneBounce::clearance(const double* p0, double cap, Scratch& scratch) const {
     if (corners.empty())
         return cap;
     Vec3 x;
-    for (int d = 0; d < 3; d++) {
-        x[d] = p0[d] - centre[d];
-        x[d] -= box[d] * std::round(x[d] / box[d]);
-        x[d] += centre[d];
+    for (int d = 0; d < 3; d++)
+        x[d] = p0[d] + imageShift(p0[d], centre[d], box[d], inverseBox[d]);
+    // No triangle in the cell or its neighbours: every triangle is at least a cell away.
+    if (cap <= cellSize && !nearCells.empty()) {
+        const int cx = fastFloor((x[0] - lo[0]) * inverseCell), cy = fastFloor((x[1] - lo[1]) * inverseCell),
+                  cz = fastFloor((x[2] - lo[2]) * inverseCell);
+        if (cx < -1 || cy < -1 || cz < -1 || cx > nx || cy > ny || cz > nz)
+            return cap;
+        const int kx = std::min(nx - 1, std::max(0, cx)), ky = std::min(ny - 1, std::max(0, cy)),
+                  kz = std::min(nz - 1, std::max(0, cz));
+        if (cx == kx && cy == ky && cz == kz && !nearCells[(kz * ny + ky) * nx + kx])
+            return cap;
     }
     // The triangles whose boxes touch the cells within cap of the particle: the others are farther than cap.
     int x0, x1, y0, y1, z0, z1;
     cellRange(x - Vec3(cap, cap, cap), x + Vec3(cap, cap, cap), x0, x1, y0, y1, z0, z1);
-    Scratch& scratch = serialScratch;
     if (scratch.stamp.size() != corners.size() / 3)
         scratch.stamp.assign(corners.size() / 3, -1);
     scratch.query++;
@@ -236,6 +279,35 @@ double MembraneBounce::clearance(const double* p0, double cap) {
                     best = std::min(best, bound);
                 }
     return std::max(0.0, best);
+}
+
+bool MembraneBounce::mayHitCells(const double* x, double reach) const {
+    if (reachDilation > 0 && reach <= reachDilation * cellSize) {
+        const int cx = std::min(nx - 1, std::max(0, fastFloor((x[0] - lo[0]) * inverseCell)));
+        const int cy = std::min(ny - 1, std::max(0, fastFloor((x[1] - lo[1]) * inverseCell)));
+        const int cz = std::min(nz - 1, std::max(0, fastFloor((x[2] - lo[2]) * inverseCell)));
+        return reachable[(cz * ny + cy) * nx + cx] != 0;
+    }
+    // Only cells that hold triangles count: the particle must be within reach of one.
+    int x0, x1, y0, y1, z0, z1;
+    cellRange(Vec3(x[0] - reach, x[1] - reach, x[2] - reach), Vec3(x[0] + reach, x[1] + reach, x[2] + reach),
+              x0, x1, y0, y1, z0, z1);
+    for (int z = z0; z <= z1; z++)
+        for (int y = y0; y <= y1; y++)
+            for (int c = (z * ny + y) * nx + x0; c <= (z * ny + y) * nx + x1; c++)
+                if (cellStart[c + 1] > cellStart[c])
+                    return true;
+    return false;
+}
+
+void MembraneBounce::cellRange(const Vec3& a, const Vec3& b, int& x0, int& x1, int& y0, int& y1, int& z0,
+                               int& z1) const {
+    x0 = std::max(0, fastFloor((a[0] - lo[0]) * inverseCell));
+    x1 = std::min(nx - 1, fastFloor((b[0] - lo[0]) * inverseCell));
+    y0 = std::max(0, fastFloor((a[1] - lo[1]) * inverseCell));
+    y1 = std::min(ny - 1, fastFloor((b[1] - lo[1]) * inverseCell));
+    z0 = std::max(0, fastFloor((a[2] - lo[2]) * inverseCell));
+    z1 = std::min(nz - 1, fastFloor((b[2] - lo[2]) * inverseCell));
 }
 
 bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, int& triangle, double& time,
@@ -264,9 +336,15 @@ bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, in
                     if (scratch.stamp[t] == scratch.query)
                         continue;
                     scratch.stamp[t] = scratch.query;
-                    // Quick rejection: the triangle's points move no faster than its fastest vertex, so the particle
+                    // Quick rejections: the path's box must overlap the box the triangle sweeps, and the
+                    // triangle's points move no faster than its fastest vertex, so the particle
                     // (at distance d from the triangle's plane at time 0, at its position at tMin) can only reach
                     // it if d <= vmax time + |v| (time - tMin).
+                    const Vec3& tlo = triangleLo[t];
+                    const Vec3& thi = triangleHi[t];
+                    if (plo[0] > thi[0] || plo[1] > thi[1] || plo[2] > thi[2] || phi[0] < tlo[0] || phi[1] < tlo[1] ||
+                        phi[2] < tlo[2])
+                        continue;
                     const double distance = std::abs(normal[t].dot(p0 + v * tMin) - offset[t]);
                     if (distance > vertexSpeed[t] * time + speed * (time - tMin) + 1e-12)
                         continue;
@@ -311,21 +389,11 @@ bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, in
     return triangle >= 0;
 }
 
-void MembraneBounce::apply(const std::vector<Impulse>& impulses, std::vector<Vec3>& vertexVelocities,
-                           const std::vector<double>& vertexMasses) {
-    for (const Impulse& b : impulses)
-        for (int k = 0; k < 3; k++)
-            if (vertexMasses[b.corners[k]] > 0)
-                vertexVelocities[b.corners[k]] -= b.J * (b.weights[k] / vertexMasses[b.corners[k]]);
-}
-
-int MembraneBounce::bounce(double* p, double* v, double& t, double mass, const std::vector<double>& vertexMasses,
-                           Scratch& scratch, std::vector<Impulse>& impulses) const {
+int MembraneBounce::bounce(double* p, double* v, double& t, Scratch& scratch, std::vector<Contact>& contacts) const {
     // Work in the membrane's frame: the periodic image of the particle nearest the membrane's centre.
     Vec3 shift;
     for (int d = 0; d < 3; d++) {
-        const double x = p[d] - centre[d];
-        shift[d] = -box[d] * std::round(x / box[d]);
+        shift[d] = imageShift(p[d], centre[d], box[d], inverseBox[d]);
     }
     Vec3 start = Vec3(p[0], p[1], p[2]) + shift, vel(v[0], v[1], v[2]);
     // The path from start, with velocity vel, began at time t0; p0 is where it would have been at time 0.
@@ -343,25 +411,12 @@ int MembraneBounce::bounce(double* p, double* v, double& t, double mass, const s
             break;
         }
         const int* c = &corners[3 * triangle];
-        // The membrane velocity at the contact: the velocity of the contact point, which moves with the
-        // vertices from their positions at the step's start to those at its end (the vertices' half-step
-        // velocities), interpolated barycentrically. The impulses below change the vertices' velocities for
-        // the next step; this step's path of the triangle is fixed. Using it makes the exchange conserve energy
-        // exactly.
+        // The velocity of the contact point as the triangle moves linearly over the segment; the path is reflected
+        // relative to it, so the particle leaves the triangle at the speed it came in with (relative to the
+        // moving surface) and cannot meet it again at once.
         const Vec3 wall = da[c[0]] * w[0] + da[c[1]] * w[1] + da[c[2]] * w[2];
-        // Bounce-back in the centre-of-mass frame of the particle and the contact point, whose effective mass
-        // is M = 1 / sum_k w_k^2 / m_k: the impulse J = -2 mu (v - v_wall) with mu = m M / (m + M) reverses
-        // the relative velocity and conserves momentum and energy. For heavy vertices (M >> m) it is
-        // v' = 2 v_wall - v; with vertices of the solvent's mass the rule v' = 2 v_wall - v would add
-        // 2 m^2 |v - v_wall|^2 / M of energy at every bounce.
-        double inverseM = 0;
-        for (int k = 0; k < 3; k++)
-            if (vertexMasses[c[k]] > 0)
-                inverseM += w[k] * w[k] / vertexMasses[c[k]];
-        const double mu = mass / (1 + mass * inverseM);
-        const Vec3 J = (vel - wall) * (-2 * mu);
-        const Vec3 newVel = vel + J / mass;
-        impulses.push_back(Impulse{{c[0], c[1], c[2]}, {w[0], w[1], w[2]}, J});
+        const Vec3 newVel = wall * 2.0 - vel;
+        contacts.push_back(Contact{{c[0], c[1], c[2]}, {w[0], w[1], w[2]}});
         // Put the particle a hair off the triangle on the side it came from (the relative velocity was
         // pointing through it), so that no later test can take it for the other side.
         const Vec3 A = a0[c[0]] + da[c[0]] * time, B = a0[c[1]] + da[c[1]] * time, C = a0[c[2]] + da[c[2]] * time;

@@ -36,6 +36,40 @@ inline double tetherRepulsion(double r, const MembraneModelParameters& p, double
     return u;
 }
 
+// The share of a tether or excluded-volume term within distance y of its wall (l_max - r or r - l_min) that is
+// "fast" (MembraneCalculator::TetherPart): 0 for y >= zone, 1 for y <= zone - width, a C2 quintic between.
+// Returns S and sets dSdy.
+inline double fastShare(double y, double zone, double width, double& dSdy) {
+    const double s = (zone - y) / width;
+    if (s <= 0) {
+        dSdy = 0;
+        return 0;
+    }
+    if (s >= 1) {
+        dSdy = 0;
+        return 1;
+    }
+    dSdy = -30 * s * s * (1 - s) * (1 - s) / width;
+    return s * s * s * (10 + s * (-15 + 6 * s));
+}
+
+// The part of u (and its derivative along r) that `part` asks for, with S(y) and dy/dr = sign.
+inline void takePart(MembraneCalculator::TetherPart part, double y, double sign, double zone, double& u, double& dUdr) {
+    if (part == MembraneCalculator::TetherPart::All)
+        return;
+    double dSdy;
+    const double S = fastShare(y, zone, zone / 3, dSdy);
+    const double dSdr = dSdy * sign;
+    if (part == MembraneCalculator::TetherPart::Fast) {
+        dUdr = S * dUdr + u * dSdr;
+        u *= S;
+    }
+    else {
+        dUdr = (1 - S) * dUdr - u * dSdr;
+        u *= 1 - S;
+    }
+}
+
 void requireNonNegative(double value, const char* what) {
     if (!(value >= 0) || !std::isfinite(value))
         throw OpenMMException(std::string("MembraneForce: ") + what + " must be finite and non-negative");
@@ -258,10 +292,11 @@ void MembraneCalculator::triangleForces(int t0, int t1, Vec3* force) const {
     }
 }
 
-double MembraneCalculator::tetherTerms(int e0, int e1, Vec3* force, long long* overstretched) const {
+double MembraneCalculator::tetherTerms(int e0, int e1, Vec3* force, long long* overstretched, TetherPart part) const {
     if (params.tetherEnergy == 0)
         return 0;
-    const double lc0Squared = params.lc0 * params.lc0;
+    const double start = part == TetherPart::Fast ? params.lmax - fastZone(true) : params.lc0;
+    const double lc0Squared = start * start;
     double energy = 0;
     for (int e = e0; e < e1; e++) {
         const int i = mesh.edges[2 * e], j = mesh.edges[2 * e + 1];
@@ -277,7 +312,9 @@ double MembraneCalculator::tetherTerms(int e0, int e1, Vec3* force, long long* o
             continue;
         }
         double dUdr;
-        energy += tetherAttraction(r, params, dUdr);
+        double u = tetherAttraction(r, params, dUdr);
+        takePart(part, params.lmax - r, -1.0, fastZone(true), u, dUdr);
+        energy += u;
         if (force) {
             const Vec3 f = d * (-dUdr / r);
             force[i] += f;
@@ -287,7 +324,7 @@ double MembraneCalculator::tetherTerms(int e0, int e1, Vec3* force, long long* o
     return energy;
 }
 
-void MembraneCalculator::updateNeighborList() {
+void MembraneCalculator::updateNeighborList(double reserve) {
     // Pairs closer than l_c1 + skin at the last build contain every pair closer than l_c1 now, as long as
     // no vertex has moved more than skin/2 since.
     const int nv = mesh.numVertices();
@@ -298,7 +335,7 @@ void MembraneCalculator::updateNeighborList() {
             const Vec3 d = pos[v] - neighborReference[v];
             maxMove2 = std::max(maxMove2, d.dot(d));
         }
-        if (maxMove2 < 0.25 * skin * skin)
+        if (maxMove2 < 0.25 * (skin - reserve) * (skin - reserve))
             return;
     }
     const double range = params.lc1 + skin;
@@ -363,16 +400,19 @@ void MembraneCalculator::updateNeighborList() {
                     }
                 }
             }
+        // In increasing order: the sums over the list then do not depend on when or where it was built.
+        std::sort(neighbors.begin() + neighborStart[i], neighbors.end());
         neighborStart[i + 1] = (int) neighbors.size();
     }
     neighborReference = pos;
     neighborListValid = true;
 }
 
-double MembraneCalculator::repulsionTerms(int v0, int v1, Vec3* force, long long* overlapping) const {
+double MembraneCalculator::repulsionTerms(int v0, int v1, Vec3* force, long long* overlapping, TetherPart part) const {
     if (params.tetherEnergy == 0)
         return 0;
-    const double lc1Squared = params.lc1 * params.lc1;
+    const double end = part == TetherPart::Fast ? params.lmin + fastZone(false) : params.lc1;
+    const double lc1Squared = end * end;
     double energy = 0;
     for (int i = v0; i < v1; i++) {
         const Vec3 pi = pos[i];
@@ -391,7 +431,9 @@ double MembraneCalculator::repulsionTerms(int v0, int v1, Vec3* force, long long
                 continue;
             }
             double dUdr;
-            energy += tetherRepulsion(r, params, dUdr);
+            double u = tetherRepulsion(r, params, dUdr);
+            takePart(part, r - params.lmin, 1.0, fastZone(false), u, dUdr);
+            energy += u;
             if (force) {
                 const Vec3 f = d * (-dUdr / r);
                 fi += f;
@@ -404,9 +446,12 @@ double MembraneCalculator::repulsionTerms(int v0, int v1, Vec3* force, long long
     return energy;
 }
 
-void MembraneCalculator::failPair(long long pair, bool tether) const {
+std::string MembraneCalculator::pairMessage(long long pair, bool tether) const {
     const int nv = mesh.numVertices();
-    const int i = mesh.particles[pair / nv], j = mesh.particles[pair % nv];
+    return pairMessage(mesh.particles[pair / nv], mesh.particles[pair % nv], tether);
+}
+
+std::string MembraneCalculator::pairMessage(int i, int j, bool tether) const {
     std::stringstream s;
     s << "MembraneForce: particles " << i << " and " << j << " of a membrane are ";
     if (tether)
@@ -414,10 +459,135 @@ void MembraneCalculator::failPair(long long pair, bool tether) const {
     else
         s << "at most lmin = " << params.lmin << " nm apart";
     s << ": the energy is infinite (the time step is too large, or the mesh does not fit the tether lengths)";
-    throw OpenMMException(s.str());
+    return s.str();
 }
 
-double MembraneCalculator::compute(const std::vector<Vec3>& positions, std::vector<Vec3>* forces, Executor& threads) {
+void MembraneCalculator::failPair(long long pair, bool tether) const {
+    throw OpenMMException(pairMessage(pair, tether));
+}
+
+double MembraneCalculator::computeTethers(const std::vector<Vec3>& positions, std::vector<Vec3>& forces,
+                                          Executor& threads, std::string* failure) {
+    if (params.tetherEnergy == 0)
+        return 0;
+    gatherPositions(positions);
+    updateNeighborList();
+    Executor serial;
+    Executor& executor = mesh.numVertices() >= MIN_VERTICES_FOR_THREADS ? threads : serial;
+    const int numThreads = executor.numThreads();
+    const int nv = mesh.numVertices(), ne = mesh.numEdges();
+    if ((int) threadForces.size() < numThreads)
+        threadForces.resize(numThreads);
+    std::vector<double> energy(numThreads, 0);
+    std::vector<long long> overstretched(numThreads, -1), overlapping(numThreads, -1);
+    executor.run([&](int k) {
+        threadForces[k].assign(nv, Vec3());
+        int begin, end;
+        Executor::splitRange(ne, numThreads, k, begin, end);
+        energy[k] = tetherTerms(begin, end, threadForces[k].data(), &overstretched[k], TetherPart::Fast);
+        Executor::splitRange(nv, numThreads, k, begin, end);
+        energy[k] += repulsionTerms(begin, end, threadForces[k].data(), &overlapping[k], TetherPart::Fast);
+    });
+    double total = 0;
+    for (int k = 0; k < numThreads; k++) {
+        total += energy[k];
+        if (failure != nullptr && overstretched[k] >= 0)
+            *failure = pairMessage(overstretched[k], true);
+        else if (failure != nullptr && overlapping[k] >= 0)
+            *failure = pairMessage(overlapping[k], false);
+    }
+    for (int v = 0; v < nv; v++) {
+        Vec3 f = threadForces[0][v];
+        for (int k = 1; k < numThreads; k++)
+            f += threadForces[k][v];
+        forces[mesh.particles[v]] += f;
+    }
+    return total;
+}
+
+void MembraneCalculator::selectSteep(const std::vector<Vec3>& positions, double margin) {
+    steepBonds.clear();
+    steepPairs.clear();
+    if (params.tetherEnergy == 0)
+        return;
+    if (!(margin >= 0 && margin < NEIGHBOR_SKIN))
+        throw OpenMMException("MembraneForce: internal error (steep-pair margin " + std::to_string(margin) + " nm)");
+    gatherPositions(positions);
+    // Every pair that can come within l_c1 while the vertices move margin/2 more must be in the list.
+    updateNeighborList(margin);
+    const double bondLimit = std::max(0.0, params.lmax - fastZone(true) - margin);
+    const double pairLimit = params.lmin + fastZone(false) + margin;
+    for (int e = 0; e < mesh.numEdges(); e++) {
+        const Vec3 d = pos[mesh.edges[2 * e]] - pos[mesh.edges[2 * e + 1]];
+        if (d.dot(d) > bondLimit * bondLimit)
+            steepBonds.push_back(e);
+    }
+    for (int i = 0; i < mesh.numVertices(); i++)
+        for (int k = neighborStart[i]; k < neighborStart[i + 1]; k++) {
+            const Vec3 d = pos[i] - pos[neighbors[k]];
+            if (d.dot(d) < pairLimit * pairLimit) {
+                steepPairs.push_back(i);
+                steepPairs.push_back(neighbors[k]);
+            }
+        }
+}
+
+double MembraneCalculator::computeSteepTethers(const std::vector<Vec3>& positions, std::vector<Vec3>& forces,
+                                               std::string* failure) const {
+    if (params.tetherEnergy == 0)
+        return 0;
+    const double bondStart = params.lmax - fastZone(true), pairEnd = params.lmin + fastZone(false);
+    double energy = 0;
+    auto fail = [&](int i, int j, bool tether) {
+        if (failure != nullptr && failure->empty())
+            *failure = pairMessage(mesh.particles[i], mesh.particles[j], tether);
+        energy = INF;
+    };
+    for (int e : steepBonds) {
+        const int i = mesh.edges[2 * e], j = mesh.edges[2 * e + 1];
+        const int pi = mesh.particles[i], pj = mesh.particles[j];
+        const Vec3 d = positions[pi] - positions[pj];
+        const double r2 = d.dot(d);
+        if (r2 <= bondStart * bondStart)
+            continue;
+        const double r = std::sqrt(r2);
+        if (r >= params.lmax) {
+            fail(i, j, true);
+            continue;
+        }
+        double dUdr;
+        double u = tetherAttraction(r, params, dUdr);
+        takePart(TetherPart::Fast, params.lmax - r, -1.0, fastZone(true), u, dUdr);
+        energy += u;
+        const Vec3 f = d * (-dUdr / r);
+        forces[pi] += f;
+        forces[pj] -= f;
+    }
+    for (size_t k = 0; k < steepPairs.size(); k += 2) {
+        const int i = steepPairs[k], j = steepPairs[k + 1];
+        const int pi = mesh.particles[i], pj = mesh.particles[j];
+        const Vec3 d = positions[pi] - positions[pj];
+        const double r2 = d.dot(d);
+        if (r2 >= pairEnd * pairEnd)
+            continue;
+        const double r = std::sqrt(r2);
+        if (r <= params.lmin) {
+            fail(i, j, false);
+            continue;
+        }
+        double dUdr;
+        double u = tetherRepulsion(r, params, dUdr);
+        takePart(TetherPart::Fast, r - params.lmin, 1.0, fastZone(false), u, dUdr);
+        energy += u;
+        const Vec3 f = d * (-dUdr / r);
+        forces[pi] += f;
+        forces[pj] -= f;
+    }
+    return energy;
+}
+
+double MembraneCalculator::compute(const std::vector<Vec3>& positions, std::vector<Vec3>* forces, Executor& threads,
+                                   TetherPart part) {
     gatherPositions(positions);
     // Handing work to threads and waiting costs tens of microseconds per stage: small membranes run inline.
     Executor serial;
@@ -451,9 +621,9 @@ double MembraneCalculator::compute(const std::vector<Vec3>& positions, std::vect
             triangleForces(begin, end, buffer);
         }
         Executor::splitRange(ne, numThreads, k, begin, end);
-        tether[k] = tetherTerms(begin, end, buffer, &overstretched[k]);
+        tether[k] = tetherTerms(begin, end, buffer, &overstretched[k], part);
         Executor::splitRange(nv, numThreads, k, begin, end);
-        repulsion[k] = repulsionTerms(begin, end, buffer, &overlapping[k]);
+        repulsion[k] = repulsionTerms(begin, end, buffer, &overlapping[k], part);
     });
     double energy = 0;
     for (int m = 0; m < mesh.numMembranes; m++)
@@ -544,6 +714,10 @@ int MembraneCalculator::flipBonds(const std::vector<Vec3>& positions, int attemp
     for (int t = 0; t < mesh.numTriangles(); t++)
         for (int k = 0; k < 3; k++)
             around[mesh.triangles[3 * t + k]].push_back(t);
+    // Each vertex's bending energy for the current triangulation (updated as flips are accepted).
+    std::vector<double> bending(mesh.numVertices());
+    for (int v = 0; v < mesh.numVertices(); v++)
+        bending[v] = vertexBending(v, around);
     auto constraintEnergy = [&](int m, double A, double V) {
         const auto& mp = params.membranes[m];
         double u = 0;
@@ -616,8 +790,8 @@ int MembraneCalculator::flipBonds(const std::vector<Vec3>& positions, int attemp
         double a1, v1, a2, v2;
         triangleAreaVolume(c1, a1, v1);
         triangleAreaVolume(c2, a2, v2);
-        const double before = vertexBending(i, around) + vertexBending(j, around) + vertexBending(k, around) +
-                              vertexBending(l, around) + tether(i, j) + constraintEnergy(m, area[m], volume[m]);
+        const double before = bending[i] + bending[j] + bending[k] + bending[l] + tether(i, j) +
+                              constraintEnergy(m, area[m], volume[m]);
         // Flip: (i, j, k), (j, i, l) -> (k, i, l), (l, j, k); i leaves t2, j leaves t1, k joins t2, l joins t1.
         const int old1[3] = {c1[0], c1[1], c1[2]}, old2[3] = {c2[0], c2[1], c2[2]};
         c1[0] = k, c1[1] = i, c1[2] = l;
@@ -630,8 +804,9 @@ int MembraneCalculator::flipBonds(const std::vector<Vec3>& positions, int attemp
         triangleAreaVolume(c1, b1, w1);
         triangleAreaVolume(c2, b2, w2);
         const double newArea = area[m] - a1 - a2 + b1 + b2, newVolume = volume[m] - v1 - v2 + w1 + w2;
-        const double after = vertexBending(i, around) + vertexBending(j, around) + vertexBending(k, around) +
-                             vertexBending(l, around) + tether(k, l) + constraintEnergy(m, newArea, newVolume);
+        const double bi = vertexBending(i, around), bj = vertexBending(j, around), bk = vertexBending(k, around),
+                     bl = vertexBending(l, around);
+        const double after = bi + bj + bk + bl + tether(k, l) + constraintEnergy(m, newArea, newVolume);
         const double dU = after - before;
         // A flip that would turn the membrane inside out (volume <= 0) is never made: such a state is not a
         // membrane, and excluding it keeps the moves between the remaining states symmetric.
@@ -639,6 +814,7 @@ int MembraneCalculator::flipBonds(const std::vector<Vec3>& positions, int attemp
             (veto == nullptr || !veto->forbids(pos[i], pos[j], pos[k], pos[l]))) {
             area[m] = newArea;
             volume[m] = newVolume;
+            bending[i] = bi, bending[j] = bj, bending[k] = bk, bending[l] = bl;
             mesh.edges[2 * e] = std::min(k, l);
             mesh.edges[2 * e + 1] = std::max(k, l);
             accepted++;

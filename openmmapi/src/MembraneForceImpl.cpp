@@ -19,6 +19,22 @@ double MembraneForceImpl::calcForcesAndEnergy(ContextImpl& context, bool include
     return 0.0;
 }
 
+double MembraneForceImpl::computeTethers(ContextImpl& context, std::vector<Vec3>& forces, std::string* failure) {
+    return kernel.getAs<CalcMembraneForceKernel>().computeTethers(context, forces, failure);
+}
+
+void MembraneForceImpl::selectSteepTethers(ContextImpl& context, double margin) {
+    kernel.getAs<CalcMembraneForceKernel>().selectSteepTethers(context, margin);
+}
+
+double MembraneForceImpl::computeSteepTethers(ContextImpl& context, std::vector<Vec3>& forces, std::string* failure) {
+    return kernel.getAs<CalcMembraneForceKernel>().computeSteepTethers(context, forces, failure);
+}
+
+double MembraneForceImpl::computeSmooth(ContextImpl& context, std::vector<Vec3>& forces) {
+    return kernel.getAs<CalcMembraneForceKernel>().computeSmooth(context, forces);
+}
+
 std::vector<std::pair<int, int>> MembraneForceImpl::getBondedParticles() const {
     std::set<std::pair<int, int>> bonds;
     for (int t = 0; t < owner.getNumTriangles(); t++) {

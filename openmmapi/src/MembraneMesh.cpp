@@ -178,15 +178,14 @@ void MembraneMesh::index(const std::vector<int>& localCorners) {
         while (j < half.size() && half[j].key == half[i].key)
             j++;
         const int a = (int) (half[i].key / numVert), b = (int) (half[i].key % numVert);
-        std::stringstream bond;
-        bond << "bond (" << particles[a] << ", " << particles[b] << ")";
+        auto bond = [&]() { return "bond (" + std::to_string(particles[a]) + ", " + std::to_string(particles[b]) + ")"; };
         if (j - i == 1)
-            fail("the mesh is not closed: " + bond.str() + " belongs only to " + triangleName(half[i].triangle));
+            fail("the mesh is not closed: " + bond() + " belongs only to " + triangleName(half[i].triangle));
         if (j - i > 2)
-            fail("the mesh is not a manifold: " + bond.str() + " is shared by " + std::to_string(j - i) + " triangles");
+            fail("the mesh is not a manifold: " + bond() + " is shared by " + std::to_string(j - i) + " triangles");
         if (half[i].forward == half[i + 1].forward)
             fail("inconsistent orientation: " + triangleName(half[i].triangle) + " and " +
-                 triangleName(half[i + 1].triangle) + " run along " + bond.str() +
+                 triangleName(half[i + 1].triangle) + " run along " + bond() +
                  " in the same direction (list all triangles counterclockwise seen from outside)");
         edges.push_back(a);
         edges.push_back(b);

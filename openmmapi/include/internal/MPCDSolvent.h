@@ -3,8 +3,6 @@
 
 #include "MPCDIntegrator.h"
 #include "internal/Executor.h"
-#include "internal/MembraneBounce.h"
-#include "internal/MembraneCalculator.h"
 #include "internal/mpcd/CellList.h"
 #include "internal/mpcd/Geometry.h"
 #include "internal/mpcd/LeesEdwards.h"
@@ -64,46 +62,59 @@ public:
      * @param masses      the System's masses (amu); particles of mass 0 do not take part
      */
     void streamAndCollide(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities,
-                          const std::vector<double>& masses, Executor& executor);
-    /**
-     * At the start of a collision interval: choose the solvent particles that may reach a membrane during it
-     * (within |v| h + margin of its bounding box, the membrane given by membrane.setSurface). They stream with
-     * the MD steps (streamNearMembrane), the others at the collision.
-     */
-    void selectNearMembrane(MembraneBounce& membrane, double margin);
-    /**
-     * During a collision interval, elapsed (ps) after its start, when the membrane has moved farther than the
-     * margin since the particles were chosen: stream the others freely to the present and add those that may
-     * now reach the membrane (as selectNearMembrane, for the rest of the interval).
-     */
-    void addNearMembrane(MembraneBounce& membrane, double margin, double elapsed);
-    /**
-     * Stream the chosen particles by dt, bouncing from the membrane (set for this MD step), up to time tEnd
-     * since the last collision. Vertex velocities receive the momentum.
-     */
-    void streamNearMembrane(MembraneBounce& membrane, double dt, double tEnd, double displacement,
-                            std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses,
-                            Executor& executor);
-    /** The most a bond flip allowed since the particles were chosen moved the surface (nm). */
-    double flipHeight() const { return veto.flipHeight; }
-    /**
-     * A veto for bond flips: a flip is forbidden when a solvent particle lies in the tetrahedron the surface
-     * sweeps (it would change sides of the membrane). Every particle that can be there is one of those chosen
-     * by selectNearMembrane(), whose positions are current during a collision interval.
-     */
-    FlipVeto& flipVeto() { return veto; }
+                          const std::vector<double>& masses, Executor& executor) {
+        streamAndCollide(positions, velocities, masses, std::vector<int>(), executor);
+    }
+    /** The same, for a solvent whose particles listed in done are at the interval's end already (streamed by
+     *  the membrane coupling): they only join the collision. */
+    void streamAndCollide(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities,
+                          const std::vector<double>& masses, const std::vector<int>& done, Executor& executor);
     /**
      * Keep the System's particles inside the walls (capillary, slit): a particle whose drift from start (over
      * dt with velocity v) ends outside is bounced back (v -> -v) at the wall like the solvent, and streams on
-     * for the rest of dt. x and v are changed in place. Returns the number of bounces.
+     * for the rest of dt. x and v are changed in place (of the particles listed in only, if not null). Returns the
+     * number of bounces.
      */
     long long confine(std::vector<OpenMM::Vec3>& x, std::vector<OpenMM::Vec3>& v, const std::vector<double>& masses,
-                      const std::vector<OpenMM::Vec3>& start, double dt) const;
-    /** Copy (restore) the state of the particles near a membrane, to undo a rejected MD step. */
-    void saveNear(std::vector<double>& backup) const;
-    void restoreNear(const std::vector<double>& backup);
-    /** The number of bounces of solvent particles from membranes so far. */
-    long long numMembraneBounces() const { return membraneBounces; }
+                      const std::vector<OpenMM::Vec3>& start, double dt, const std::vector<int>* only = nullptr) const;
+    /** How far into the current collision interval every solvent particle has streamed (ps). */
+    double streamedTime() const { return bulkTime; }
+    /**
+     * Within a collision interval: stream every particle not listed in done (which the membrane coupling has
+     * streamed already) freely from streamedTime() to tEnd (ps since the interval's start, at most h).
+     */
+    void streamFree(double tEnd, const std::vector<int>& done, Executor& executor);
+    /**
+     * Stream stored particle i alone freely from streamedTime() to t (ps since the interval's start): a particle
+     * near a membrane that waited with the bulk so far. Touches nothing else (threads may call it for different
+     * particles at once).
+     */
+    void streamParticle(int i, double t);
+    /** Changes whenever the stored positions change (streaming, setPositions, checkpoints). */
+    long long positionsVersion() const { return version; }
+
+    // ---- for the membrane coupling, which streams the particles near a membrane itself ----
+    mpcd::ParticleArrays particles() { return solvent.view(); }
+    const mpcd::LeesEdwards& leesEdwards() const { return le; }
+    /** The solvent's time at the start of the current collision interval (ps). */
+    double intervalStart() const { return time; }
+    double collisionTime() const { return settings.h; }
+    double particleMass() const { return settings.mass; }
+    double cellSize() const { return settings.cellSize; }
+    /** The body force per mass, or nullptr if there is none. */
+    const double* acceleration() const;
+    /** fn(geometry) with the geometry of the settings (Cylinder, Slit or Bulk), returning what fn returns. */
+    template <class F>
+    decltype(auto) withGeometry(F&& fn) const {
+        switch (settings.geometry) {
+        case MPCDIntegrator::Capillary:
+            return fn(cylinder);
+        case MPCDIntegrator::Slit:
+            return fn(slit);
+        default:
+            return fn(mpcd::Bulk());
+        }
+    }
 
     int numParticles() const { return solvent.size(); }
     std::vector<double> getPositions() const;
@@ -130,43 +141,12 @@ public:
 private:
     template <class G>
     void step(const G& geometry, const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities,
-              const std::vector<double>& masses, Executor& executor);
+              const std::vector<double>& masses, const std::vector<int>& done, Executor& executor);
+    /** Stream every particle but those in done by dt to the time tEnd (ps); if binAtEnd, also bin them. */
     template <class G>
-    void streamNear(const G& geometry, MembraneBounce& membrane, double dt, double tEnd, double displacement,
-                    std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses, Executor& executor);
-    /** Per thread of streamNear: its triangle search state, the impulses for the vertices, its counts. */
-    struct NearThread {
-        MembraneBounce::Scratch scratch;
-        std::vector<MembraneBounce::Impulse> impulses;
-        long long bounces = 0, activated = 0;
-    };
-    std::vector<NearThread> nearThreads;
-    // Below this many near particles streamNear runs on one thread: at ~11000 (a 500-vertex vesicle) two threads
-    // made a shear run slower, 210 s per tau against 162 s on one (examples/vesicle_in_shear.py).
-    static constexpr size_t MIN_NEAR_FOR_THREADS = 30000;
-    /** Near particle n (waiting at bulkTime) joins the MD steps: it streams freely to elapsed. */
-    void activate(size_t n, double elapsed);
-    /** Every waiting near particle joins the MD steps, at nearTime. */
-    void activateAll();
-    /** The body force per mass, or nullptr if there is none. */
-    const double* acceleration() const;
+    void streamAll(const G& geometry, double tEnd, double dt, const std::vector<int>& done, bool binAtEnd,
+                   Executor& executor);
     bool isOutside(const double* r) const;
-    /** fn(geometry) with the geometry of the settings (Cylinder, Slit or Bulk), returning what fn returns. */
-    template <class F>
-    decltype(auto) withGeometry(F&& fn) const {
-        switch (settings.geometry) {
-        case MPCDIntegrator::Capillary:
-            return fn(cylinder);
-        case MPCDIntegrator::Slit:
-            return fn(slit);
-        default:
-            return fn(mpcd::Bulk());
-        }
-    }
-    /** Forget the near particles: none streams with the MD steps, the others are at the interval's start. */
-    void clearNear();
-    /** Stream particle i freely (walls, body force, Lees–Edwards) by dt, ending at time tEnd. */
-    void streamOne(mpcd::ParticleArrays& p, int i, double tEnd, double dt, const double* g);
     /** Three stored per-particle arrays as 3 numbers per particle in the user's order (see ids). */
     std::vector<double> inUserOrder(const std::vector<double>& a, const std::vector<double>& b,
                                     const std::vector<double>& c) const;
@@ -184,37 +164,9 @@ private:
     std::vector<int> soluteWrap;  // how many Lz the solute's z was moved by to wrap it
     double kineticFlux(int begin, int end) const;
     std::vector<double> flux;                 // per-thread kinetic stress of the current step
-    std::vector<int> near;        // particles streaming with the MD steps in this interval (near a membrane)
-    long long nearGeneration = 0; // changes whenever the near particles move
-    double bulkTime = 0;          // how far into the interval the other particles have streamed (ps)
-    double nearTime = 0;          // how far the near particles that stream with the MD steps have (ps)
-    // Per near particle: whether it streams with the MD steps (active) or still waits with the others at
-    // bulkTime (lazy); for a lazy one, its clearance from the membrane then and a bound on its speed.
-    std::vector<char> nearActive;
-    std::vector<double> nearClearance, nearPathSpeed;
-    long long numLazy = 0;
-    double nearMargin = 0.5; // the margin (and the largest clearance) of the last selection (nm)
-    struct Veto : FlipVeto {
-        MPCDSolvent* solvent = nullptr;
-        long long generation = -1;
-        std::vector<int> cellStart, cellParticles;
-        double flipHeight = 0; // the largest height of the tetrahedra of the flips allowed since the selection
-        bool forbids(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l) override;
-        bool forbidden(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l);
-        /** Bin the near particles into the collision cells (n per axis) if they moved since the last time. */
-        void bin();
-        /** After an allowed flip: the waiting particles' clearances become at most their distance from it. */
-        void shortenClearances(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l);
-        /**
-         * Call visit(near entry, position: the image nearest the flip) for the near particles in the collision
-         * cells within reach of the bounding box of i, j, k, l, until it returns true (then true).
-         */
-        bool forNearby(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l,
-                       double reach, const std::function<bool(int, const OpenMM::Vec3&)>& visit);
-        int n[3] = {1, 1, 1};
-    } veto;
-    std::vector<double> nearState; // their positions and velocities, kept while the others stream
-    long long membraneBounces = 0;
+    double bulkTime = 0;          // how far into the interval the particles have streamed (ps)
+    long long version = 0;        // positionsVersion()
+    std::vector<double> doneState; // positions and velocities of the particles streamed by the coupling
     std::vector<mpcd::CollisionStats> stats;  // per-thread collision sums of the current step
     double stressKinetic = 0, stressCollisional = 0;
     long long stressSteps = 0;

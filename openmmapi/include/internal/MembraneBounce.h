@@ -7,18 +7,19 @@
 namespace VesiclePlugin {
 
 /**
- * The impermeable membrane for the MPCD solvent (physics.md section 4).
+ * The geometry of the impermeable membrane for the MPCD solvent (physics.md section 4): where a solvent particle's
+ * path meets a moving triangle, and how the path goes on.
  *
- * The solvent particles near a membrane stream with the MD sub-steps: over each step dt the vertices move
- * linearly from their positions before the step to those after it. A solvent particle moving on the straight line
- * p(t) = p0 + v t crosses a triangle when p(t) lies in the triangle's moving plane, a root of the cubic
- * [(b - a) x (c - a)] . (a - p) = 0 in t (as in Mirheo's mesh bouncer), and inside it. At the first such
- * contact the particle is bounced back relative to the local membrane velocity (barycentric interpolation of
- * the vertex velocities): v' = 2 v_wall - v; it streams on for the remaining time. The momentum change
- * m (v' - v) is taken from the three vertices with the barycentric weights, so momentum is conserved.
- * Vertices have finite mass (that of a solvent particle by default), so the reversal of the relative velocity
- * is done in the centre-of-mass frame of the particle and the contact point (effective mass
- * 1/sum_k w_k^2/m_k), which conserves energy too and is v' = 2 v_wall - v in the limit of heavy vertices.
+ * Over a streaming segment of length h the vertices move linearly from their positions at its start to those at
+ * its end. A solvent particle moving on the straight line p(t) = p0 + v t crosses a triangle when p(t) lies in the
+ * triangle's moving plane, a root of the cubic [(b - a) x (c - a)] . (a - p) = 0 in t (as in Mirheo's mesh
+ * bouncer), and inside it. At the first such contact the path is reflected relative to the contact point's
+ * velocity along that linear motion (barycentric interpolation): v' = 2 v_wall - v, and goes on for the remaining
+ * time. Every crossing of every triangle is found, so no particle can change sides of the surface.
+ *
+ * What the bounce does to the momenta and energies of the particle and the vertices is not decided here:
+ * bounce() reports each contact (its triangle and barycentric weights), and MembraneCoupling turns the contacts
+ * into two-body collisions with the vertices' actual velocities.
  *
  * Only particles whose path can reach the membrane's bounding box are tested, against the triangles of the
  * grid cells their path covers: the cost scales with the membrane, not with the box. Positions are compared
@@ -26,11 +27,10 @@ namespace VesiclePlugin {
  */
 class MembraneBounce {
 public:
-    /** One bounce's momentum for the vertices: vertex velocity c[k] changes by -J w[k] / m_c[k]. */
-    struct Impulse {
+    /** One contact of a particle with a triangle: its corners (System particles) and barycentric weights. */
+    struct Contact {
         int corners[3];
         double weights[3];
-        OpenMM::Vec3 J;
     };
     /** What one thread needs to search the triangles (which triangles it has tested for the current query). */
     struct Scratch {
@@ -38,51 +38,75 @@ public:
         int query = 0;
     };
     /**
-     * Set the membrane for the coming streaming interval.
+     * Set the membrane for the coming streaming step.
      *
      * @param corners   3 System particle indices per triangle (all membranes)
-     * @param start     the System's positions at the start of the interval
+     * @param start     the System's positions at the start of the step
      * @param end       the System's positions at its end
-     * @param h         the interval (ps)
+     * @param h         the step (ps)
      * @param box       the periodic box lengths (nm)
      * @param cellSize  the size of the cells of the triangle grid (nm)
      * @param shearedZ  whether the z boundary is a Lees–Edwards one
+     * @param dilation  for mayHit(): paths up to this many cells long are tested in one look-up (0: none)
      * Raises an OpenMMException if a membrane is too large for the box, or reaches a Lees–Edwards boundary.
      */
     void setSurface(const std::vector<int>& corners, const std::vector<OpenMM::Vec3>& start,
                     const std::vector<OpenMM::Vec3>& end, double h, const OpenMM::Vec3& box, double cellSize,
-                    bool shearedZ = false);
+                    bool shearedZ = false, int dilation = 1);
+    /**
+     * A lower bound on the distance (nm) from a particle at p0 (wrapped into the box) to every triangle at the
+     * step's start, at most cap (the triangles farther away are not looked at): for each triangle, the larger
+     * of the distance to its plane and to its bounding sphere. Thread-safe with its own scratch.
+     */
+    double clearance(const double* p0, double cap, Scratch& scratch) const;
     bool empty() const { return corners.empty(); }
+    /**
+     * Raise an OpenMMException if a membrane whose vertices span the box [lo, hi] is too large for the periodic
+     * box (the solvent near it would meet its periodic image), or reaches a sheared (Lees–Edwards) z boundary.
+     */
+    static void checkFits(const OpenMM::Vec3& lo, const OpenMM::Vec3& hi, const OpenMM::Vec3& box, bool shearedZ);
     /**
      * Whether a particle at p0 (wrapped into the box) is within reach (nm) of the membrane's bounding box,
      * taking the periodic image nearest the membrane.
      */
-    bool mayHit(const double* p0, double reach) const;
+    bool mayHit(const double* p0, double reach) const {
+        if (corners.empty())
+            return false;
+        double x[3];
+        for (int d = 0; d < 3; d++) {
+            // The image of the particle nearest the membrane's centre.
+            x[d] = p0[d] + imageShift(p0[d], centre[d], box[d], inverseBox[d]);
+            if (x[d] < lo[d] - reach || x[d] > hi[d] + reach)
+                return false;
+        }
+        return mayHitCells(x, reach);
+    }
+    /** floor(x) for |x| < 2^31, without a call into libm. */
+    static int fastFloor(double x) {
+        const int i = (int) x;
+        return i - (x < i);
+    }
+    /** The multiple of L to add to x to bring it nearest to c (the periodic image of x nearest c). */
+    static double imageShift(double x, double c, double L, double inverseL) {
+        return -L * fastFloor((x - c) * inverseL + 0.5);
+    }
     /**
-     * A lower bound on the distance (nm) from a particle at p0 (wrapped into the box) to every triangle at the
-     * interval's start, at most cap (the triangles farther away are not looked at): for each triangle, the
-     * larger of the distance to its plane and to its bounding sphere.
+     * Move a particle from p (at time t of the segment, on entry) with velocity v over the rest of the segment,
+     * up to h, reflecting its path at every contact with the membrane (v' = 2 v_wall - v, the wall moving with
+     * the vertices' linear motion), until it is past the last contact. On return p and v are the position and
+     * velocity of the path after the last contact and t its time (unchanged if none); the caller streams the
+     * remaining h - t on a straight line (walls apart). Each contact is appended to contacts. Safe to call from
+     * several threads at once, each with its own scratch. Returns the number of contacts.
      */
-    double clearance(const double* p0, double cap);
-    /**
-     * Move a particle from p (at time t of the step, on entry) with velocity v over the rest of the step, up to
-     * h, with bounces from the membrane, until it is past the last contact. On return p and v are the position
-     * and velocity after the last bounce and t the time of it (unchanged if none); the caller streams the
-     * remaining h - t on a straight line (walls apart). The momentum the
-     * particle lost is appended to impulses, for the vertices (apply()); it does not change this step's path of
-     * the triangles. Safe to call from several threads at once, each with its own scratch. Returns the number
-     * of bounces.
-     */
-    int bounce(double* p, double* v, double& t, double mass, const std::vector<double>& vertexMasses,
-               Scratch& scratch, std::vector<Impulse>& impulses) const;
-    /** Give the impulses to the vertices' velocities (indexed by System particle), in order. */
-    static void apply(const std::vector<Impulse>& impulses, std::vector<OpenMM::Vec3>& vertexVelocities,
-                      const std::vector<double>& vertexMasses);
+    int bounce(double* p, double* v, double& t, Scratch& scratch, std::vector<Contact>& contacts) const;
+    /** The length of the streaming segment (ps). */
+    double interval() const { return h; }
 
 private:
+    /** mayHit() for a point x inside the membrane's box widened by reach: whether a cell within reach has a triangle. */
+    bool mayHitCells(const double* x, double reach) const;
     bool firstContact(const OpenMM::Vec3& p0, const OpenMM::Vec3& v, double tMin, int& triangle, double& time,
                       double* weights, Scratch& scratch) const;
-    Scratch serialScratch; // for clearance()
     /** The grid cells (clipped to the grid) that the box [a, b] touches, inclusive ranges. */
     void cellRange(const OpenMM::Vec3& a, const OpenMM::Vec3& b, int& x0, int& x1, int& y0, int& y1, int& z0,
                    int& z1) const;
@@ -93,10 +117,18 @@ private:
     double cellSize = 1, inverseCell = 1;
     int nx = 0, ny = 0, nz = 0;
     std::vector<int> cellStart, cellTriangles; // triangles whose swept box touches each cell
-    // Per triangle, for a quick rejection: its unit normal and plane offset at the step's start, and the
+    std::vector<char> reachable;               // whether a cell within reachDilation cells holds a triangle
+    std::vector<char> nearCells;               // whether a cell or one of its neighbours does
+    double inverseBox[3] = {1, 1, 1};
+    // Per triangle, for a quick rejection: its unit normal and plane offset at the segment's start, and the
     // largest speed of its vertices.
-    std::vector<OpenMM::Vec3> normal, centroid;
-    std::vector<double> offset, vertexSpeed, radius;
+    std::vector<OpenMM::Vec3> normal, triangleLo, triangleHi;
+    std::vector<double> offset, vertexSpeed;
+    // For clearance(): the triangles' bounding spheres at the step's start.
+    std::vector<OpenMM::Vec3> centroid;
+    std::vector<double> radius;
+    std::vector<int> count; // scratch of setSurface
+    int reachDilation = 0;
 };
 
 } // namespace VesiclePlugin

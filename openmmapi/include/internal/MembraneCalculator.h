@@ -7,6 +7,8 @@
 #include "openmm/Vec3.h"
 #include <functional>
 #include <random>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace VesiclePlugin {
@@ -66,7 +68,39 @@ public:
      * Compute the energy and, if forces is not null, add the forces to (*forces)[particle]. Work is split over
      * executor's threads; the result does not depend on the thread count except for the summation order.
      */
-    double compute(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>* forces, Executor& executor);
+    /**
+     * Which share of the tether and excluded-volume terms an evaluation includes. MPCDIntegrator integrates the
+     * steep parts near the walls ("fast": within fastZone() of l_max or l_min, switched on smoothly over its
+     * first third by a C2 quintic S) in sub-steps and everything else ("slow": the rest of these terms, bending,
+     * constraints) with its MD step. All = Fast + Slow is the model's energy.
+     */
+    enum class TetherPart { All, Fast, Slow };
+    /** The width (nm) of the fast zone at l_max (bonds) or l_min (pairs): a third of l_max - l_c0 (l_c1 - l_min). */
+    double fastZone(bool bonded) const { return (bonded ? params.lmax - params.lc0 : params.lc1 - params.lmin) / 3; }
+    double compute(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>* forces, Executor& executor) {
+        return compute(positions, forces, executor, TetherPart::All);
+    }
+    /** The same with only the given share of the tether and excluded-volume terms (with Slow, all the rest too). */
+    double compute(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>* forces, Executor& executor,
+                   TetherPart part);
+    /**
+     * Only the fast share of the tether and excluded-volume terms (TetherPart::Fast, which MPCDIntegrator
+     * integrates with sub-steps): their energy, and their forces added to (*forces)[particle]. A bond at or
+     * beyond l_max or a pair at or within l_min does not raise: the energy is then infinite, and failure (if not
+     * null) receives the message naming one such pair.
+     */
+    double computeTethers(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& forces,
+                          Executor& executor, std::string* failure = nullptr);
+    /**
+     * Choose the bonds and pairs whose fast share can act while no vertex moves farther than margin/2 (nm) from
+     * the given positions (bonds longer than l_max - fastZone - margin, pairs closer than l_min + fastZone +
+     * margin): computeSteepTethers() then evaluates those alone. MPCDIntegrator's sub-steps within one MD step
+     * need no more.
+     */
+    void selectSteep(const std::vector<OpenMM::Vec3>& positions, double margin);
+    /** computeTethers() over the interactions chosen by selectSteep() (serial). */
+    double computeSteepTethers(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& forces,
+                               std::string* failure) const;
     /** The area, volume and each energy term of every membrane (serial). */
     std::vector<MembraneMeasurements> measure(const std::vector<OpenMM::Vec3>& positions);
     /**
@@ -89,11 +123,16 @@ public:
     /** Gradient of bending, area and volume terms of triangles [t0, t1), added as forces to force[local vertex]. */
     void triangleForces(int t0, int t1, OpenMM::Vec3* force) const;
     /** Tether energy of bonds [e0, e1); adds forces if force is not null. */
-    double tetherTerms(int e0, int e1, OpenMM::Vec3* force, long long* overstretched) const;
-    /** Rebuild the excluded-volume pair list if a vertex has moved more than half the skin since the last build. */
-    void updateNeighborList();
+    double tetherTerms(int e0, int e1, OpenMM::Vec3* force, long long* overstretched,
+                       TetherPart part = TetherPart::All) const;
+    /**
+     * Rebuild the excluded-volume pair list if a vertex has moved more than half the skin (less reserve) since the
+     * last build: the list then holds every pair that can come within l_c1 while the vertices move reserve/2 more.
+     */
+    void updateNeighborList(double reserve = 0);
     /** Excluded-volume energy of the pairs (i, j > i) with i in [v0, v1); adds forces if force is not null. */
-    double repulsionTerms(int v0, int v1, OpenMM::Vec3* force, long long* overlapping) const;
+    double repulsionTerms(int v0, int v1, OpenMM::Vec3* force, long long* overlapping,
+                          TetherPart part = TetherPart::All) const;
     /** The area and volume constraint energies of membrane m (after finishTotals()). */
     double areaEnergy(int m) const;
     double volumeEnergy(int m) const;
@@ -101,6 +140,8 @@ public:
 
 private:
     [[noreturn]] void failPair(long long pair, bool tether) const;
+    std::string pairMessage(long long pair, bool tether) const;
+    std::string pairMessage(int i, int j, bool tether) const;
     // Bond flips: the energy of vertex v's bending from its current triangles, and of triangle t's area/volume.
     double vertexBending(int v, const std::vector<std::vector<int>>& around) const;
     void triangleAreaVolume(const int* c, double& area, double& volume) const;
@@ -129,6 +170,7 @@ private:
     std::vector<OpenMM::Vec3> neighborReference;
     bool neighborListValid = false;
     std::vector<std::vector<OpenMM::Vec3>> threadForces;
+    std::vector<int> steepBonds, steepPairs; // selectSteep(): edge indices, and local vertex pairs
 };
 
 } // namespace VesiclePlugin

@@ -32,6 +32,13 @@ public:
     /** Write (read) the state of every MembraneForce of a Context, in force order. */
     static void writeAll(const OpenMM::ContextImpl& context, std::ostream& stream);
     static void readAll(OpenMM::ContextImpl& context, std::istream& stream);
+    /** The tether and excluded-volume terms alone (CalcMembraneForceKernel::computeTethers). */
+    double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure);
+    /** CalcMembraneForceKernel::selectSteepTethers and computeSteepTethers. */
+    void selectSteepTethers(OpenMM::ContextImpl& context, double margin);
+    double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure);
+    /** All other terms (CalcMembraneForceKernel::computeSmooth). */
+    double computeSmooth(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces);
     double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);
     std::map<std::string, double> getDefaultParameters() { return {}; }
     std::vector<std::string> getKernelNames() { return {CalcMembraneForceKernel::Name()}; }

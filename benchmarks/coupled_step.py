@@ -1,0 +1,100 @@
+#!/usr/bin/env python3
+"""The cost of a membrane in the MPCD solvent: time per collision interval with and without a vesicle.
+
+Both runs share one box, one solvent (density n = 10, alpha = 130 degrees, h = 0.1 ps, dt = h/20, shear,
+thermostat on) and one platform, and are measured one after the other in the same process:
+
+- solvent only: the System holds one massless particle;
+- coupled: a spherical vesicle of N vertices (mean bond 1 nm, kappa = 20 kT, tether, area and volume
+  constraints, bond flips at --flip-rate attempts per bond per ps, once per collision interval).
+
+Prints both times per collision interval, their ratio, the membrane's extra cost per vertex and the particle
+updates per second of the solvent-only run (solvent particles x collisions / s).
+
+    PYTHONPATH=build/lib/python3/dist-packages /usr/bin/python3 benchmarks/coupled_step.py --vertices 642
+"""
+import argparse
+import math
+import time
+
+import numpy as np
+import openmm
+
+import openmmvesicle as ov
+from openmmvesicle import builders
+
+KT = 1.0
+H = 0.1
+DT = H / 20
+
+
+def make_context(box, vertices, shear_rate, threads, platform, flip_rate, seed, vesicle=None):
+    if vesicle is None:
+        system = openmm.System()
+        system.setDefaultPeriodicBoxVectors(*(openmm.Vec3(*(box[i] if j == i else 0 for j in range(3)))
+                                              for i in range(3)))
+        system.addParticle(0.0)
+        positions = np.array([box]) / 2
+    else:
+        x, t = vesicle
+        interval = int(round(H / DT))
+        system, positions, force = builders.vesicle_system(x, t, box, kT=KT, kappa=20.0,
+                                                           flips=(flip_rate * H, interval))
+        force.setBondFlipSeed(seed)
+    integrator = ov.MPCDIntegrator(KT, H, math.radians(130), DT)
+    integrator.setSolventDensity(10)
+    integrator.setShearRate(shear_rate)
+    integrator.setThermostat(True)
+    integrator.setRandomNumberSeed(seed)
+    plat = openmm.Platform.getPlatformByName(platform)
+    props = {"Threads": str(threads)} if platform == "CPU" else {}
+    context = openmm.Context(system, integrator, plat, props)
+    context.setPositions(positions)
+    context.setVelocitiesToTemperature(KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+        openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), seed)
+    return context, integrator
+
+
+def time_per_interval(integrator, warmup, intervals):
+    steps = integrator.getStepsPerCollision()
+    integrator.step(warmup * steps)
+    h0 = integrator.getNumSubdividedSteps()
+    start = time.perf_counter()
+    integrator.step(intervals * steps)
+    elapsed = time.perf_counter() - start
+    return elapsed / intervals, (integrator.getNumSubdividedSteps() - h0) / (intervals * steps)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--vertices", type=int, nargs="+", default=[642])
+    p.add_argument("--box", type=float, nargs=3, default=(36, 16, 24), help="nm (default 36 16 24)")
+    p.add_argument("--shear", type=float, default=0.5, help="reduced shear rate (tau = 80.6 ps)")
+    p.add_argument("--flip-rate", type=float, default=30.0, help="flip attempts per bond per ps")
+    p.add_argument("--intervals", type=int, default=40, help="collision intervals timed (after 5 of warm-up)")
+    p.add_argument("--platform", default="CPU")
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--seed", type=int, default=5)
+    args = p.parse_args()
+    box = tuple(args.box)
+    rate = args.shear / 80.6
+    ctx, integ = make_context(box, 0, rate, args.threads, args.platform, args.flip_rate, args.seed)
+    n_solvent = integ.getNumSolventParticles()
+    solvent_time, _ = time_per_interval(integ, 5, args.intervals)
+    del ctx, integ
+    print("box %s nm, %d solvent particles, %s %d thread(s), shear* %g" % (
+        box, n_solvent, args.platform, args.threads, args.shear))
+    print("solvent only: %.2f ms per collision interval (%.3g particle updates/s)" % (
+        1e3 * solvent_time, n_solvent / solvent_time))
+    for n in args.vertices:
+        x, t = builders.sphere(n)
+        ctx, integ = make_context(box, n, rate, args.threads, args.platform, args.flip_rate, args.seed, (x, t))
+        coupled, halvings = time_per_interval(integ, 5, args.intervals)
+        print("%5d vertices: %.2f ms per collision interval, ratio %.2f, membrane %.1f us per vertex per interval, "
+              "%.2f halvings per MD step" % (n, 1e3 * coupled, coupled / solvent_time,
+                                             1e6 * (coupled - solvent_time) / n, halvings), flush=True)
+        del ctx, integ
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,335 @@
+#include "internal/MPCDStep.h"
+#include "MembraneForce.h"
+#include "internal/MembraneForceImpl.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/internal/ContextImpl.h"
+#include <algorithm>
+#include <cmath>
+#include <istream>
+#include <ostream>
+
+using namespace VesiclePlugin;
+using OpenMM::OpenMMException;
+using OpenMM::Vec3;
+
+
+namespace {
+
+Vec3 checkedBox(const Vec3& a, const Vec3& b, const Vec3& c) {
+    if (a[1] != 0 || a[2] != 0 || b[0] != 0 || b[2] != 0 || c[0] != 0 || c[1] != 0)
+        throw OpenMMException("MPCDIntegrator: the periodic box must be rectangular (orthorhombic)");
+    return Vec3(a[0], b[1], c[2]);
+}
+
+template <class T>
+void writeValue(std::ostream& out, const T& value) {
+    out.write(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+template <class T>
+void readValue(std::istream& in, T& value) {
+    in.read(reinterpret_cast<char*>(&value), sizeof(T));
+    if (!in)
+        throw OpenMMException("MPCDIntegrator: the checkpoint is truncated");
+}
+
+} // namespace
+
+void MPCDStep::initialize(const OpenMM::System& system, const MPCDIntegrator& integrator,
+                          const std::vector<double>& positions, const std::vector<double>& velocities) {
+    if (system.getNumConstraints() > 0)
+        throw OpenMMException("MPCDIntegrator: constraints are not supported");
+    masses.resize(system.getNumParticles());
+    for (int i = 0; i < system.getNumParticles(); i++) {
+        if (system.isVirtualSite(i))
+            throw OpenMMException("MPCDIntegrator: virtual sites are not supported");
+        masses[i] = system.getParticleMass(i);
+        if (!(masses[i] >= 0) || !std::isfinite(masses[i]))
+            throw OpenMMException("MPCDIntegrator: the mass of particle " + std::to_string(i) +
+                                  " must be finite and >= 0, got " + std::to_string(masses[i]));
+    }
+    Vec3 a, b, c;
+    system.getDefaultPeriodicBoxVectors(a, b, c);
+    box = checkedBox(a, b, c);
+    fluid.initialize(MPCDSettings::fromIntegrator(integrator), box, positions, velocities);
+    frictionRandom.seed((uint64_t) (uint32_t) integrator.getRandomNumberSeed() * 0x9E3779B97F4A7C15ULL + 1);
+    stepsPerCollision = integrator.getStepsPerCollision();
+    stepsSinceCollision = 0;
+}
+
+void MPCDStep::bind(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, std::vector<Vec3>& forces,
+                    Executor& threads) {
+    x = &positions;
+    v = &velocities;
+    f = &forces;
+    executor = &threads;
+}
+
+void MPCDStep::findMembranes(OpenMM::ContextImpl& context, int groups) {
+    if (membranesFound && groups == foundGroups)
+        return;
+    membranes.clear();
+    fastMembranes.clear();
+    // When the integrated force groups hold nothing but MembraneForces, the step computes their terms directly
+    // (no pass through the Context and the platform's other forces).
+    onlyMembranes = true;
+    const OpenMM::System& system = context.getSystem();
+    for (int i = 0; i < system.getNumForces(); i++)
+        if ((groups & (1 << system.getForce(i).getForceGroup())) != 0 && dynamic_cast<const MembraneForce*>(&system.getForce(i)) == nullptr)
+            onlyMembranes = false;
+    for (OpenMM::ForceImpl* impl : context.getForceImpls())
+        if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl)) {
+            membranes.push_back(membrane);
+            if ((groups & (1 << membrane->getOwner().getForceGroup())) != 0)
+                fastMembranes.push_back(membrane);
+        }
+    membraneVertices.clear();
+    for (MembraneForceImpl* membrane : membranes)
+        for (int p : membrane->getTriangles())
+            membraneVertices.push_back(p);
+    std::sort(membraneVertices.begin(), membraneVertices.end());
+    membraneVertices.erase(std::unique(membraneVertices.begin(), membraneVertices.end()), membraneVertices.end());
+    membranesFound = true;
+    foundGroups = groups;
+}
+
+void MPCDStep::prepare(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) {
+    contextImpl = &context;
+    dt = integrator.getStepSize();
+    fluid.updateSettings(MPCDSettings::fromIntegrator(integrator));
+    findMembranes(context, integrator.getIntegrationForceGroups());
+    if (!vetoInstalled) {
+        // Flips must not carry solvent across the membrane: the solvent vetoes them.
+        FlipVeto& veto = coupling.flipVeto(fluid);
+        for (MembraneForceImpl* membrane : membranes)
+            membrane->setFlipVeto(&veto);
+        vetoInstalled = true;
+    }
+    checkpointLoaded = false;
+    if (!segmentStarted || positionsReset) {
+        // The near solvent for the rest of the interval, chosen now so that flips at the start of the step see
+        // it (after new positions: everything is brought to the present first).
+        const double now = stepsSinceCollision * dt;
+        if (now > fluid.streamedTime())
+            fluid.streamFree(now, coupling.streamed(), *executor);
+        gatherCorners();
+        coupling.beginInterval(fluid, corners, *x, sheared());
+        segmentStarted = true;
+        positionsReset = false;
+    }
+}
+
+bool MPCDStep::sheared() const {
+    return fluid.leesEdwards().shearRate != 0 || fluid.shearOffset() != 0;
+}
+
+void MPCDStep::gatherCorners() {
+    corners.clear();
+    for (MembraneForceImpl* membrane : membranes) {
+        const std::vector<int> t = membrane->getTriangles();
+        corners.insert(corners.end(), t.begin(), t.end());
+    }
+}
+
+double MPCDStep::computeFast(OpenMM::ContextImpl& context, std::string* failure, bool steepOnly) {
+    fastForces.assign(masses.size(), Vec3());
+    double energy = 0;
+    for (MembraneForceImpl* membrane : fastMembranes)
+        energy += steepOnly ? membrane->computeSteepTethers(context, fastForces, failure)
+                            : membrane->computeTethers(context, fastForces, failure);
+    return energy;
+}
+
+void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
+    // The fast forces act only on the bonds and pairs near a wall: choose those that can be reached in this
+    // step (no vertex moves farther than its speed allows, with room for what the walls do to it: checked
+    // below), and evaluate only them in the sub-steps.
+    std::vector<Vec3>& X = *x;
+    std::vector<Vec3>& V = *v;
+    double vmax2 = 0;
+    for (int i : membraneVertices)
+        if (masses[i] > 0)
+            vmax2 = std::max(vmax2, V[i].dot(V[i]));
+    steepMargin = 2 * (1.5 * std::sqrt(vmax2) * dt + 1e-4);
+    if (steepMargin < 0.25 && !fastMembranes.empty()) {
+        stepX = X;
+        stepV = V;
+        stepF = fastForces;
+        const double stepEnergy = fastEnergy;
+        for (MembraneForceImpl* membrane : fastMembranes)
+            membrane->selectSteepTethers(context, steepMargin);
+        steepOnly = true;
+        largestMove2 = 0;
+        advanceFast(context, dt, 0);
+        steepOnly = false;
+        std::string failure;
+        fastEnergy = computeFast(context, &failure, false);
+        if (failure.empty() && largestMove2 <= 0.25 * steepMargin * steepMargin)
+            return;
+        // A vertex went farther than the choice allowed (or a wall was crossed after all): redo the step with
+        // every interaction.
+        X = stepX;
+        V = stepV;
+        fastForces = stepF;
+        fastEnergy = stepEnergy;
+        fallbacks++;
+    }
+    advanceFast(context, dt, 0);
+}
+
+void MPCDStep::computeForces(OpenMM::ContextImpl& context, int groups) {
+    slowForces.resize(masses.size());
+    if (onlyMembranes) {
+        // The membranes' other terms directly; the Context's force array gets the total.
+        slowForces.assign(masses.size(), Vec3());
+        for (MembraneForceImpl* membrane : fastMembranes)
+            membrane->computeSmooth(context, slowForces);
+        for (size_t i = 0; i < masses.size(); i++)
+            (*f)[i] = slowForces[i] + fastForces[i];
+        return;
+    }
+    // All integrated forces at once (OpenMM's own evaluation), less the fast ones, which fastForces holds at the
+    // same positions.
+    context.calcForcesAndEnergy(true, false, groups);
+    for (size_t i = 0; i < masses.size(); i++)
+        slowForces[i] = (*f)[i] - fastForces[i];
+}
+
+double MPCDStep::kineticEnergy() const {
+    double energy = 0;
+    for (size_t i = 0; i < masses.size(); i++)
+        energy += 0.5 * masses[i] * (*v)[i].dot((*v)[i]);
+    return energy;
+}
+
+void MPCDStep::advanceFast(OpenMM::ContextImpl& context, double tau, int depth) {
+    std::vector<Vec3>& X = *x;
+    std::vector<Vec3>& V = *v;
+    savedX = X;
+    savedV = V;
+    savedF = fastForces;
+    const double energyBefore = fastEnergy + kineticEnergy();
+    for (size_t i = 0; i < masses.size(); i++)
+        if (masses[i] > 0) {
+            V[i] += fastForces[i] * (0.5 * tau / masses[i]);
+            X[i] += V[i] * tau;
+        }
+    // The walls of a capillary or slit hold the System's particles too (bounce-back, as the solvent).
+    fluid.confine(X, V, masses, savedX, tau);
+    std::string failure;
+    const double energy = computeFast(context, &failure, steepOnly);
+    if (failure.empty()) {
+        for (size_t i = 0; i < masses.size(); i++)
+            if (masses[i] > 0)
+                V[i] += fastForces[i] * (0.5 * tau / masses[i]);
+        const double change = energy + kineticEnergy() - energyBefore;
+        if (std::abs(change) <= energyTolerance || depth >= MAX_STEP_HALVINGS) {
+            fastEnergy = energy;
+            if (steepOnly)
+                for (int i : membraneVertices) {
+                    const Vec3 d = X[i] - stepX[i];
+                    largestMove2 = std::max(largestMove2, d.dot(d));
+                }
+            return;
+        }
+    }
+    if (!failure.empty() && depth >= MAX_STEP_HALVINGS)
+        throw OpenMMException("MPCDIntegrator: a step of " + std::to_string(tau) + " ps, the step size halved " +
+                              std::to_string(depth) + " times, still crosses a tether wall. " + failure);
+    // Undo the sub-step and do it in two halves.
+    X = savedX;
+    V = savedV;
+    fastForces = savedF;
+    subdividedSteps++;
+    advanceFast(context, 0.5 * tau, depth + 1);
+    advanceFast(context, 0.5 * tau, depth + 1);
+}
+
+void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator, bool& forcesValid) {
+    contextImpl = &context;
+    const int groups = integrator.getIntegrationForceGroups();
+    dt = integrator.getStepSize();
+    kT = integrator.getKT();
+    energyTolerance = integrator.getStepEnergyTolerance() > 0 ? integrator.getStepEnergyTolerance() : kT;
+    findMembranes(context, groups);
+    std::vector<Vec3>& V = *v;
+    if (!membranes.empty()) {
+        // Bond flips before this step may have changed the triangles.
+        const std::vector<int> before = corners;
+        gatherCorners();
+        if (corners != before)
+            coupling.setCorners(corners);
+    }
+    if (!forcesValid) {
+        std::string failure;
+        fastEnergy = computeFast(context, &failure, false);
+        if (!failure.empty())
+            throw OpenMMException(failure);
+        computeForces(context, groups);
+    }
+    for (size_t i = 0; i < masses.size(); i++)
+        if (masses[i] > 0)
+            V[i] += slowForces[i] * (0.5 * dt / masses[i]);
+    stepStart = *x;
+    integrateFast(context, dt);
+    // The solvent near a membrane streams with this step and bounces from its triangles, which moved from
+    // stepStart to x; every vertex that felt no tether wall drifted at exactly its present velocity (streaming
+    // it less often, against the vertices' mean motion over several steps, heated the vertices: measured
+    // 1.024, 1.037 and 1.062 kT for every 2, 4 and 5 steps, 1.013 +- 0.007 kT for every step, 642 vertices).
+    coupling.streamStep(fluid, stepStart, *x, dt, (stepsSinceCollision + 1) * dt, V, masses, *executor);
+    computeForces(context, groups);
+    for (size_t i = 0; i < masses.size(); i++)
+        if (masses[i] > 0)
+            V[i] += slowForces[i] * (0.5 * dt / masses[i]);
+    forcesValid = true;
+    if (integrator.getFriction() > 0) {
+        // Langevin friction and noise on the System's particles (the O part of a BAOAB-like splitting).
+        const double c = std::exp(-integrator.getFriction() * dt);
+        std::normal_distribution<double> gauss(0.0, 1.0);
+        for (size_t i = 0; i < masses.size(); i++)
+            if (masses[i] > 0) {
+                const double s = std::sqrt(kT / masses[i] * (1 - c * c));
+                V[i] = V[i] * c + Vec3(gauss(frictionRandom), gauss(frictionRandom), gauss(frictionRandom)) * s;
+            }
+    }
+    if (++stepsSinceCollision == stepsPerCollision) {
+        fluid.streamAndCollide(*x, V, masses, coupling.streamed(), *executor);
+        stepsSinceCollision = 0;
+        // The near solvent for the next interval, chosen now so that flips at the start of the next step
+        // already see it.
+        gatherCorners();
+        coupling.beginInterval(fluid, corners, *x, sheared());
+    }
+}
+
+void MPCDStep::createCheckpoint(const OpenMM::ContextImpl& context, std::ostream& stream) const {
+    writeValue(stream, stepsSinceCollision);
+    writeValue(stream, subdividedSteps);
+    writeValue(stream, (char) segmentStarted);
+    fluid.writeCheckpoint(stream);
+    coupling.writeCheckpoint(stream);
+    MembraneForceImpl::writeAll(context, stream); // triangulations changed by bond flips
+    stream << frictionRandom << ' ';
+}
+
+void MPCDStep::loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) {
+    int steps;
+    readValue(stream, steps);
+    if (steps < 0 || steps >= stepsPerCollision)
+        throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (step within the collision interval)");
+    stepsSinceCollision = steps;
+    readValue(stream, subdividedSteps);
+    char started;
+    readValue(stream, started);
+    segmentStarted = started != 0;
+    fluid.readCheckpoint(stream);
+    coupling.flipVeto(fluid);
+    coupling.readCheckpoint(stream, (int) masses.size());
+    MembraneForceImpl::readAll(context, stream);
+    stream >> frictionRandom;
+    stream.get();
+    if (!stream)
+        throw OpenMMException("MPCDIntegrator: the checkpoint is truncated");
+    positionsReset = false;
+    checkpointLoaded = true;
+}
