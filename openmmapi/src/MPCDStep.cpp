@@ -113,7 +113,7 @@ void MPCDStep::prepare(OpenMM::ContextImpl& context, const MPCDIntegrator& integ
         if (now > fluid.streamedTime())
             fluid.streamFree(now, coupling.streamed(), *executor);
         gatherCorners();
-        coupling.beginInterval(fluid, corners, *x, sheared());
+        coupling.beginInterval(fluid, corners, *x, sheared(), *executor);
         segmentStarted = true;
         positionsReset = false;
     }
@@ -298,7 +298,7 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
         // The near solvent for the next interval, chosen now so that flips at the start of the next step
         // already see it.
         gatherCorners();
-        coupling.beginInterval(fluid, corners, *x, sheared());
+        coupling.beginInterval(fluid, corners, *x, sheared(), *executor);
     }
 }
 

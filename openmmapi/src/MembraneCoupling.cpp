@@ -59,7 +59,7 @@ void readVector(std::istream& in, std::vector<T>& a, int64_t limit) {
 } // namespace
 
 void MembraneCoupling::beginInterval(MPCDSolvent& solvent, const std::vector<int>& newCorners,
-                                     const std::vector<Vec3>& positions, bool isSheared) {
+                                     const std::vector<Vec3>& positions, bool isSheared, Executor& executor) {
     fluid = &solvent;
     corners = newCorners;
     sheared = isSheared;
@@ -69,10 +69,11 @@ void MembraneCoupling::beginInterval(MPCDSolvent& solvent, const std::vector<int
     nearPathSpeed.clear();
     numLazy = 0;
     nearTime = solvent.streamedTime();
-    select(solvent, positions, nearTime);
+    select(solvent, positions, nearTime, executor);
 }
 
-void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& positions, double elapsed) {
+void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& positions, double elapsed,
+                              Executor& executor) {
     generation++;
     flipHeight = 0;
     reference = positions;
@@ -86,9 +87,8 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
             kept.push_back(near[n]);
         }
     // Bring the others to the present: they stream freely (the membrane was out of their reach so far).
-    Executor serial;
     if (elapsed > solvent.streamedTime())
-        solvent.streamFree(elapsed, kept, serial);
+        solvent.streamFree(elapsed, kept, executor);
     near = kept;
     nearActive.assign(near.size(), 1);
     nearClearance.assign(near.size(), 0);
@@ -108,25 +108,42 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
                                                                acceleration[2] * acceleration[2]);
     const double remaining = solvent.collisionTime() - elapsed;
     mpcd::ParticleArrays p = solvent.particles();
-    MembraneBounce::Scratch scratch;
-    for (int i = 0; i < p.count; i++) {
-        if (isActive[i])
-            continue;
-        const double r[3] = {p.x[i], p.y[i], p.z[i]};
-        const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
-        // Walls and bounces only turn a particle around: its path over the rest of the interval is at most
-        // (|v| + g t) t long; the membrane may move by the margin before they are chosen again.
-        const double pathSpeed = speed + g * remaining;
-        if (!surface.mayHit(r, pathSpeed * remaining + MARGIN))
-            continue;
-        // It waits with the others (lazy) for as long as its path plus the membrane's motion cannot reach
-        // across the clearance it has now.
-        near.push_back(i);
-        nearActive.push_back(0);
-        nearClearance.push_back(surface.clearance(r, CLEARANCE_CAP, scratch));
-        nearPathSpeed.push_back(pathSpeed);
-        numLazy++;
+    // Each thread takes a range of the particles; their lists are joined in the particles' order.
+    const int numThreads = executor.numThreads();
+    if ((int) work.size() < numThreads)
+        work.resize(numThreads);
+    executor.run([&](int k) {
+        Work& w = work[k];
+        w.candidates.clear();
+        w.clearances.clear();
+        w.speeds.clear();
+        int begin, end;
+        Executor::splitRange(p.count, numThreads, k, begin, end);
+        for (int i = begin; i < end; i++) {
+            if (isActive[i])
+                continue;
+            const double r[3] = {p.x[i], p.y[i], p.z[i]};
+            const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+            // Walls and bounces only turn a particle around: its path over the rest of the interval is at most
+            // (|v| + g t) t long; the membrane may move by the margin before they are chosen again.
+            const double pathSpeed = speed + g * remaining;
+            if (!surface.mayHit(r, pathSpeed * remaining + MARGIN))
+                continue;
+            // It waits with the others (lazy) for as long as its path plus the membrane's motion cannot reach
+            // across the clearance it has now.
+            w.candidates.push_back(i);
+            w.clearances.push_back(surface.clearance(r, CLEARANCE_CAP, w.scratch));
+            w.speeds.push_back(pathSpeed);
+        }
+    });
+    for (int k = 0; k < numThreads; k++) {
+        const Work& w = work[k];
+        near.insert(near.end(), w.candidates.begin(), w.candidates.end());
+        nearClearance.insert(nearClearance.end(), w.clearances.begin(), w.clearances.end());
+        nearPathSpeed.insert(nearPathSpeed.end(), w.speeds.begin(), w.speeds.end());
+        numLazy += (long long) w.candidates.size();
     }
+    nearActive.resize(near.size(), 0);
 }
 
 void MembraneCoupling::activate(MPCDSolvent& solvent, size_t n, double t) {
@@ -162,7 +179,7 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
     }
     displacement = std::max(displacement, std::sqrt(largest));
     if (displacement + flipHeight >= MARGIN) {
-        select(solvent, start, tEnd - dt);
+        select(solvent, start, tEnd - dt, executor);
         largest = 0;
         for (int p : corners) {
             const Vec3 d = end[p] - start[p];

@@ -45,7 +45,7 @@ public:
      * @param sheared    whether the z boundary is a Lees–Edwards one (a membrane must keep away from it)
      */
     void beginInterval(MPCDSolvent& solvent, const std::vector<int>& corners, const std::vector<OpenMM::Vec3>& positions,
-                       bool sheared);
+                       bool sheared, Executor& executor);
     /**
      * One MD step of length dt ending tEnd (ps) after the interval's start: the vertices moved linearly from
      * start to end; the near particles that can meet the membrane stream with it, bouncing; the vertices'
@@ -67,7 +67,7 @@ public:
 
 private:
     /** Choose the near particles anew, elapsed (ps) into the interval (the others are brought to it). */
-    void select(MPCDSolvent& solvent, const std::vector<OpenMM::Vec3>& positions, double elapsed);
+    void select(MPCDSolvent& solvent, const std::vector<OpenMM::Vec3>& positions, double elapsed, Executor& executor);
     /** Near particle n, waiting at the solvent's streamedTime(), joins the MD steps at time t. */
     void activate(MPCDSolvent& solvent, size_t n, double t);
     MembraneBounce surface;
@@ -90,6 +90,8 @@ private:
         MembraneBounce::Scratch scratch;
         std::vector<MembraneBounce::Contact> contacts;
         std::vector<int> contactParticle; // the solvent particle of each contact (storage index)
+        std::vector<int> candidates;      // select(): the near particles of the thread's range
+        std::vector<double> clearances, speeds;
         long long activated = 0;
     };
     std::vector<Work> work;
