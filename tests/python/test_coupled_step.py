@@ -1,0 +1,108 @@
+"""The coupled membrane-solvent step (MPCDStep, MembraneCoupling): the same trajectory on every platform and thread
+count, momentum conserved exactly, every solvent particle on its own side, vertices at the solvent's temperature."""
+import math
+
+import numpy as np
+import openmm
+import pytest
+
+import openmmvesicle as ov
+from openmmvesicle import analysis, builders
+
+KT = 1.0
+BOX = (16.0, 16.0, 16.0)
+
+
+def vesicle_in_solvent(platform="CPU", threads=None, thermostat=True, shear=0.0, seed=7, flips=(3.0, 20)):
+    """A 162-vertex fluid vesicle (flips every collision) in the paper's solvent (n = 10, alpha = 130 deg, h = 0.1)."""
+    v, t = builders.sphere(162)
+    system, x, force = builders.vesicle_system(v, t, BOX, kT=KT, flips=flips)
+    force.setBondFlipSeed(seed)
+    integrator = ov.MPCDIntegrator(KT, 0.1, math.radians(130), 0.005)
+    integrator.setSolventDensity(10)
+    integrator.setThermostat(thermostat)
+    integrator.setShearRate(shear)
+    integrator.setRandomNumberSeed(seed)
+    properties = {"Threads": str(threads)} if threads is not None else {}
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(platform), properties)
+    context.setPositions(x)
+    context.setVelocitiesToTemperature(KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+        openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), seed)
+    return system, integrator, context, force
+
+
+def state(context, integrator, force):
+    s = context.getState(getPositions=True, getVelocities=True)
+    return (s.getPositions(asNumpy=True)._value, s.getVelocities(asNumpy=True)._value,
+            integrator.getSolventPositions(), integrator.getSolventVelocities(),
+            np.array(force.getTrianglesInContext(context)))
+
+
+def test_same_trajectory_on_reference_and_cpu_with_one_and_two_threads():
+    # 300 MD steps (15 collisions, flips at each): every number of the System and the solvent identical, bit for
+    # bit (the random numbers are functions of seeds and counters, the contacts are applied in the particles'
+    # order, the near particles are chosen in the particles' order whatever the thread count).
+    runs = []
+    for platform, threads in (("Reference", None), ("CPU", 1), ("CPU", 2)):
+        system, integrator, context, force = vesicle_in_solvent(platform, threads)
+        integrator.step(300)
+        runs.append(state(context, integrator, force))
+        assert integrator.getNumMembraneBounces() > 1000
+        del context
+    for other in runs[1:]:
+        for a, b in zip(runs[0], other):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_total_momentum_is_conserved_without_thermostat_and_walls():
+    # SRD collisions, bounce-back impulses (weights summing to 1) and the membrane's internal forces all conserve
+    # momentum; without thermostat, walls or shear the total may change by round-off only. Round-off of sums of
+    # ~4e4 terms of size ~1 amu nm/ps: ~1e-10; the thermal momentum of one particle is ~1.
+    system, integrator, context, force = vesicle_in_solvent(thermostat=False, flips=None)
+
+    def momentum():
+        m = np.array([system.getParticleMass(i)._value for i in range(system.getNumParticles())])
+        v = context.getState(getVelocities=True).getVelocities(asNumpy=True)._value
+        return (m[:, None] * v).sum(axis=0) + integrator.getSolventVelocities().sum(axis=0)  # solvent mass 1
+
+    before = momentum()
+    integrator.step(400)
+    assert integrator.getNumMembraneBounces() > 1000
+    np.testing.assert_allclose(momentum(), before, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("shear", [0.0, 0.02])
+def test_every_solvent_particle_stays_on_its_side(shear):
+    # Per particle, not by count: the solvent comes back in a stable user order, so the set of particles inside
+    # must be the same set at every check (one leaking in and one out would keep the count). 2000 MD steps
+    # (100 collisions) with flips every collision, at rest and in shear.
+    system, integrator, context, force = vesicle_in_solvent(shear=shear)
+    box = np.array(BOX)
+
+    def sides():
+        x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+        return analysis.inside(integrator.getSolventPositions(), x, force.getTrianglesInContext(context), box)
+
+    first = sides()
+    assert 1000 < first.sum() < 1600  # n times the enclosed volume (about 4/3 pi 3.3^3 nm^3)
+    for _ in range(4):
+        integrator.step(500)
+        now = sides()
+        changed = np.flatnonzero(now != first)
+        assert changed.size == 0, "solvent particles %s changed sides" % changed[:10]
+    attempted, accepted = force.getBondFlipStatistics(context)
+    assert accepted > 100
+
+
+def test_vertices_take_the_solvent_temperature():
+    # Equipartition of the vertices with the thermostatted solvent (kT = 1): <K> = 3/2 kT per vertex. 2500
+    # samples 0.01 ps apart of 162 vertices, correlated over ~0.1 ps: about 250 independent samples of the mean
+    # of 162 vertices, relative error sqrt(2/3 / (162 * 250)) = 0.4 %; the tolerance 2 % is 5 sigma. (Streaming
+    # the near solvent once per collision interval instead of every MD step put the vertices at 1.25 kT.)
+    system, integrator, context, force = vesicle_in_solvent()
+    integrator.step(1000)
+    samples = []
+    for _ in range(2500):
+        integrator.step(2)
+        samples.append(context.getState(getEnergy=True).getKineticEnergy()._value / (1.5 * 162 * KT))
+    assert np.mean(samples) == pytest.approx(1.0, abs=0.02)
