@@ -2,6 +2,7 @@
 #include "internal/mpcd/Streaming.h"
 #include "openmm/OpenMMException.h"
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <istream>
 #include <ostream>
@@ -100,8 +101,10 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
     // membrane's motion plus the particle's own path) are tested in one look-up.
     surface.setSurface(corners, positions, positions, 1.0, Vec3(box.L[0], box.L[1], box.L[2]), GRID * solvent.cellSize(),
                        sheared, SELECTION_DILATION);
-    if (corners.empty())
+    if (corners.empty()) {
+        rebuildLists();
         return;
+    }
     const double* acceleration = solvent.acceleration();
     const double g = acceleration == nullptr ? 0.0 : std::sqrt(acceleration[0] * acceleration[0] +
                                                                acceleration[1] * acceleration[1] +
@@ -144,6 +147,7 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
         numLazy += (long long) w.candidates.size();
     }
     nearActive.resize(near.size(), 0);
+    rebuildLists();
 }
 
 void MembraneCoupling::activate(MPCDSolvent& solvent, size_t n, double t) {
@@ -153,6 +157,16 @@ void MembraneCoupling::activate(MPCDSolvent& solvent, size_t n, double t) {
         solvent.streamParticle(near[n], t);
     nearActive[n] = 1;
     numLazy--;
+    listsStale = true;
+}
+
+void MembraneCoupling::rebuildLists() {
+    activeNear.clear();
+    lazyList.clear();
+    for (size_t n = 0; n < near.size(); n++)
+        (nearActive[n] ? activeNear : lazyList).push_back((int) n);
+    numLazy = (long long) lazyList.size();
+    listsStale = false;
 }
 
 const std::vector<int>& MembraneCoupling::streamed() {
@@ -193,12 +207,36 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
     mpcd::ParticleArrays p = solvent.particles();
     const double* g = solvent.acceleration();
     const double tStart = tEnd - dt, bulkTime = solvent.streamedTime(), motion = displacement;
+    // 1. The waiting particles whose path plus the membrane's motion could now cover their clearance join: they
+    //    stream freely to the step's start. The active ones are kept in the particles' order.
+    if (listsStale)
+        rebuildLists();
+    const double reachTime = tEnd - bulkTime;
+    size_t kept = 0;
+    joined.clear();
+    for (int n : lazyList) {
+        if (nearPathSpeed[n] * reachTime + motion < nearClearance[n]) {
+            lazyList[kept++] = n;
+            continue;
+        }
+        if (tStart > bulkTime)
+            solvent.streamParticle(near[n], tStart);
+        nearActive[n] = 1;
+        joined.push_back(n);
+    }
+    lazyList.resize(kept);
+    numLazy = (long long) kept;
+    if (!joined.empty()) {
+        merged.resize(activeNear.size() + joined.size());
+        std::merge(activeNear.begin(), activeNear.end(), joined.begin(), joined.end(), merged.begin());
+        activeNear.swap(merged);
+    }
     Executor serial;
-    Executor& run = near.size() >= MIN_NEAR_FOR_THREADS ? executor : serial;
+    Executor& run = activeNear.size() >= MIN_NEAR_FOR_THREADS ? executor : serial;
     const int numThreads = run.numThreads();
     if ((int) work.size() < numThreads)
         work.resize(numThreads);
-    // 1. The paths, each thread a range of the near particles: reflected at the triangles and the walls, the
+    // 2. The paths, each thread a range of the active particles: reflected at the triangles and the walls, the
     //    contacts recorded in the particles' order. Velocities stay those before the step (with the kick).
     solvent.withGeometry([&](const auto& geometry) {
         using G = std::decay_t<decltype(geometry)>;
@@ -206,20 +244,10 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
             Work& w = work[k];
             w.contacts.clear();
             w.contactParticle.clear();
-            w.activated = 0;
             int begin, stop;
-            Executor::splitRange((int) near.size(), numThreads, k, begin, stop);
-            for (int n = begin; n < stop; n++) {
-                const int i = near[n];
-                if (!nearActive[n]) {
-                    // Still out of reach by the end of this step: it waits.
-                    if (nearPathSpeed[n] * (tEnd - bulkTime) + motion < nearClearance[n])
-                        continue;
-                    if (tStart > bulkTime)
-                        solvent.streamParticle(i, tStart);
-                    nearActive[n] = 1;
-                    w.activated++;
-                }
+            Executor::splitRange((int) activeNear.size(), numThreads, k, begin, stop);
+            for (int a = begin; a < stop; a++) {
+                const int i = near[activeNear[a]];
                 double r[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]};
                 // The body force as a kick at the step's start: the path within the step is then straight, as the
                 // contact test with the moving triangles assumes.
@@ -244,11 +272,10 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
             }
         });
     });
-    // 2. The collisions, one after another in the particles' order, with the vertices' present velocities.
+    // 3. The collisions, one after another in the particles' order, with the vertices' present velocities.
     const double mass = solvent.particleMass();
     for (int k = 0; k < numThreads; k++) {
         const Work& w = work[k];
-        numLazy -= w.activated;
         for (size_t c = 0; c < w.contacts.size(); c++) {
             const int i = w.contactParticle[c];
             const MembraneBounce::Contact& contact = w.contacts[c];
@@ -277,14 +304,13 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
             p.vx[i] = u[0], p.vy[i] = u[1], p.vz[i] = u[2];
         }
     }
-    // 3. Into the box (Lees–Edwards at tEnd).
+    // 4. Into the box (Lees–Edwards at tEnd).
     const mpcd::LeesEdwards& le = solvent.leesEdwards();
     const double offset = le.offset(box, solvent.intervalStart() + tEnd), jump = le.velocityJump(box);
-    for (size_t n = 0; n < near.size(); n++)
-        if (nearActive[n]) {
-            const int i = near[n];
-            mpcd::wrapParticle(box, offset, jump, p.x[i], p.y[i], p.z[i], p.vx[i]);
-        }
+    for (int n : activeNear) {
+        const int i = near[n];
+        mpcd::wrapParticle(box, offset, jump, p.x[i], p.y[i], p.z[i], p.vx[i]);
+    }
     nearTime = tEnd;
 }
 
@@ -329,9 +355,7 @@ void MembraneCoupling::readCheckpoint(std::istream& in, int numSystemParticles) 
     readValue(in, bounces);
     if (!(nearTime >= 0 && nearTime <= fluid->collisionTime()) || (!reference.empty() && (int) reference.size() != numSystemParticles))
         throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
-    numLazy = 0;
-    for (char a : nearActive)
-        numLazy += !a;
+    rebuildLists();
     generation++;
 }
 

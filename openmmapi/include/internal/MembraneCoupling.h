@@ -70,6 +70,8 @@ private:
     void select(MPCDSolvent& solvent, const std::vector<OpenMM::Vec3>& positions, double elapsed, Executor& executor);
     /** Near particle n, waiting at the solvent's streamedTime(), joins the MD steps at time t. */
     void activate(MPCDSolvent& solvent, size_t n, double t);
+    /** activeNear and lazyList from nearActive. */
+    void rebuildLists();
     MembraneBounce surface;
     std::vector<int> corners;
     bool sheared = false;
@@ -80,6 +82,9 @@ private:
     std::vector<char> nearActive;
     std::vector<double> nearClearance, nearPathSpeed;
     long long numLazy = 0, generation = 0;
+    // The near entries that stream with the steps (in the particles' order) and those that wait.
+    std::vector<int> activeNear, lazyList, joined, merged;
+    bool listsStale = false;
     double nearTime = 0;        // how far into the interval the active near particles have streamed (ps)
     std::vector<OpenMM::Vec3> reference; // the System's positions when the near particles were chosen
     double displacement = 0;    // the largest distance of a vertex from there since
@@ -92,7 +97,6 @@ private:
         std::vector<int> contactParticle; // the solvent particle of each contact (storage index)
         std::vector<int> candidates;      // select(): the near particles of the thread's range
         std::vector<double> clearances, speeds;
-        long long activated = 0;
     };
     std::vector<Work> work;
     struct Veto : FlipVeto {
