@@ -20,6 +20,8 @@
 #ifndef VESICLE_MPCD_STREAMING_H_
 #define VESICLE_MPCD_STREAMING_H_
 
+#include <algorithm>
+
 #include "Geometry.h"
 #include "LeesEdwards.h"
 #include "Particles.h"
@@ -32,6 +34,35 @@ struct StreamStats {
     long long truncated = 0;       ///< particles whose step hit maxBounces
     long long clamped = 0;         ///< particles put back by the safety net
 };
+
+namespace detail {
+/**
+ * r += v h for n values; returns whether every new r * invL lies in [0, 1). Four independent minima and maxima
+ * (the compiler keeps them in vector registers), so the check does not wait on one min/max chain.
+ */
+inline bool moveStraight(double* __restrict r, const double* __restrict v, double h, double invL, int n) {
+    double lo[4] = {0.0, 0.0, 0.0, 0.0}, hi[4] = {0.0, 0.0, 0.0, 0.0};
+    int i = 0;
+    for (; i + 4 <= n; i += 4)
+        for (int k = 0; k < 4; k++) {
+            const double x = r[i + k] + v[i + k] * h;
+            r[i + k] = x;
+            const double q = x * invL;
+            lo[k] = q < lo[k] ? q : lo[k];
+            hi[k] = q > hi[k] ? q : hi[k];
+        }
+    for (; i < n; i++) {
+        const double x = r[i] + v[i] * h;
+        r[i] = x;
+        const double q = x * invL;
+        lo[0] = q < lo[0] ? q : lo[0];
+        hi[0] = q > hi[0] ? q : hi[0];
+    }
+    const double l = std::min(std::min(lo[0], lo[1]), std::min(lo[2], lo[3]));
+    const double u = std::max(std::max(hi[0], hi[1]), std::max(hi[2], hi[3]));
+    return l >= 0.0 && u < 1.0;
+}
+}  // namespace detail
 
 /**
  * Stream particles [begin, end) of p for time h (ps) with body acceleration g
@@ -50,15 +81,21 @@ void stream(const Geometry& geom, const Box& box, const LeesEdwards& le, double 
     double* __restrict vy = p.vy;
     double* __restrict vz = p.vz;
     if (!Geometry::hasWalls && g == nullptr) {
-        // Fast path: straight lines in a periodic (possibly sheared) box.
-        for (int i = begin; i < end; i++) {
-            double xi = x[i] + vx[i] * h, yi = y[i] + vy[i] * h, zi = z[i] + vz[i] * h;
-            double vxi = vx[i];
-            wrapParticle(box, off, jump, xi, yi, zi, vxi);
-            x[i] = xi;
-            y[i] = yi;
-            z[i] = zi;
-            vx[i] = vxi;
+        // Fast path: straight lines in a periodic (possibly sheared) box. First the moves of a block (loops the
+        // compiler vectorizes), then wrapParticle for the few that left the box: floor(r / L) != 0 exactly when
+        // r * (1/L) is outside [0, 1), so the result is that of wrapParticle on every particle.
+        constexpr int B = 256;
+        for (int b = begin; b < end; b += B) {
+            const int n = (b + B < end ? b + B : end) - b;
+            const bool inX = detail::moveStraight(x + b, vx + b, h, box.invL[0], n);
+            const bool inY = detail::moveStraight(y + b, vy + b, h, box.invL[1], n);
+            const bool inZ = detail::moveStraight(z + b, vz + b, h, box.invL[2], n);
+            if (inX && inY && inZ) continue;
+            for (int i = b; i < b + n; i++) {
+                const double qx = x[i] * box.invL[0], qy = y[i] * box.invL[1], qz = z[i] * box.invL[2];
+                if (qx < 0.0 || qx >= 1.0 || qy < 0.0 || qy >= 1.0 || qz < 0.0 || qz >= 1.0)
+                    wrapParticle(box, off, jump, x[i], y[i], z[i], vx[i]);
+            }
         }
         return;
     }
