@@ -80,12 +80,39 @@ struct Binner {
 
 void CellList::assign(const ParticleArrays& p, double leOffset, int begin, int end) {
     const Binner bin{a_, invA_, shift_[0], shift_[1], shift_[2], box_.L[0], leOffset, n_[0], n_[1], n_[2]};
-    int* cellOf = cellOf_.data();
-    int8_t* imageOf = imageOf_.data();
+    int* __restrict cellOf = cellOf_.data();
+    int8_t* __restrict imageOf = imageOf_.data();
+    if (leOffset == 0.0) {
+        // No Lees-Edwards offset: the same cells and flags as bin(), without branches (vectorizable).
+        const double* __restrict x = p.x;
+        const double* __restrict y = p.y;
+        const double* __restrict z = p.z;
+        const double a = a_, invA = invA_, sx = shift_[0], sy = shift_[1], sz = shift_[2];
+        const int nx = n_[0], ny = n_[1], nz = n_[2];
+        for (int i = begin; i < end; i++) {
+            int iz = int((z[i] - sz + a) * invA) - 1;
+            int ix = int((x[i] - sx + a) * invA) - 1;
+            int iy = int((y[i] - sy + a) * invA) - 1;
+            const int below = iz < 0, above = iz >= nz;
+            iz += below ? nz : 0;
+            iz -= above ? nz : 0;
+            ix += (ix < 0) ? nx : 0;
+            ix -= (ix >= nx) ? nx : 0;
+            iy += (iy < 0) ? ny : 0;
+            iy -= (iy >= ny) ? ny : 0;
+            cellOf[i] = (iz * ny + iy) * nx + ix;
+            imageOf[i] = int8_t(below - above);
+        }
+        return;
+    }
     for (int i = begin; i < end; i++) cellOf[i] = bin(p.x[i], p.y[i], p.z[i], imageOf[i]);
 }
 
 void CellList::sort(int n) {
+    if (skipNextSort_) {
+        skipNextSort_ = false;
+        return;
+    }
     int* count = cellCount_.data();
     int* start = cellStart_.data();
     int* cursor = cursor_.data();
@@ -122,24 +149,48 @@ void CellList::reorderParticles(ParticleArrays& p, int* ids) {
                                     "use ids to permute them");
     const int n = p.count;
     if (int(scratch_.size()) < n) scratch_.resize(n);
+    if (ids && int(scratchInt_.size()) < n) scratchInt_.resize(n);
+    // A permutation: the result does not depend on how the slots are split over threads.
+    const int numThreads = executor_ != nullptr ? executor_->numThreads() : 1;
+    auto forSlots = [&](int count, const auto& fn) {
+        if (numThreads == 1)
+            fn(0, count);
+        else
+            executor_->run([&](int k) {
+                fn((int)((long long)count * k / numThreads), (int)((long long)count * (k + 1) / numThreads));
+            });
+    };
     double* tmp = scratch_.data();
     const int* order = order_.data();
     double* arrays[6] = {p.x, p.y, p.z, p.vx, p.vy, p.vz};
     for (double* arr : arrays) {
-        for (int s = 0; s < n; s++) tmp[s] = arr[order[s]];
-        for (int s = 0; s < n; s++) arr[s] = tmp[s];
+        forSlots(n, [&](int b, int e) {
+            for (int s = b; s < e; s++) tmp[s] = arr[order[s]];
+        });
+        forSlots(n, [&](int b, int e) {
+            for (int s = b; s < e; s++) arr[s] = tmp[s];
+        });
     }
     if (ids) {
-        if (int(scratchInt_.size()) < n) scratchInt_.resize(n);
         int* t = scratchInt_.data();
-        for (int s = 0; s < n; s++) t[s] = ids[order[s]];
-        for (int s = 0; s < n; s++) ids[s] = t[s];
+        forSlots(n, [&](int b, int e) {
+            for (int s = b; s < e; s++) t[s] = ids[order[s]];
+        });
+        forSlots(n, [&](int b, int e) {
+            for (int s = b; s < e; s++) ids[s] = t[s];
+        });
     }
     // Per-particle arrays follow the new numbering; the slots stay valid.
-    for (int s = 0; s < n; s++) imageOf_[s] = slotImage_[s];
-    for (int c = 0; c < nCells_; c++)
-        for (int s = cellStart_[c]; s < cellStart_[c + 1]; s++) cellOf_[s] = c;
-    for (int s = 0; s < n; s++) order_[s] = s;
+    forSlots(n, [&](int b, int e) {
+        for (int s = b; s < e; s++) {
+            imageOf_[s] = slotImage_[s];
+            order_[s] = s;
+        }
+    });
+    forSlots(nCells_, [&](int b, int e) {
+        for (int c = b; c < e; c++)
+            for (int s = cellStart_[c]; s < cellStart_[c + 1]; s++) cellOf_[s] = c;
+    });
 }
 
 }  // namespace mpcd

@@ -33,6 +33,7 @@
 
 #include "LeesEdwards.h"
 #include "Particles.h"
+#include "internal/Executor.h"
 
 namespace VesiclePlugin {
 namespace mpcd {
@@ -61,11 +62,20 @@ public:
     /** Counting sort of the n assigned particles into cellStart/cellCount/order. */
     void sort(int n);
     /**
+     * If skip, the next sort() or sortParallel() returns at once (cellStart, order, ... are then not valid for
+     * this assignment; cellOf is). For callers that need the sort only on some steps.
+     */
+    void skipNextSort(bool skip) { skipNextSort_ = skip; }
+    /**
      * The same counting sort split over threads: run(fn) must call fn(k) for k = 0 .. numThreads-1 (in parallel)
      * and wait. Each thread counts and places its own contiguous range of particles, so the result equals sort()'s.
      */
     template <class Run>
     void sortParallel(int n, int numThreads, Run&& run) {
+        if (skipNextSort_) {
+            skipNextSort_ = false;
+            return;
+        }
         threadCounts_.resize((size_t) numThreads * nCells_);
         const int* cellOf = cellOf_.data();
         auto range = [&](int k, int& begin, int& end) {
@@ -115,6 +125,11 @@ public:
      * permutation is applied to ids (e.g. to keep track of particle identity).
      */
     void reorderParticles(ParticleArrays& p, int* ids = nullptr);
+    /**
+     * The threads reorderParticles() splits its loops over (nullptr: the calling thread only). The caller keeps
+     * the executor valid, or resets it, until the next reorderParticles().
+     */
+    void setExecutor(Executor* executor) { executor_ = executor; }
 
     // --- results --------------------------------------------------------
     int numCells() const { return nCells_; }
@@ -154,6 +169,8 @@ private:
     double shift_[3] = {0, 0, 0};
     std::vector<int> cellStart_, cellCount_, cursor_, order_, cellOf_, threadCounts_;
     std::vector<int8_t> imageOf_, slotImage_;
+    bool skipNextSort_ = false;
+    Executor* executor_ = nullptr;
     std::vector<double> scratch_;
     std::vector<int> scratchInt_;
 };
