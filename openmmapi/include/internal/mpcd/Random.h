@@ -35,6 +35,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace VesiclePlugin {
 namespace mpcd {
@@ -218,6 +219,159 @@ private:
     int have_;
     double cachedGaussian_;
     bool hasCachedGaussian_;
+};
+
+/**
+ * The per-cell stream of the SRD collision: Philox4x32-10 blocks keyed and counted like CounterRNG, but each
+ * block gives four 32-bit uniforms instead of two 53-bit ones, which halves the Philox work of a cell (the
+ * axis, and the Maxwell-Boltzmann thermostat's Gamma deviate, take ~1.5 blocks instead of ~3).
+ *  uniform():    (u32 + 1/2) 2^-32, in (0, 1): never 0 (safe for log) nor 1.
+ *  unitVector(): Marsaglia 1972, as RandomDistributions, on these uniforms.
+ *  normal():     standard normal deviate by the ziggurat of G. Marsaglia, W. W. Tsang, J. Stat. Softw. 5(8)
+ *                (2000), 128 layers, from one 32-bit word (98.8 % of the time; no log, no square root): the
+ *                low 7 bits choose the layer and the other 25 bits, independent of them (J. A. Doornik,
+ *                "An improved ziggurat method", 2005), the abscissa, (j + 1/2) w_i with j in [-2^24, 2^24).
+ *                The tail (|x| > r = 3.4426) and the wedges are sampled exactly as in the paper.
+ *  gamma(k):     Marsaglia-Tsang on normal() and uniform(): the Gamma(k) distribution.
+ */
+class CellRNG {
+public:
+    CellRNG(uint64_t seed, uint64_t step, uint32_t id, uint32_t purpose)
+        : key_{uint32_t(seed), uint32_t(seed >> 32)},
+          ctr_{0u, id, uint32_t(step), uint32_t((step >> 32) & 0xFFFFFFu) ^ (purpose << 24)} {}
+
+    uint32_t next32() {
+        if (have_ == 0) {
+            out_ = Philox4x32::block(ctr_, key_);
+            ctr_[0]++;
+            have_ = 4;
+        }
+        return out_[4 - have_--];
+    }
+
+    double uniform() { return toUniform(next32()); }
+    static double toUniform(uint32_t w) { return (double(w) + 0.5) * 0x1.0p-32; }
+    /** c ? a : b, by bits (no branch). */
+    static double select(bool c, double a, double b) {
+        uint64_t ia, ib;
+        std::memcpy(&ia, &a, sizeof(ia));
+        std::memcpy(&ib, &b, sizeof(ib));
+        const uint64_t m = uint64_t(0) - uint64_t(c);
+        const uint64_t r = (ia & m) | (ib & ~m);
+        double d;
+        std::memcpy(&d, &r, sizeof(d));
+        return d;
+    }
+
+    void unitVector(double& x, double& y, double& z) {
+        double u, v, s;
+        if (have_ == 0) {
+            // A fresh block holds two candidate pairs: take the first inside the unit disk without a branch on
+            // the first pair's test (it fails 21 % of the time, a costly misprediction); the same numbers as
+            // trying them in turn.
+            out_ = Philox4x32::block(ctr_, key_);
+            ctr_[0]++;
+            const double u0 = 2.0 * toUniform(out_[0]) - 1.0, v0 = 2.0 * toUniform(out_[1]) - 1.0;
+            const double u1 = 2.0 * toUniform(out_[2]) - 1.0, v1 = 2.0 * toUniform(out_[3]) - 1.0;
+            const double s0 = u0 * u0 + v0 * v0, s1 = u1 * u1 + v1 * v1;
+            const bool first = s0 < 1.0;
+            u = select(first, u0, u1);
+            v = select(first, v0, v1);
+            s = select(first, s0, s1);
+            have_ = first ? 2 : 0;
+        } else {
+            u = 2.0 * uniform() - 1.0;
+            v = 2.0 * uniform() - 1.0;
+            s = u * u + v * v;
+        }
+        while (s >= 1.0) {
+            u = 2.0 * uniform() - 1.0;
+            v = 2.0 * uniform() - 1.0;
+            s = u * u + v * v;
+        }
+        const double f = 2.0 * std::sqrt(1.0 - s);
+        x = u * f;
+        y = v * f;
+        z = 1.0 - 2.0 * s;
+    }
+
+    double normal() {
+        const Ziggurat& z = ziggurat();
+        for (;;) {
+            const uint32_t w = next32();
+            const int i = int(w & 127u);
+            const double j = double(int32_t(w) >> 7) + 0.5;  // in (-2^24, 2^24), symmetric
+            const double x = j * z.w[i];
+            if (std::fabs(j) < z.k[i]) return x;  // inside the layer's rectangle under the curve
+            if (i == 0) {  // the tail beyond r (Marsaglia 1964)
+                double t, y;
+                do {
+                    t = -std::log(uniform()) * (1.0 / Ziggurat::r);
+                    y = -std::log(uniform());
+                } while (y + y < t * t);
+                return j > 0 ? Ziggurat::r + t : -Ziggurat::r - t;
+            }
+            if (z.f[i] + uniform() * (z.f[i - 1] - z.f[i]) < std::exp(-0.5 * x * x)) return x;  // the wedge
+        }
+    }
+
+    /** Gamma(shape k > 0, scale 1). */
+    double gamma(double k) {
+        if (k < 1.0) return gamma(k + 1.0) * std::pow(uniform(), 1.0 / k);
+        const double d = k - 1.0 / 3.0;
+        return gammaMT(d, 1.0 / std::sqrt(9.0 * d));
+    }
+
+    /** gamma(k) for k >= 1, with d = k - 1/3 and c = 1/sqrt(9 d) computed by the caller (the same numbers). */
+    double gammaMT(double d, double c) {
+        for (;;) {
+            double x, v;
+            do {
+                x = normal();
+                v = 1.0 + c * x;
+            } while (v <= 0.0);
+            v = v * v * v;
+            const double u = uniform();
+            const double x2 = x * x;
+            if (u < 1.0 - 0.0331 * x2 * x2) return d * v;
+            if (std::log(u) < 0.5 * x2 + d * (1.0 - v + std::log(v))) return d * v;
+        }
+    }
+
+    /** The ziggurat's tables (Marsaglia-Tsang 2000, with 2^24 for the 25-bit abscissae). */
+    struct Ziggurat {
+        static constexpr double r = 3.442619855899;       // start of the tail
+        static constexpr double v = 9.91256303526217e-3;  // area of each layer
+        double k[128], w[128], f[128];
+        Ziggurat() {
+            const double m = 16777216.0;  // 2^24
+            double dn = r, tn = r;
+            const double q = v / std::exp(-0.5 * dn * dn);
+            k[0] = (dn / q) * m;
+            k[1] = 0;
+            w[0] = q / m;
+            w[127] = dn / m;
+            f[0] = 1.0;
+            f[127] = std::exp(-0.5 * dn * dn);
+            for (int i = 126; i >= 1; i--) {
+                dn = std::sqrt(-2.0 * std::log(v / dn + std::exp(-0.5 * dn * dn)));
+                k[i + 1] = (dn / tn) * m;
+                tn = dn;
+                f[i] = std::exp(-0.5 * dn * dn);
+                w[i] = dn / m;
+            }
+        }
+    };
+    static const Ziggurat& ziggurat() {
+        static const Ziggurat z;
+        return z;
+    }
+
+private:
+    Philox4x32::Key key_;
+    Philox4x32::Counter ctr_;
+    Philox4x32::Counter out_{};
+    int have_ = 0;
 };
 
 /** Purposes for CounterRNG streams used by this module (keep them distinct). */
