@@ -1,6 +1,13 @@
 #include "internal/mpcd/SRDCollision.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <new>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
 
 #include "internal/mpcd/Geometry.h"
 #include "internal/mpcd/Random.h"
@@ -272,6 +279,276 @@ template void collide<Cylinder>(const SRDParameters&, const Cylinder&, const Lee
                                 const CellList&, ParticleArrays&, const CellList*, ParticleArrays*, uint64_t,
                                 uint64_t, int, int, CollisionStats*, const CellList*,
                                 const ParticleArrays*);
+
+// ---------------------------------------------------------------------------------------------------------------
+// BulkCollision (BulkCollision.h)
+
+namespace {
+constexpr int kBadStride = 64;        // one cache line per thread's flag
+constexpr int64_t kMaxCellCount = 8192; // |q| <= 2^50 each: sums of up to 2^13 of them fit in int64
+constexpr int kBlock = 256;           // particles converted to fixed point at a time
+
+/** Round x (|x| < 2^51) to the nearest integer (ties to even), without a conversion instruction. */
+inline int64_t fixedPoint(double x) {
+    const double t = x + 0x1.8p52;
+    int64_t i;
+    std::memcpy(&i, &t, sizeof(i));
+    return i - INT64_C(0x4338000000000000);
+}
+
+/** The fixed-point velocities and v^2 of n particles (a separate loop, so that the compiler vectorizes it). */
+void toFixedPoint(const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, int n,
+                  double scale, double scaleS, int64_t* __restrict qx, int64_t* __restrict qy,
+                  int64_t* __restrict qz, int64_t* __restrict qs) {
+    for (int j = 0; j < n; j++) {
+        const double x = vx[j], y = vy[j], z = vz[j];
+        const double v2 = x * x + y * y + z * z;
+        qx[j] = fixedPoint(x * scale);
+        qy[j] = fixedPoint(y * scale);
+        qz[j] = fixedPoint(z * scale);
+        qs[j] = fixedPoint(v2 * scaleS);
+    }
+}
+
+inline void split(int n, int parts, int k, int& begin, int& end) {
+    begin = (int)((long long)n * k / parts);
+    end = (int)((long long)n * (k + 1) / parts);
+}
+}  // namespace
+
+void BulkCollision::prepare(const SRDParameters& p, const CellList& cells, const ParticleArrays& solvent,
+                            int numThreads) {
+    numThreads_ = numThreads;
+    numCells_ = cells.numCells();
+    count_ = solvent.count;
+    sums_.resize((size_t)numThreads * numCells_);
+    maps_.resize(numCells_);
+    bad_.assign((size_t)numThreads * kBadStride, 0);
+    // sigma = sqrt(kT/m) < 2^ex: 64 sigma -> < 2^50 and (64 sigma)^2 -> < 2^50; powers of two, so the
+    // multiplications are exact and only the rounding to integers is not.
+    const double sigma = std::sqrt(p.kT / solvent.uniformMass);
+    int ex;
+    std::frexp(sigma, &ex);
+    scale_ = std::ldexp(1.0, 44 - ex);
+    scaleS_ = std::ldexp(1.0, 38 - 2 * ex);
+    limitS_ = 4096.0 * sigma * sigma;
+    if (gammaD_.empty()) {
+        gammaD_.assign(kGammaTable, 0.0);
+        gammaC_.assign(kGammaTable, 0.0);
+        for (int n = 2; n < kGammaTable; n++) {  // as in CellRNG::gamma(1.5 (n - 1))
+            gammaD_[n] = 1.5 * (double)(n - 1) - 1.0 / 3.0;
+            gammaC_[n] = 1.0 / std::sqrt(9.0 * gammaD_[n]);
+        }
+    }
+}
+
+void BulkCollision::accumulate(const CellList& cells, const ParticleArrays& P, int k) {
+    Sums* sums = &sums_[(size_t)k * numCells_];
+    std::fill(sums, sums + numCells_, Sums{0, 0, 0, 0, 0});
+    int begin, end;
+    split(count_, numThreads_, k, begin, end);
+    const int* cellOf = cells.cellOf();
+    const double* __restrict vx = P.vx;
+    const double* __restrict vy = P.vy;
+    const double* __restrict vz = P.vz;
+    const double scale = scale_, scaleS = scaleS_, limit = limitS_;
+    alignas(64) int64_t qx[kBlock], qy[kBlock], qz[kBlock], qs[kBlock];
+    const uint64_t limitQ = uint64_t(fixedPoint(limit * scaleS));
+    bool ok = true;
+    for (int b = begin; b < end; b += kBlock) {
+        const int m = std::min(kBlock, end - b);
+        toFixedPoint(vx + b, vy + b, vz + b, m, scale, scaleS, qx, qy, qz, qs);
+        // Neighbouring particles are mostly in the same cell (the storage is sorted by cell every few
+        // collisions): adding them one after the other would chain every add to the previous one through
+        // memory. Four interleaved quarters of the block keep four independent chains going.
+        auto add = [&](int j) {
+            // The bits of a positive double grow with its value, so qs[j] (as unsigned) exceeds limitQ exactly
+            // when v^2 exceeds the limit, also when v^2 is infinite or NaN (then it is huge or "negative").
+            ok &= uint64_t(qs[j]) <= limitQ;
+            Sums& s = sums[cellOf[b + j]];
+            s.n++;
+            s.x += qx[j];
+            s.y += qy[j];
+            s.z += qz[j];
+            s.s += qs[j];
+        };
+        if (m == kBlock) {
+            constexpr int Q = kBlock / 4;
+            for (int j = 0; j < Q; j++) {
+                add(j);
+                add(j + Q);
+                add(j + 2 * Q);
+                add(j + 3 * Q);
+            }
+        } else
+            for (int j = 0; j < m; j++) add(j);
+    }
+    bad_[(size_t)k * kBadStride] = !ok;
+}
+
+void BulkCollision::cellPass(const SRDParameters& p, const CellList& cells, const CellList* soluteCells,
+                             const ParticleArrays* solute, uint64_t seed, uint64_t step, int k) {
+    int c0, c1;
+    split(numCells_, numThreads_, k, c0, c1);
+    const bool haveSolute = soluteCells != nullptr && solute != nullptr && solute->count > 0;
+    const int* ustart = haveSolute ? soluteCells->cellStart() : nullptr;
+    const int* uorder = haveSolute ? soluteCells->order() : nullptr;
+    const double ca = std::cos(p.alpha), sa = std::sin(p.alpha);
+    const double m0 = p.solventMass, invScale = 1.0 / scale_, invScaleS = 1.0 / scaleS_;
+    bool bad = false;
+    // The cells in batches, each step of the work as a short loop over the batch: the steps of one cell form
+    // long dependency chains (Philox, log, division, square root), and short loops let the processor overlap
+    // the chains of several cells. Every cell still draws its numbers in the order of the plain loop.
+    constexpr int kBatch = 32;
+    struct Work {
+        int c;
+        long long nReal;
+        double px, py, pz, S, M;
+        double u[3], k[3];
+        double K, x, lambda;
+        bool gauss;  // Maxwell-Boltzmann with a tabulated shape: x holds the first normal deviate
+    };
+    Work work[kBatch];
+    alignas(64) unsigned char rngStorage[kBatch][sizeof(CellRNG)];
+    CellRNG* rng = reinterpret_cast<CellRNG*>(rngStorage);
+    const bool mb = p.thermostat == Thermostat::MaxwellBoltzmann;
+    for (int b0 = c0; b0 < c1; b0 += kBatch) {
+        const int b1 = std::min(c1, b0 + kBatch);
+        int m = 0;
+        for (int c = b0; c < b1; c++) {
+            int64_t n = 0, x = 0, y = 0, z = 0, s = 0;
+            for (int t = 0; t < numThreads_; t++) {
+                const Sums& q = sums_[(size_t)t * numCells_ + c];
+                n += q.n;
+                x += q.x;
+                y += q.y;
+                z += q.z;
+                s += q.s;
+            }
+            bad |= n > kMaxCellCount;
+            const int u0 = haveSolute ? ustart[c] : 0, u1 = haveSolute ? ustart[c + 1] : 0;
+            const long long nReal = n + (u1 - u0);
+            if (nReal <= 1) {  // a lone particle is its own mean: v unchanged
+                static const double zero[3] = {0, 0, 0}, one[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+                maps_[c].set(zero, one);
+                continue;
+            }
+            Work& w = work[m];
+            new (&rng[m]) CellRNG(seed, step, uint32_t(c), PurposeCollision);
+            m++;
+            w.c = c;
+            w.nReal = nReal;
+            w.px = m0 * ((double)x * invScale);
+            w.py = m0 * ((double)y * invScale);
+            w.pz = m0 * ((double)z * invScale);
+            w.S = m0 * ((double)s * invScaleS);
+            w.M = m0 * (double)n;
+            for (int q = u0; q < u1; q++) {
+                const int i = uorder[q];
+                const double mi = solute->mass ? solute->mass[i] : solute->uniformMass;
+                const double wx = solute->vx[i], wy = solute->vy[i], wz = solute->vz[i];
+                w.px += mi * wx;
+                w.py += mi * wy;
+                w.pz += mi * wz;
+                w.S += mi * (wx * wx + wy * wy + wz * wz);
+                w.M += mi;
+            }
+        }
+        for (int j = 0; j < m; j++) rng[j].unitVector(work[j].k[0], work[j].k[1], work[j].k[2]);
+        for (int j = 0; j < m; j++) {
+            Work& w = work[j];
+            w.u[0] = w.px / w.M;
+            w.u[1] = w.py / w.M;
+            w.u[2] = w.pz / w.M;
+            w.K = 0.5 * (w.S - (w.u[0] * w.px + w.u[1] * w.py + w.u[2] * w.pz));
+            w.lambda = 1.0;
+            w.gauss = mb && w.K > 0.0 && w.nReal < kGammaTable;
+        }
+        if (mb)
+            for (int j = 0; j < m; j++)
+                if (work[j].gauss) work[j].x = rng[j].normal();
+        if (p.thermostat != Thermostat::None) {
+            for (int j = 0; j < m; j++) {
+                Work& w = work[j];
+                if (!(w.K > 0.0)) continue;
+                const double halfDof = 1.5 * (double)(w.nReal - 1);
+                double Kt;
+                if (p.thermostat == Thermostat::Rescale)
+                    Kt = halfDof * p.kT;
+                else if (w.gauss) {
+                    // CellRNG::gammaMT(d, c) with its first normal deviate drawn above.
+                    const double d = gammaD_[w.nReal], cc = gammaC_[w.nReal];
+                    const double x = w.x;
+                    double v = 1.0 + cc * x, g = -1.0;
+                    if (v > 0.0) {
+                        v = v * v * v;
+                        const double u = rng[j].uniform();
+                        const double x2 = x * x;
+                        if (u < 1.0 - 0.0331 * x2 * x2 || std::log(u) < 0.5 * x2 + d * (1.0 - v + std::log(v)))
+                            g = d * v;
+                    }
+                    if (g < 0.0) g = rng[j].gammaMT(d, cc);  // rejected: the loop goes on from here
+                    Kt = p.kT * g;
+                } else
+                    Kt = p.kT * rng[j].gamma(halfDof);
+                w.lambda = Kt / w.K;
+            }
+            for (int j = 0; j < m; j++) work[j].lambda = std::sqrt(work[j].lambda);
+        }
+        for (int j = 0; j < m; j++) {
+            const Work& w = work[j];
+            double R[9];
+            rotationMatrix(w.k[0], w.k[1], w.k[2], ca, sa, w.lambda, R);
+            maps_[w.c].set(w.u, R);
+        }
+    }
+    if (bad) bad_[(size_t)k * kBadStride] = 1;
+}
+
+namespace {
+/** v <- u + R (v - u) with the cell's map, in the order of the scalar formula (the same bits either way). */
+inline void applyMap(const BulkCollision::Map& m, double& vx, double& vy, double& vz) {
+#ifdef __SSE2__
+    const __m128d u = _mm_load_pd(m.a);
+    const __m128d w = _mm_sub_pd(_mm_set_pd(vy, vx), u);  // (wx, wy)
+    const double wz = vz - m.b[0];
+    const __m128d wx = _mm_unpacklo_pd(w, w), wy = _mm_unpackhi_pd(w, w);
+    __m128d r = _mm_add_pd(u, _mm_mul_pd(_mm_load_pd(m.a + 2), wx));
+    r = _mm_add_pd(r, _mm_mul_pd(_mm_load_pd(m.a + 4), wy));
+    r = _mm_add_pd(r, _mm_mul_pd(_mm_load_pd(m.a + 6), _mm_set1_pd(wz)));
+    vz = m.b[0] + m.b[1] * _mm_cvtsd_f64(w) + m.b[2] * _mm_cvtsd_f64(wy) + m.b[3] * wz;
+    _mm_storel_pd(&vx, r);
+    _mm_storeh_pd(&vy, r);
+#else
+    const double wx = vx - m.a[0], wy = vy - m.a[1], wz = vz - m.b[0];
+    vx = m.a[0] + m.a[2] * wx + m.a[4] * wy + m.a[6] * wz;
+    vy = m.a[1] + m.a[3] * wx + m.a[5] * wy + m.a[7] * wz;
+    vz = m.b[0] + m.b[1] * wx + m.b[2] * wy + m.b[3] * wz;
+#endif
+}
+}  // namespace
+
+void BulkCollision::apply(const CellList& cells, ParticleArrays& P, int k) {
+    int begin, end;
+    split(count_, numThreads_, k, begin, end);
+    const int* cellOf = cells.cellOf();
+    const Map* maps = maps_.data();
+    double* __restrict vx = P.vx;
+    double* __restrict vy = P.vy;
+    double* __restrict vz = P.vz;
+    for (int i = begin; i < end; i++) applyMap(maps[cellOf[i]], vx[i], vy[i], vz[i]);
+}
+
+void BulkCollision::applySolute(const CellList& soluteCells, ParticleArrays& P) {
+    const int* cellOf = soluteCells.cellOf();
+    for (int i = 0; i < P.count; i++) applyMap(maps_[cellOf[i]], P.vx[i], P.vy[i], P.vz[i]);
+}
+
+bool BulkCollision::anyBad() const {
+    for (int k = 0; k < numThreads_; k++)
+        if (bad_[(size_t)k * kBadStride]) return true;
+    return false;
+}
 
 }  // namespace mpcd
 }  // namespace VesiclePlugin

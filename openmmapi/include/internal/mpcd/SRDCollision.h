@@ -53,6 +53,8 @@
  * Random numbers: each cell draws from CounterRNG(seed, step, cell,
  * PurposeCollision), so the result does not depend on how the cell range is
  * split across threads, and a checkpoint needs only (seed, step).
+ * (BulkCollision below draws from CellRNG, the same Philox stream cut into
+ * 32-bit uniforms.)
  *
  * Units: alpha in rad, kT in kJ/mol, masses in amu, velocities nm/ps.
  */
@@ -60,6 +62,7 @@
 #define VESICLE_MPCD_SRDCOLLISION_H_
 
 #include <cstdint>
+#include <vector>
 
 #include "CellList.h"
 #include "LeesEdwards.h"
@@ -127,6 +130,101 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
              ParticleArrays* solute, uint64_t seed, uint64_t step, int cellBegin, int cellEnd,
              CollisionStats* stats = nullptr, const CellList* imageCells = nullptr,
              const ParticleArrays* images = nullptr);
+
+/*
+ * BulkCollision -- the SRD collision of collide() without sorting the
+ * particles by cell, for the bulk: no walls, no Lees-Edwards velocity jump
+ * (shear rate 0), no stress moments. Same physics as collide() (rotation by
+ * alpha about a random axis per cell relative to the mass-weighted cell mean,
+ * Maxwell-Boltzmann or rescaling cell thermostat, solutes with their own
+ * masses), the same kind of random numbers: CellRNG(seed, step, cell,
+ * PurposeCollision) (Random.h; the same Philox4x32-10 blocks as CounterRNG, cut
+ * into four 32-bit uniforms each, which halves the Philox work), the axis
+ * first, then the thermostat's draw.
+ *
+ * Three passes, each split over threads:
+ *  1. accumulate: every thread adds its contiguous range of solvent particles
+ *     (cell from CellList::cellOf) into its own per-cell sums of the count, the
+ *     velocity and v^2. The sums are integers (fixed point): each velocity
+ *     component is rounded to a multiple of 2^-e (a power of two chosen from
+ *     sigma = sqrt(kT/m) so that 64 sigma maps to at most 2^50; resolution
+ *     ~ 1e-14 sigma), v^2 likewise to a multiple of 2^-e2 (4096 sigma^2 -> 2^50).
+ *     Integer addition is exact and associative, so the sums -- and with them
+ *     everything after -- do not depend on the order of the particles nor on
+ *     how they are split over threads. A particle with |v| > 64 sigma (or a
+ *     cell with more than 8192 particles) would not fit: then collide() returns
+ *     false before anything changed, and the caller uses the sorted collide().
+ *  2. cells: per cell, the thread sums are added up, the solutes of the cell
+ *     (their own CellList, in slot order) join in double precision, and the
+ *     cell's mean velocity u and its matrix lambda R are stored.
+ *  3. apply: every particle v <- u + lambda R (v - u) with its cell's u, R
+ *     (cells with fewer than 2 particles get u = 0, R = 1: v unchanged, exactly).
+ *
+ * The per-particle arithmetic is that of collide(); only the cell sums differ
+ * from its double-precision sums (by the fixed-point rounding, ~1e-14 relative).
+ */
+class BulkCollision {
+public:
+    /** Whether this collision applies: no walls, no velocity jump, no stress moments, uniform solvent mass. */
+    static bool applies(bool hasWalls, double jump, bool wantMoment, const ParticleArrays& solvent) {
+        return !hasWalls && jump == 0.0 && !wantMoment && solvent.mass == nullptr;
+    }
+
+    /**
+     * The SRD collision of all cells of `cells` (the solvent assigned with CellList::assign, not necessarily
+     * sorted; soluteCells built with the same shift, or nullptr). run(fn) must call fn(k) for k = 0 ..
+     * numThreads-1 (in parallel) and wait. Returns false, having changed nothing, if a velocity does not fit the
+     * fixed-point sums (see above): then use collide().
+     */
+    template <class Run>
+    bool collide(const SRDParameters& p, const CellList& cells, ParticleArrays& solvent,
+                 const CellList* soluteCells, ParticleArrays* solute, uint64_t seed, uint64_t step,
+                 int numThreads, Run&& run) {
+        prepare(p, cells, solvent, numThreads);
+        run([&](int k) { accumulate(cells, solvent, k); });
+        if (anyBad()) return false;
+        run([&](int k) { cellPass(p, cells, soluteCells, solute, seed, step, k); });
+        if (anyBad()) return false;
+        run([&](int k) { apply(cells, solvent, k); });
+        if (soluteCells != nullptr && solute != nullptr) applySolute(*soluteCells, *solute);
+        return true;
+    }
+
+    /** Per-cell sums of one thread (fixed point). */
+    struct Sums {
+        int64_t n, x, y, z, s;
+    };
+    /**
+     * What the collision does to a particle of the cell: v <- u + R (v - u), stored for the x and y rows taken
+     * together (pairs for 2-wide vector arithmetic): a = {u0, u1, R00, R10, R01, R11, R02, R12}, b = {u2, R20,
+     * R21, R22}.
+     */
+    struct alignas(16) Map {
+        double a[8];
+        double b[4];
+        void set(const double u[3], const double R[9]) {
+            a[0] = u[0], a[1] = u[1], a[2] = R[0], a[3] = R[3], a[4] = R[1], a[5] = R[4], a[6] = R[2], a[7] = R[5];
+            b[0] = u[2], b[1] = R[6], b[2] = R[7], b[3] = R[8];
+        }
+    };
+
+private:
+    void prepare(const SRDParameters& p, const CellList& cells, const ParticleArrays& solvent, int numThreads);
+    void accumulate(const CellList& cells, const ParticleArrays& solvent, int k);
+    void cellPass(const SRDParameters& p, const CellList& cells, const CellList* soluteCells,
+                  const ParticleArrays* solute, uint64_t seed, uint64_t step, int k);
+    void apply(const CellList& cells, ParticleArrays& solvent, int k);
+    void applySolute(const CellList& soluteCells, ParticleArrays& solute);
+    bool anyBad() const;
+
+    int numThreads_ = 1, numCells_ = 0, count_ = 0;
+    double scale_ = 1, scaleS_ = 1, limitS_ = 0;  // fixed-point scales of v and v^2; the bound on v^2
+    std::vector<Sums> sums_;                      // numThreads x numCells
+    std::vector<Map> maps_;                       // numCells
+    std::vector<char> bad_;                       // per thread (padded)
+    static constexpr int kGammaTable = 128;       // Marsaglia-Tsang constants d, c of shape 1.5 (n - 1), n < 128
+    std::vector<double> gammaD_, gammaC_;
+};
 
 }  // namespace mpcd
 }  // namespace VesiclePlugin
