@@ -572,12 +572,28 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         solutes.mass[k] = masses[i];
         soluteWrap[k] = (int) nz;
     }
+    // The bulk collides without sorting (mpcd::BulkCollision): then the sort only runs to reorder.
+    const bool bulk = mpcd::BulkCollision::applies(G::hasWalls, le.velocityJump(box), measureStress, p);
+    cells.skipNextSort(bulk && collisions % SORT_INTERVAL != 0);
+    cells.setExecutor(&executor); // reorderParticles on the threads too
     cells.sortParallel(p.count, numThreads, [&](const std::function<void(int)>& fn) { executor.run(fn); });
     if (collisions % SORT_INTERVAL == 0)
         cells.reorderParticles(p, ids.data());
     mpcd::ParticleArrays sv = solutes.view();
     if (ns > 0)
         soluteCells.build(sv, offset, shift);
+    if (bulk) {
+        auto run = [&](const std::function<void(int)>& fn) { executor.run(fn); };
+        if (bulkCollision.collide(srd, cells, p, ns > 0 ? &soluteCells : nullptr, ns > 0 ? &sv : nullptr,
+                                  settings.seed, collisions, numThreads, run)) {
+            for (int k = 0; k < ns; k++)
+                velocities[soluteIndex[k]] = Vec3(solutes.vx[k] + soluteWrap[k] * le.velocityJump(box),
+                                                  solutes.vy[k], solutes.vz[k]);
+            collisions++;
+            return;
+        }
+        cells.sortParallel(p.count, numThreads, run); // the fixed-point sums cannot hold the velocities
+    }
     // Virtual particles of the cut cells as mirror images of the real ones (see MPCDIntegrator::WallScheme).
     const bool useImages = G::hasWalls && srd.wallScheme == mpcd::WallScheme::Images;
     mpcd::ParticleArrays iv;

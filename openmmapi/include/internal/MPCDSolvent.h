@@ -219,6 +219,7 @@ private:
     double stressKinetic = 0, stressCollisional = 0;
     long long stressSteps = 0;
     mpcd::CellList cells, soluteCells, imageCells;
+    mpcd::BulkCollision bulkCollision; // the sort-free collision of the bulk
     mpcd::ParticleStorage images; // wall images (virtual particles) of the current collision
 };
 
