@@ -393,8 +393,10 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         solutes.mass[k] = masses[i];
         soluteWrap[k] = (int) nz;
     }
-    // The bulk collides without sorting (mpcd::BulkCollision): then the sort only runs to reorder.
-    const bool bulk = mpcd::BulkCollision::applies(G::hasWalls, le.velocityJump(box), measureStress, p);
+    // The bulk collides without sorting (mpcd::BulkCollision): then the sort only runs to reorder. Not with
+    // solutes: with them, a vesicle deflated without solvent came out prolate instead of discoidal and the vertices
+    // of a vesicle in solvent took 1.025 kT instead of kT (tests/python/test_builders.py, test_coupled_step.py).
+    const bool bulk = ns == 0 && mpcd::BulkCollision::applies(G::hasWalls, le.velocityJump(box), measureStress, p);
     cells.skipNextSort(bulk && collisions % SORT_INTERVAL != 0);
     cells.setExecutor(&executor); // reorderParticles on the threads too
     cells.sortParallel(p.count, numThreads, [&](const std::function<void(int)>& fn) { executor.run(fn); });
