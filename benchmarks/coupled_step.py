@@ -75,6 +75,9 @@ def main():
     p.add_argument("--platform", default="CPU")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--seed", type=int, default=5)
+    p.add_argument("--vesicle", default=None,
+                   help="a prepared vesicle (openmmvesicle.io npz, e.g. the V* = 0.59 discocyte of examples/vesicle_in_shear.py) "
+                        "instead of spheres")
     args = p.parse_args()
     box = tuple(args.box)
     rate = args.shear / 80.6
@@ -86,8 +89,13 @@ def main():
         box, n_solvent, args.platform, args.threads, args.shear))
     print("solvent only: %.2f ms per collision interval (%.3g particle updates/s)" % (
         1e3 * solvent_time, n_solvent / solvent_time))
-    for n in args.vertices:
-        x, t = builders.sphere(n)
+    shapes = [builders.sphere(n) for n in args.vertices]
+    if args.vesicle:
+        from openmmvesicle import io
+        x, t, _ = io.load_vesicle(args.vesicle)
+        shapes = [(builders.align(x), t)]
+    for x, t in shapes:
+        n = len(x)
         ctx, integ = make_context(box, n, rate, args.threads, args.platform, args.flip_rate, args.seed, (x, t))
         coupled, halvings = time_per_interval(integ, 5, args.intervals)
         print("%5d vertices: %.2f ms per collision interval, ratio %.2f, membrane %.1f us per vertex per interval, "

@@ -26,7 +26,7 @@ constexpr int SELECTION_DILATION = 3;
 // membrane's motion could cover it (most do for the whole interval); looking farther costs more than it saves.
 constexpr double CLEARANCE_CAP = 0.5;
 // Below this many near particles a step streams them on one thread: handing work to the thread pool costs more.
-constexpr size_t MIN_NEAR_FOR_THREADS = 5000;
+constexpr size_t MIN_NEAR_FOR_THREADS = 1000000;
 
 template <class T>
 void writeValue(std::ostream& out, const T& value) {
