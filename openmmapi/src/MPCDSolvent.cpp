@@ -1,4 +1,5 @@
 #include "internal/MPCDSolvent.h"
+#include "internal/CheckpointIO.h"
 #include "internal/mpcd/Random.h"
 #include "openmm/OpenMMException.h"
 #include <algorithm>
@@ -24,32 +25,15 @@ bool isMultiple(double length, double unit) {
     return std::abs(ratio - std::round(ratio)) <= 1e-9 * std::max(1.0, ratio);
 }
 
-template <class T>
-void writeValue(std::ostream& out, const T& value) {
-    out.write(reinterpret_cast<const char*>(&value), sizeof(T));
-}
-
-template <class T>
-void readValue(std::istream& in, T& value) {
-    in.read(reinterpret_cast<char*>(&value), sizeof(T));
-    if (!in)
-        fail("the checkpoint is truncated or not an MPCDIntegrator checkpoint");
-}
+using checkpoint::read;
+using checkpoint::write;
 
 void writeArray(std::ostream& out, const std::vector<double>& a) {
-    writeValue(out, (int64_t) a.size());
-    out.write(reinterpret_cast<const char*>(a.data()), a.size() * sizeof(double));
+    checkpoint::writeVector(out, a);
 }
 
 void readArray(std::istream& in, std::vector<double>& a) {
-    int64_t n;
-    readValue(in, n);
-    if (n < 0 || n > (int64_t(1) << 34))
-        fail("the checkpoint is corrupt");
-    a.resize(n);
-    in.read(reinterpret_cast<char*>(a.data()), n * sizeof(double));
-    if (!in)
-        fail("the checkpoint is truncated");
+    checkpoint::readVector(in, a, int64_t(1) << 34);
 }
 
 const int64_t CHECKPOINT_MAGIC = 0x4d504344766573; // "MPCDves"
@@ -553,37 +537,37 @@ double MPCDSolvent::kineticEnergy() const {
 }
 
 void MPCDSolvent::writeCheckpoint(std::ostream& out) const {
-    writeValue(out, CHECKPOINT_MAGIC);
-    writeValue(out, (int64_t) 3); // version
-    writeValue(out, collisions);
-    writeValue(out, time);
-    writeValue(out, le.shearRate);
-    writeValue(out, le.originOffset);
-    writeValue(out, le.originTime);
+    write(out, CHECKPOINT_MAGIC);
+    write(out, (int64_t) 3); // version
+    write(out, collisions);
+    write(out, time);
+    write(out, le.shearRate);
+    write(out, le.originOffset);
+    write(out, le.originTime);
     writeArray(out, solvent.x);
     writeArray(out, solvent.y);
     writeArray(out, solvent.z);
     writeArray(out, solvent.vx);
     writeArray(out, solvent.vy);
     writeArray(out, solvent.vz);
-    writeValue(out, (int64_t) ids.size());
+    write(out, (int64_t) ids.size());
     out.write(reinterpret_cast<const char*>(ids.data()), ids.size() * sizeof(int));
-    writeValue(out, bulkTime);
+    write(out, bulkTime);
 }
 
 void MPCDSolvent::readCheckpoint(std::istream& in) {
     int64_t magic, version;
-    readValue(in, magic);
+    read(in, magic);
     if (magic != CHECKPOINT_MAGIC)
         fail("not an MPCDIntegrator checkpoint");
-    readValue(in, version);
+    read(in, version);
     if (version != 3)
         fail("unsupported checkpoint version " + std::to_string(version) + " (this build reads version 3)");
-    readValue(in, collisions);
-    readValue(in, time);
-    readValue(in, le.shearRate);
-    readValue(in, le.originOffset);
-    readValue(in, le.originTime);
+    read(in, collisions);
+    read(in, time);
+    read(in, le.shearRate);
+    read(in, le.originOffset);
+    read(in, le.originTime);
     mpcd::ParticleStorage s;
     s.uniformMass = settings.mass;
     readArray(in, s.x);
@@ -596,7 +580,7 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     if (s.y.size() != n || s.z.size() != n || s.vx.size() != n || s.vy.size() != n || s.vz.size() != n)
         fail("the checkpoint is corrupt");
     int64_t numIds;
-    readValue(in, numIds);
+    read(in, numIds);
     if (numIds != (int64_t) n)
         fail("the checkpoint is corrupt");
     std::vector<int> newIds(n);
@@ -604,7 +588,7 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     if (!in)
         fail("the checkpoint is truncated");
     double newBulkTime;
-    readValue(in, newBulkTime);
+    read(in, newBulkTime);
     if (!(newBulkTime >= 0 && newBulkTime <= settings.h))
         fail("the checkpoint is corrupt");
     bulkTime = newBulkTime;

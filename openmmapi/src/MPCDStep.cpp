@@ -1,4 +1,5 @@
 #include "internal/MPCDStep.h"
+#include "internal/CheckpointIO.h"
 #include "MembraneForce.h"
 #include "internal/MembraneForceImpl.h"
 #include "openmm/OpenMMException.h"
@@ -19,18 +20,6 @@ Vec3 checkedBox(const Vec3& a, const Vec3& b, const Vec3& c) {
     if (a[1] != 0 || a[2] != 0 || b[0] != 0 || b[2] != 0 || c[0] != 0 || c[1] != 0)
         throw OpenMMException("MPCDIntegrator: the periodic box must be rectangular (orthorhombic)");
     return Vec3(a[0], b[1], c[2]);
-}
-
-template <class T>
-void writeValue(std::ostream& out, const T& value) {
-    out.write(reinterpret_cast<const char*>(&value), sizeof(T));
-}
-
-template <class T>
-void readValue(std::istream& in, T& value) {
-    in.read(reinterpret_cast<char*>(&value), sizeof(T));
-    if (!in)
-        throw OpenMMException("MPCDIntegrator: the checkpoint is truncated");
 }
 
 } // namespace
@@ -303,9 +292,9 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
 }
 
 void MPCDStep::createCheckpoint(const OpenMM::ContextImpl& context, std::ostream& stream) const {
-    writeValue(stream, stepsSinceCollision);
-    writeValue(stream, subdividedSteps);
-    writeValue(stream, (char) segmentStarted);
+    checkpoint::write(stream, stepsSinceCollision);
+    checkpoint::write(stream, subdividedSteps);
+    checkpoint::write(stream, (char) segmentStarted);
     fluid.writeCheckpoint(stream);
     coupling.writeCheckpoint(stream);
     MembraneForceImpl::writeAll(context, stream); // triangulations changed by bond flips
@@ -314,13 +303,13 @@ void MPCDStep::createCheckpoint(const OpenMM::ContextImpl& context, std::ostream
 
 void MPCDStep::loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) {
     int steps;
-    readValue(stream, steps);
+    checkpoint::read(stream, steps);
     if (steps < 0 || steps >= stepsPerCollision)
         throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (step within the collision interval)");
     stepsSinceCollision = steps;
-    readValue(stream, subdividedSteps);
+    checkpoint::read(stream, subdividedSteps);
     char started;
-    readValue(stream, started);
+    checkpoint::read(stream, started);
     segmentStarted = started != 0;
     fluid.readCheckpoint(stream);
     coupling.flipVeto(fluid);

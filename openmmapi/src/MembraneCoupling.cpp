@@ -1,4 +1,5 @@
 #include "internal/MembraneCoupling.h"
+#include "internal/CheckpointIO.h"
 #include "internal/mpcd/Streaming.h"
 #include "openmm/OpenMMException.h"
 #include <algorithm>
@@ -28,35 +29,6 @@ constexpr double CLEARANCE_CAP = 0.5;
 // Below this many near particles a step streams them on one thread: handing work to the thread pool costs more.
 constexpr size_t MIN_NEAR_FOR_THREADS = 1000000;
 
-template <class T>
-void writeValue(std::ostream& out, const T& value) {
-    out.write(reinterpret_cast<const char*>(&value), sizeof(T));
-}
-
-template <class T>
-void readValue(std::istream& in, T& value) {
-    in.read(reinterpret_cast<char*>(&value), sizeof(T));
-    if (!in)
-        throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is truncated");
-}
-
-template <class T>
-void writeVector(std::ostream& out, const std::vector<T>& a) {
-    writeValue(out, (int64_t) a.size());
-    out.write(reinterpret_cast<const char*>(a.data()), a.size() * sizeof(T));
-}
-
-template <class T>
-void readVector(std::istream& in, std::vector<T>& a, int64_t limit) {
-    int64_t n;
-    readValue(in, n);
-    if (n < 0 || n > limit)
-        throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
-    a.resize(n);
-    in.read(reinterpret_cast<char*>(a.data()), n * sizeof(T));
-    if (!in)
-        throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is truncated");
-}
 } // namespace
 
 void MembraneCoupling::beginInterval(MPCDSolvent& solvent, const std::vector<int>& newCorners,
@@ -315,44 +287,44 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
 }
 
 void MembraneCoupling::writeCheckpoint(std::ostream& out) const {
-    writeVector(out, corners);
-    writeValue(out, (char) sheared);
-    writeVector(out, near);
-    writeVector(out, nearActive);
-    writeVector(out, nearClearance);
-    writeVector(out, nearPathSpeed);
-    writeValue(out, nearTime);
-    writeVector(out, reference);
-    writeValue(out, displacement);
-    writeValue(out, flipHeight);
-    writeValue(out, bounces);
+    checkpoint::writeVector(out, corners);
+    checkpoint::write(out, (char) sheared);
+    checkpoint::writeVector(out, near);
+    checkpoint::writeVector(out, nearActive);
+    checkpoint::writeVector(out, nearClearance);
+    checkpoint::writeVector(out, nearPathSpeed);
+    checkpoint::write(out, nearTime);
+    checkpoint::writeVector(out, reference);
+    checkpoint::write(out, displacement);
+    checkpoint::write(out, flipHeight);
+    checkpoint::write(out, bounces);
 }
 
 void MembraneCoupling::readCheckpoint(std::istream& in, int numSystemParticles) {
     if (fluid == nullptr)
         throw OpenMM::OpenMMException("MPCDIntegrator: internal error (coupling without solvent)");
     const int64_t numSolvent = fluid->numParticles();
-    readVector(in, corners, 3 * (int64_t) numSystemParticles * 3);
+    checkpoint::readVector(in, corners, 3 * (int64_t) numSystemParticles * 3);
     for (int c : corners)
         if (c < 0 || c >= numSystemParticles)
             throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (triangle corners)");
     char s;
-    readValue(in, s);
+    checkpoint::read(in, s);
     sheared = s != 0;
-    readVector(in, near, numSolvent);
+    checkpoint::readVector(in, near, numSolvent);
     for (int i : near)
         if (i < 0 || i >= numSolvent)
             throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
-    readVector(in, nearActive, numSolvent);
-    readVector(in, nearClearance, numSolvent);
-    readVector(in, nearPathSpeed, numSolvent);
+    checkpoint::readVector(in, nearActive, numSolvent);
+    checkpoint::readVector(in, nearClearance, numSolvent);
+    checkpoint::readVector(in, nearPathSpeed, numSolvent);
     if (nearActive.size() != near.size() || nearClearance.size() != near.size() || nearPathSpeed.size() != near.size())
         throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
-    readValue(in, nearTime);
-    readVector(in, reference, numSystemParticles);
-    readValue(in, displacement);
-    readValue(in, flipHeight);
-    readValue(in, bounces);
+    checkpoint::read(in, nearTime);
+    checkpoint::readVector(in, reference, numSystemParticles);
+    checkpoint::read(in, displacement);
+    checkpoint::read(in, flipHeight);
+    checkpoint::read(in, bounces);
     if (!(nearTime >= 0 && nearTime <= fluid->collisionTime()) || (!reference.empty() && (int) reference.size() != numSystemParticles))
         throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
     rebuildLists();
