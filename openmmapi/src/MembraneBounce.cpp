@@ -161,11 +161,8 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
     nz = (int) ((hi[2] - lo[2]) * inverseCell) + 1;
     const int numCells = nx * ny * nz, numTriangles = (int) corners.size() / 3;
     // Each triangle goes into the cells its swept bounding box touches (two passes: count, then fill).
-    triangleLo.resize(numTriangles);
-    triangleHi.resize(numTriangles);
-    normal.resize(numTriangles);
-    offset.resize(numTriangles);
-    vertexSpeed.resize(numTriangles);
+    quick.resize(numTriangles);
+
     centroid.resize(numTriangles);
     radius.resize(numTriangles);
     count.assign(numCells + 1, 0);
@@ -178,13 +175,13 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
                     tlo[d] = std::min(tlo[d], x[d]);
                     thi[d] = std::max(thi[d], x[d]);
                 }
-        triangleLo[t] = tlo;
-        triangleHi[t] = thi;
+        quick[t].lo = tlo;
+        quick[t].hi = thi;
         const Vec3 n = (start[c[1]] - start[c[0]]).cross(start[c[2]] - start[c[0]]);
         const double length = std::sqrt(n.dot(n));
-        normal[t] = length > 0 ? n / length : Vec3();
-        offset[t] = normal[t].dot(start[c[0]]);
-        vertexSpeed[t] = std::sqrt(std::max({da[c[0]].dot(da[c[0]]), da[c[1]].dot(da[c[1]]), da[c[2]].dot(da[c[2]])}));
+        quick[t].normal = length > 0 ? n / length : Vec3();
+        quick[t].offset = quick[t].normal.dot(start[c[0]]);
+        quick[t].speed = std::sqrt(std::max({da[c[0]].dot(da[c[0]]), da[c[1]].dot(da[c[1]]), da[c[2]].dot(da[c[2]])}));
         if (dilation <= 0)
             continue; // only the selection of near particles needs clearance()
         centroid[t] = (start[c[0]] + start[c[1]] + start[c[2]]) / 3.0;
@@ -196,7 +193,7 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
         radius[t] = std::sqrt(r2);
     }
     auto forCells = [&](int t, auto&& fn) {
-        const Vec3 tlo = triangleLo[t], thi = triangleHi[t];
+        const Vec3 tlo = quick[t].lo, thi = quick[t].hi;
         const int x0 = (int) ((tlo[0] - lo[0]) * inverseCell), x1 = std::min(nx - 1, (int) ((thi[0] - lo[0]) * inverseCell));
         const int y0 = (int) ((tlo[1] - lo[1]) * inverseCell), y1 = std::min(ny - 1, (int) ((thi[1] - lo[1]) * inverseCell));
         const int z0 = (int) ((tlo[2] - lo[2]) * inverseCell), z1 = std::min(nz - 1, (int) ((thi[2] - lo[2]) * inverseCell));
@@ -275,7 +272,7 @@ double MembraneBounce::clearance(const double* p0, double cap, Scratch& scratch)
                         continue;
                     scratch.stamp[t] = scratch.query;
                     const Vec3 d = x - centroid[t];
-                    const double bound = std::max(std::abs(normal[t].dot(x) - offset[t]), std::sqrt(d.dot(d)) - radius[t]);
+                    const double bound = std::max(std::abs(quick[t].normal.dot(x) - quick[t].offset), std::sqrt(d.dot(d)) - radius[t]);
                     best = std::min(best, bound);
                 }
     return std::max(0.0, best);
@@ -340,13 +337,14 @@ bool MembraneBounce::firstContact(const Vec3& p0, const Vec3& v, double tMin, in
                     // triangle's points move no faster than its fastest vertex, so the particle
                     // (at distance d from the triangle's plane at time 0, at its position at tMin) can only reach
                     // it if d <= vmax time + |v| (time - tMin).
-                    const Vec3& tlo = triangleLo[t];
-                    const Vec3& thi = triangleHi[t];
+                    const Quick& q = quick[t];
+                    const Vec3& tlo = q.lo;
+                    const Vec3& thi = q.hi;
                     if (plo[0] > thi[0] || plo[1] > thi[1] || plo[2] > thi[2] || phi[0] < tlo[0] || phi[1] < tlo[1] ||
                         phi[2] < tlo[2])
                         continue;
-                    const double distance = std::abs(normal[t].dot(p0 + v * tMin) - offset[t]);
-                    if (distance > vertexSpeed[t] * time + speed * (time - tMin) + 1e-12)
+                    const double distance = std::abs(q.normal.dot(p0 + v * tMin) - q.offset);
+                    if (distance > q.speed * time + speed * (time - tMin) + 1e-12)
                         continue;
                     const int ia = corners[3 * t], ib = corners[3 * t + 1], ic = corners[3 * t + 2];
                     // Relative to the particle: a(t) = (A0 - p0) + (dA - v) t, and so on.

@@ -120,10 +120,13 @@ private:
     std::vector<char> reachable;               // whether a cell within reachDilation cells holds a triangle
     std::vector<char> nearCells;               // whether a cell or one of its neighbours does
     double inverseBox[3] = {1, 1, 1};
-    // Per triangle, for a quick rejection: its unit normal and plane offset at the segment's start, and the
-    // largest speed of its vertices.
-    std::vector<OpenMM::Vec3> normal, triangleLo, triangleHi;
-    std::vector<double> offset, vertexSpeed;
+    // Per triangle, for the quick rejections (one record, read together): the box it sweeps in the step, its
+    // unit normal and plane offset at the step's start, the largest speed of its vertices.
+    struct Quick {
+        OpenMM::Vec3 lo, hi, normal;
+        double offset, speed;
+    };
+    std::vector<Quick> quick;
     // For clearance(): the triangles' bounding spheres at the step's start.
     std::vector<OpenMM::Vec3> centroid;
     std::vector<double> radius;
