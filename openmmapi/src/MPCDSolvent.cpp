@@ -325,7 +325,6 @@ void MPCDSolvent::streamAll(const G& geometry, double tEnd, double dt, const std
         if (binAtEnd)
             cells.assign(p, offsetEnd, i, i + 1);
     }
-    version++;
 }
 
 template <class G>
@@ -386,8 +385,7 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
     cells.sortParallel(p.count, numThreads, [&](const std::function<void(int)>& fn) { executor.run(fn); });
     if (collisions % SORT_INTERVAL == 0) {
         cells.reorderParticles(p, ids.data());
-        version++;
-    }
+        }
     mpcd::ParticleArrays sv = solutes.view();
     if (ns > 0)
         soluteCells.build(sv, offset, shift);
@@ -512,7 +510,6 @@ void MPCDSolvent::setPositions(const std::vector<double>& r) {
     }
     solvent = std::move(s);
     resetIds(ids, n);
-    version++;
     cells.reserve(n);
 }
 
@@ -594,6 +591,5 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     bulkTime = newBulkTime;
     solvent = std::move(s);
     ids = std::move(newIds);
-    this->version++;
     cells.reserve((int) n);
 }

@@ -83,7 +83,6 @@ void MPCDStep::findMembranes(OpenMM::ContextImpl& context, int groups) {
 }
 
 void MPCDStep::prepare(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) {
-    contextImpl = &context;
     dt = integrator.getStepSize();
     fluid.updateSettings(MPCDSettings::fromIntegrator(integrator));
     findMembranes(context, integrator.getIntegrationForceGroups());
@@ -161,7 +160,6 @@ void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
         V = stepV;
         fastForces = stepF;
         fastEnergy = stepEnergy;
-        fallbacks++;
     }
     advanceFast(context, dt, 0);
 }
@@ -235,7 +233,6 @@ void MPCDStep::advanceFast(OpenMM::ContextImpl& context, double tau, int depth) 
 }
 
 void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator, bool& forcesValid) {
-    contextImpl = &context;
     const int groups = integrator.getIntegrationForceGroups();
     dt = integrator.getStepSize();
     kT = integrator.getKT();

@@ -90,8 +90,6 @@ public:
      * particles at once).
      */
     void streamParticle(int i, double t);
-    /** Changes whenever the stored positions change (streaming, setPositions, checkpoints). */
-    long long positionsVersion() const { return version; }
 
     // ---- for the membrane coupling, which streams the particles near a membrane itself ----
     mpcd::ParticleArrays particles() { return solvent.view(); }
@@ -165,7 +163,6 @@ private:
     double kineticFlux(int begin, int end) const;
     std::vector<double> flux;                 // per-thread kinetic stress of the current step
     double bulkTime = 0;          // how far into the interval the particles have streamed (ps)
-    long long version = 0;        // positionsVersion()
     std::vector<double> doneState; // positions and velocities of the particles streamed by the coupling
     std::vector<mpcd::CollisionStats> stats;  // per-thread collision sums of the current step
     double stressKinetic = 0, stressCollisional = 0;

@@ -118,13 +118,11 @@ private:
     std::vector<OpenMM::Vec3> stepX, stepV, stepF;
     double steepMargin = 0, largestMove2 = 0;
     bool steepOnly = false;
-    long long fallbacks = 0;
     // Scratch of a fast sub-step (overwritten by deeper levels, used only before them).
     std::vector<OpenMM::Vec3> savedX, savedV, savedF;
     // The System's positions before the step's drift; whether the near solvent has been chosen.
     std::vector<OpenMM::Vec3> stepStart;
     bool segmentStarted = false, positionsReset = false, checkpointLoaded = false;
-    OpenMM::ContextImpl* contextImpl = nullptr;
 };
 
 } // namespace VesiclePlugin

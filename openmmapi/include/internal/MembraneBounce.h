@@ -99,8 +99,6 @@ public:
      * several threads at once, each with its own scratch. Returns the number of contacts.
      */
     int bounce(double* p, double* v, double& t, Scratch& scratch, std::vector<Contact>& contacts) const;
-    /** The length of the streaming segment (ps). */
-    double interval() const { return h; }
 
 private:
     /** mayHit() for a point x inside the membrane's box widened by reach: whether a cell within reach has a triangle. */
