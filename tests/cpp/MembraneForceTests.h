@@ -622,3 +622,68 @@ TEST(MembraneForce, OverstretchedBondRaisesForForces) {
         EXPECT_NE(std::string(e.what()).find("lmax"), std::string::npos);
     }
 }
+
+#include "internal/MembraneCalculator.h"
+
+TEST(MembraneForce, TetherSplitSumsToTheModelAndIsAGradient) {
+    // MPCDIntegrator integrates the steep share of the tether and excluded-volume terms (within a third of
+    // l_max - l_c0 of l_max, a third of l_c1 - l_min of l_min, switched on by a C2 quintic) in sub-steps and the
+    // rest with the MD step. Both shares must add up to the model exactly, and each must be the gradient of its
+    // own energy, in the switching zones too. A tetrahedron whose bond 0-1 and pair 2-3 take lengths across both
+    // zones (bond: 1.27-1.29 nm is the switch, pair: 0.71-0.73 nm), tether energy 1.7 kJ/mol.
+    const std::vector<Triangle> tris = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+    MembraneForce force;
+    for (const Triangle& t : tris)
+        force.addTriangle(t[0], t[1], t[2]);
+    force.setTetherParameters(1.7);
+    MembraneCalculator calculator;
+    calculator.initialize(force, 4);
+    Executor serial;
+    using Part = MembraneCalculator::TetherPart;
+    int checkedSwitch = 0;
+    for (double bond : {1.25, 1.275, 1.28, 1.285, 1.3, 1.32})
+        for (double pair : {0.70, 0.715, 0.72, 0.725, 0.75}) {
+            // Vertices 2 and 3 at distance `pair`, both at 0.8-0.9 nm from 0 and 1 (flat bottom).
+            const std::vector<Vec3> x = {{0, 0, 0}, {bond, 0, 0}, {0.5 * bond, 0.55, -0.5 * pair},
+                                         {0.5 * bond, 0.55, 0.5 * pair}};
+            std::vector<Vec3> all(4), fast(4), slow(4);
+            const double eAll = calculator.compute(x, &all, serial, Part::All);
+            const double eSlow = calculator.compute(x, &slow, serial, Part::Slow);
+            std::string failure;
+            const double eFast = calculator.computeTethers(x, fast, serial, &failure);
+            ASSERT_TRUE(failure.empty());
+            ASSERT_GT(eAll, 0.0);
+            EXPECT_NEAR(eFast + eSlow, eAll, 1e-13 * eAll);
+            for (int i = 0; i < 4; i++)
+                for (int d = 0; d < 3; d++)
+                    EXPECT_NEAR(fast[i][d] + slow[i][d], all[i][d], 1e-12 * (1 + std::abs(all[i][d])));
+            // The steep interactions chosen for a step reproduce the fast share.
+            calculator.selectSteep(x, 0.05);
+            std::vector<Vec3> steep(4);
+            EXPECT_NEAR(calculator.computeSteepTethers(x, steep, &failure), eFast, 1e-13 * (1 + eFast));
+            for (int i = 0; i < 4; i++)
+                for (int d = 0; d < 3; d++)
+                    EXPECT_NEAR(steep[i][d], fast[i][d], 1e-12 * (1 + std::abs(fast[i][d])));
+            // Central differences of each share (h = 1e-7 nm: truncation ~h^2 U''' stays below 1e-6 here, where
+            // the wall is steepest at 0.01 nm from l_max).
+            const double h = 1e-7;
+            for (int i = 0; i < 4; i++)
+                for (int d = 0; d < 3; d++) {
+                    std::vector<Vec3> up = x, down = x;
+                    up[i][d] += h;
+                    down[i][d] -= h;
+                    std::vector<Vec3> scratch(4);
+                    const double fastDerivative = (calculator.computeTethers(up, scratch, serial, nullptr) -
+                                                   calculator.computeTethers(down, scratch, serial, nullptr)) / (2 * h);
+                    const double slowDerivative = (calculator.compute(up, nullptr, serial, Part::Slow) -
+                                                   calculator.compute(down, nullptr, serial, Part::Slow)) / (2 * h);
+                    EXPECT_NEAR(fast[i][d], -fastDerivative, 1e-6 * (1 + std::abs(fast[i][d])))
+                        << "bond " << bond << " pair " << pair << " particle " << i << " component " << d;
+                    EXPECT_NEAR(slow[i][d], -slowDerivative, 1e-6 * (1 + std::abs(slow[i][d])))
+                        << "bond " << bond << " pair " << pair << " particle " << i << " component " << d;
+                }
+            if ((bond > 1.27 && bond < 1.29) || (pair > 0.71 && pair < 0.73))
+                checkedSwitch++;
+        }
+    EXPECT_GE(checkedSwitch, 20);
+}
