@@ -271,9 +271,12 @@ double MembraneBounce::clearance(const double* p0, double cap, Scratch& scratch)
                     if (scratch.stamp[t] == scratch.query)
                         continue;
                     scratch.stamp[t] = scratch.query;
+                    // The bound is the larger of the two distances: a plane distance of best or more cannot lower it.
+                    const double plane = std::abs(quick[t].normal.dot(x) - quick[t].offset);
+                    if (plane >= best)
+                        continue;
                     const Vec3 d = x - centroid[t];
-                    const double bound = std::max(std::abs(quick[t].normal.dot(x) - quick[t].offset), std::sqrt(d.dot(d)) - radius[t]);
-                    best = std::min(best, bound);
+                    best = std::min(best, std::max(plane, std::sqrt(d.dot(d)) - radius[t]));
                 }
     return std::max(0.0, best);
 }
