@@ -287,7 +287,16 @@ void MPCDSolvent::streamFree(double tEnd, const std::vector<int>& done, Executor
 void MPCDSolvent::streamParticle(int i, double t) {
     mpcd::ParticleArrays p = solvent.view();
     const double* g = acceleration();
-    withGeometry([&](const auto& geometry) { mpcd::stream(geometry, box, le, time + t, p, i, i + 1, t - bulkTime, g); });
+    const double dt = t - bulkTime;
+    if (settings.geometry == MPCDIntegrator::Periodic && g == nullptr) {
+        // A straight line in the periodic (possibly sheared) box: what mpcd::stream does, for one particle.
+        p.x[i] += p.vx[i] * dt;
+        p.y[i] += p.vy[i] * dt;
+        p.z[i] += p.vz[i] * dt;
+        mpcd::wrapParticle(box, le.offset(box, time + t), le.velocityJump(box), p.x[i], p.y[i], p.z[i], p.vx[i]);
+        return;
+    }
+    withGeometry([&](const auto& geometry) { mpcd::stream(geometry, box, le, time + t, p, i, i + 1, dt, g); });
 }
 
 template <class G>
