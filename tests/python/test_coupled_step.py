@@ -106,3 +106,59 @@ def test_vertices_take_the_solvent_temperature():
         integrator.step(2)
         samples.append(context.getState(getEnergy=True).getKineticEnergy()._value / (1.5 * 162 * KT))
     assert np.mean(samples) == pytest.approx(1.0, abs=0.02)
+
+
+def test_checkpoint_into_a_fresh_context_continues_bit_for_bit():
+    # A checkpoint taken 7 steps into a collision interval (near solvent half streamed, flips done) and loaded
+    # into a new Context of a new System and integrator continues exactly as the original run.
+    system, integrator, context, force = vesicle_in_solvent()
+    integrator.step(147)
+    checkpoint = context.createCheckpoint()
+    integrator.step(120)
+    reference = state(context, integrator, force)
+    system2, integrator2, context2, force2 = vesicle_in_solvent()
+    context2.loadCheckpoint(checkpoint)
+    integrator2.step(120)
+    for a, b in zip(reference, state(context2, integrator2, force2)):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_two_membrane_forces_in_one_run_keep_their_solvent():
+    # Two vesicles, each its own MembraneForce, in one box: both impermeable, per particle.
+    v, t = builders.sphere(162)
+    box = np.array([24.0, 16.0, 16.0])
+    system = openmm.System()
+    system.setDefaultPeriodicBoxVectors(*(openmm.Vec3(*(box[i] if j == i else 0 for j in range(3))) for i in range(3)))
+    forces, positions = [], []
+    for k, centre in enumerate(([6.0, 8.0, 8.0], [18.0, 8.0, 8.0])):
+        x = v - v.mean(axis=0) + centre
+        for _ in x:
+            system.addParticle(1.0)
+        area = ov.mesh.area(x, t)
+        force = builders.membrane_force(t, kT=KT, area=area, volume=ov.mesh.volume(x, t), flips=(3.0, 20),
+                                        offset=k * len(x))
+        force.setBondFlipSeed(3 + k)
+        system.addForce(force)
+        forces.append(force)
+        positions.append(x)
+    x = np.concatenate(positions)
+    integrator = ov.MPCDIntegrator(KT, 0.1, math.radians(130), 0.005)
+    integrator.setSolventDensity(10)
+    integrator.setThermostat(True)
+    integrator.setRandomNumberSeed(9)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    context.setPositions(x)
+    context.setVelocitiesToTemperature(KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+        openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), 9)
+
+    def sides():
+        p = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+        s = integrator.getSolventPositions()
+        return [analysis.inside(s, p, np.array(f.getTrianglesInContext(context)).reshape(-1, 3), box) for f in forces]
+
+    first = sides()
+    assert all(1000 < f.sum() < 1600 for f in first)
+    integrator.step(1000)
+    for before, after in zip(first, sides()):
+        assert np.array_equal(before, after)
+    assert all(f.getBondFlipStatistics(context)[1] > 50 for f in forces)
