@@ -94,7 +94,7 @@ void MPCDStep::prepare(OpenMM::ContextImpl& context, const MPCDIntegrator& integ
         vetoInstalled = true;
     }
     checkpointLoaded = false;
-    if (!segmentStarted || positionsReset) {
+    if (!nearChosen || positionsReset) {
         // The near solvent for the rest of the interval, chosen now so that flips at the start of the step see
         // it (after new positions: everything is brought to the present first).
         const double now = stepsSinceCollision * dt;
@@ -102,7 +102,7 @@ void MPCDStep::prepare(OpenMM::ContextImpl& context, const MPCDIntegrator& integ
             fluid.streamFree(now, coupling.streamed(), *executor);
         gatherCorners();
         coupling.beginInterval(fluid, corners, *x, sheared(), *executor);
-        segmentStarted = true;
+        nearChosen = true;
         positionsReset = false;
     }
 }
@@ -291,7 +291,7 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
 void MPCDStep::createCheckpoint(const OpenMM::ContextImpl& context, std::ostream& stream) const {
     checkpoint::write(stream, stepsSinceCollision);
     checkpoint::write(stream, subdividedSteps);
-    checkpoint::write(stream, (char) segmentStarted);
+    checkpoint::write(stream, (char) nearChosen);
     fluid.writeCheckpoint(stream);
     coupling.writeCheckpoint(stream);
     MembraneForceImpl::writeAll(context, stream); // triangulations changed by bond flips
@@ -307,7 +307,7 @@ void MPCDStep::loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream
     checkpoint::read(stream, subdividedSteps);
     char started;
     checkpoint::read(stream, started);
-    segmentStarted = started != 0;
+    nearChosen = started != 0;
     fluid.readCheckpoint(stream);
     coupling.flipVeto(fluid);
     coupling.readCheckpoint(stream, (int) masses.size());

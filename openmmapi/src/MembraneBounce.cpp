@@ -412,7 +412,7 @@ int MembraneBounce::bounce(double* p, double* v, double& t, Scratch& scratch, st
             break;
         }
         const int* c = &corners[3 * triangle];
-        // The velocity of the contact point as the triangle moves linearly over the segment; the path is reflected
+        // The velocity of the contact point as the triangle moves linearly over the step; the path is reflected
         // relative to it, so the particle leaves the triangle at the speed it came in with (relative to the
         // moving surface) and cannot meet it again at once.
         const Vec3 wall = da[c[0]] * w[0] + da[c[1]] * w[1] + da[c[2]] * w[2];

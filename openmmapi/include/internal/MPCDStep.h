@@ -51,11 +51,11 @@ public:
      */
     void bind(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities,
               std::vector<OpenMM::Vec3>& forces, Executor& executor);
-    /** Before the Context's updateContextState (bond flips): the settings, the flip veto, the segment's start. */
+    /** Before the Context's updateContextState (bond flips): the settings, the flip veto, the near solvent. */
     void prepare(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator);
     /** One MD step (and the streaming and collision when an interval ends). */
     void step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator, bool& forcesValid);
-    /** The user set new positions: the membranes start a new streaming segment from them. */
+    /** The user set new positions: the near solvent is chosen again for them. */
     void positionsChanged() {
         // (Context::loadCheckpoint reports its positions too: those are the checkpoint's, nothing to redo.)
         if (checkpointLoaded)
@@ -122,7 +122,7 @@ private:
     std::vector<OpenMM::Vec3> savedX, savedV, savedF;
     // The System's positions before the step's drift; whether the near solvent has been chosen.
     std::vector<OpenMM::Vec3> stepStart;
-    bool segmentStarted = false, positionsReset = false, checkpointLoaded = false;
+    bool nearChosen = false, positionsReset = false, checkpointLoaded = false;
 };
 
 } // namespace VesiclePlugin

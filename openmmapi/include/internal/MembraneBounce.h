@@ -10,7 +10,7 @@ namespace VesiclePlugin {
  * The geometry of the impermeable membrane for the MPCD solvent (physics.md section 4): where a solvent particle's
  * path meets a moving triangle, and how the path goes on.
  *
- * Over a streaming segment of length h the vertices move linearly from their positions at its start to those at
+ * Over a streaming step of length h the vertices move linearly from their positions at its start to those at
  * its end. A solvent particle moving on the straight line p(t) = p0 + v t crosses a triangle when p(t) lies in the
  * triangle's moving plane, a root of the cubic [(b - a) x (c - a)] . (a - p) = 0 in t (as in Mirheo's mesh
  * bouncer), and inside it. At the first such contact the path is reflected relative to the contact point's
@@ -91,7 +91,7 @@ public:
         return -L * fastFloor((x - c) * inverseL + 0.5);
     }
     /**
-     * Move a particle from p (at time t of the segment, on entry) with velocity v over the rest of the segment,
+     * Move a particle from p (at time t of the step, on entry) with velocity v over the rest of the step,
      * up to h, reflecting its path at every contact with the membrane (v' = 2 v_wall - v, the wall moving with
      * the vertices' linear motion), until it is past the last contact. On return p and v are the position and
      * velocity of the path after the last contact and t its time (unchanged if none); the caller streams the
