@@ -162,3 +162,57 @@ def test_two_membrane_forces_in_one_run_keep_their_solvent():
     for before, after in zip(first, sides()):
         assert np.array_equal(before, after)
     assert all(f.getBondFlipStatistics(context)[1] > 50 for f in forces)
+
+
+def test_langevin_friction_holds_the_vertices_at_a_non_unit_kt():
+    # Without solvent (density 0) and with friction, MPCDIntegrator is a Langevin integrator for the membrane:
+    # <K> = 3/2 kT per vertex at kT = 2.49 kJ/mol (a noise amplitude that dropped kT would give 1 kJ/mol).
+    # 400 samples 0.05 ps apart (friction 5/ps: correlated over ~0.1 ps, about 200 independent) of 162 vertices:
+    # relative error sqrt(2/3 / (162 * 200)) = 0.45 %; tolerance 2.5 % (5 sigma).
+    kT = 2.49
+    v, t = builders.sphere(162)
+    system, x, force = builders.vesicle_system(v, t, BOX, kT=kT)
+    integrator = ov.MPCDIntegrator(kT, 1000.0, math.radians(130), 0.005)  # no collision within the run
+    integrator.setSolventDensity(0)
+    integrator.setFriction(5.0)
+    integrator.setRandomNumberSeed(4)
+    # The tether walls' sub-steps accept energy errors up to the tolerance, and those are biased up (README, "Time
+    # step"): at the default (kT) they heated these vertices by 2.8 %. A tenth of kT leaves the friction's own
+    # temperature.
+    integrator.setStepEnergyTolerance(0.1 * kT)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    context.setPositions(x)
+    integrator.step(400)
+    samples = []
+    for _ in range(400):
+        integrator.step(10)
+        samples.append(context.getState(getEnergy=True).getKineticEnergy()._value / (1.5 * 162))
+    print("mean kinetic energy per vertex (units of 3/2):", np.mean(samples), "kT", kT)
+    assert np.mean(samples) == pytest.approx(kT, rel=0.025)
+
+
+def test_tether_and_flip_settings_follow_update_parameters_in_context():
+    # The tether energy scale and the flips' kT changed in the force reach a running Context.
+    system, integrator, context, force = vesicle_in_solvent(flips=(3.0, 20))
+    integrator.step(40)
+    m = force.getMeasurements(context)
+    tether = m.tetherEnergy + m.repulsionEnergy
+    assert tether > 0
+    eps = force.getTetherParameters()
+    force.setTetherParameters(2 * eps[0], *eps[1:])
+    kT, attempts, interval = force.getBondFlips()
+    force.setBondFlips(0.25 * kT, attempts, interval)
+    force.updateParametersInContext(context)
+    m2 = force.getMeasurements(context)
+    assert m2.tetherEnergy + m2.repulsionEnergy == pytest.approx(2 * tether, rel=1e-12)
+    # At a quarter of kT, far fewer flips pass Metropolis.
+    a0, acc0 = force.getBondFlipStatistics(context)
+    integrator.step(200)
+    a1, acc1 = force.getBondFlipStatistics(context)
+    cold = (acc1 - acc0) / (a1 - a0)
+    force.setBondFlips(kT, attempts, interval)
+    force.updateParametersInContext(context)
+    integrator.step(200)
+    a2, acc2 = force.getBondFlipStatistics(context)
+    warm = (acc2 - acc1) / (a2 - a1)
+    assert cold < 0.6 * warm, (cold, warm)
