@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <istream>
+#include <sstream>
 #include <ostream>
 
 using namespace VesiclePlugin;
@@ -288,17 +289,51 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
     }
 }
 
+namespace {
+// The integrator's checkpoint: this magic number, the format version, the payload's length and checksum, then the
+// payload, so that a damaged or truncated file is refused before anything is read from it.
+const uint64_t CHECKPOINT_MAGIC = 0x7065747344435050ULL; // "PPCDstep"
+const int64_t CHECKPOINT_FORMAT = 1;
+} // namespace
+
 void MPCDStep::createCheckpoint(const OpenMM::ContextImpl& context, std::ostream& stream) const {
-    checkpoint::write(stream, stepsSinceCollision);
-    checkpoint::write(stream, subdividedSteps);
-    checkpoint::write(stream, (char) nearChosen);
-    fluid.writeCheckpoint(stream);
-    coupling.writeCheckpoint(stream);
-    MembraneForceImpl::writeAll(context, stream); // triangulations changed by bond flips
-    stream << frictionRandom << ' ';
+    std::ostringstream payload(std::ios::binary);
+    checkpoint::write(payload, stepsSinceCollision);
+    checkpoint::write(payload, subdividedSteps);
+    checkpoint::write(payload, (char) nearChosen);
+    fluid.writeCheckpoint(payload);
+    coupling.writeCheckpoint(payload);
+    MembraneForceImpl::writeAll(context, payload); // triangulations changed by bond flips
+    payload << frictionRandom << ' ';
+    const std::string bytes = payload.str();
+    checkpoint::write(stream, CHECKPOINT_MAGIC);
+    checkpoint::write(stream, CHECKPOINT_FORMAT);
+    checkpoint::write(stream, (uint64_t) bytes.size());
+    checkpoint::write(stream, checkpoint::checksum(bytes.data(), bytes.size()));
+    stream.write(bytes.data(), bytes.size());
 }
 
-void MPCDStep::loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) {
+void MPCDStep::loadCheckpoint(OpenMM::ContextImpl& context, std::istream& in) {
+    uint64_t magic, length, sum;
+    int64_t format;
+    checkpoint::read(in, magic);
+    if (magic != CHECKPOINT_MAGIC)
+        throw OpenMMException("MPCDIntegrator: not an MPCDIntegrator checkpoint, or the checkpoint is corrupted");
+    checkpoint::read(in, format);
+    if (format != CHECKPOINT_FORMAT)
+        throw OpenMMException("MPCDIntegrator: the checkpoint is corrupted or of another format version (" +
+                              std::to_string(format) + "; this build reads " + std::to_string(CHECKPOINT_FORMAT) + ")");
+    checkpoint::read(in, length);
+    checkpoint::read(in, sum);
+    if (length > (uint64_t(1) << 40))
+        throw OpenMMException("MPCDIntegrator: the checkpoint is corrupted (its length)");
+    std::string bytes(length, '\0');
+    in.read(&bytes[0], (std::streamsize) length);
+    if (!in)
+        throw OpenMMException("MPCDIntegrator: the checkpoint is truncated");
+    if (checkpoint::checksum(bytes.data(), bytes.size()) != sum)
+        throw OpenMMException("MPCDIntegrator: the checkpoint is corrupted (its checksum does not match)");
+    std::istringstream stream(bytes, std::ios::binary);
     int steps;
     checkpoint::read(stream, steps);
     if (steps < 0 || steps >= stepsPerCollision)

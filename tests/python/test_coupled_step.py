@@ -216,3 +216,26 @@ def test_tether_and_flip_settings_follow_update_parameters_in_context():
     a2, acc2 = force.getBondFlipStatistics(context)
     warm = (acc2 - acc1) / (a2 - a1)
     assert cold < 0.6 * warm, (cold, warm)
+
+
+def test_a_corrupted_checkpoint_raises_instead_of_crashing():
+    # The integrator's part of a checkpoint carries a checksum: any damaged byte in it, or a cut, gives an
+    # OpenMMException naming the damage, never a crash or a silent load (40 random corruptions of a vesicle with
+    # flips in solvent, mid-interval).
+    system, integrator, context, force = vesicle_in_solvent()
+    integrator.step(147)
+    good = bytes(context.createCheckpoint())
+    start = good.find((0x7065747344435050).to_bytes(8, "little"))  # the integrator's part begins here
+    assert start > 0
+    rng = np.random.default_rng(5)
+    for trial in range(40):
+        damaged = bytearray(good)
+        if trial % 4 == 3:
+            damaged = damaged[:int(rng.integers(start, len(good) - 1))]
+        else:
+            for at in rng.integers(start + 32, len(good), size=1 + trial % 3):
+                damaged[at] ^= 1 << int(rng.integers(0, 8))
+        with pytest.raises(openmm.OpenMMException, match="corrupt|truncated"):
+            context.loadCheckpoint(bytes(damaged))
+    context.loadCheckpoint(good)  # the Context is still usable
+    integrator.step(20)

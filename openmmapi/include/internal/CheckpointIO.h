@@ -2,7 +2,9 @@
 #define VESICLE_CHECKPOINT_IO_H_
 
 #include "openmm/OpenMMException.h"
+#include <cstddef>
 #include <cstdint>
+#include <string>
 #include <istream>
 #include <ostream>
 #include <vector>
@@ -43,6 +45,16 @@ void readVector(std::istream& in, std::vector<T>& a, int64_t limit) {
     in.read(reinterpret_cast<char*>(a.data()), n * sizeof(T));
     if (!in)
         throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is truncated");
+}
+
+/** The 64-bit FNV-1a hash of n bytes (the checksum of a checkpoint's payload). */
+inline uint64_t checksum(const char* data, size_t n) {
+    uint64_t h = 0xcbf29ce484222325ULL;
+    for (size_t i = 0; i < n; i++) {
+        h ^= (unsigned char) data[i];
+        h *= 0x100000001b3ULL;
+    }
+    return h;
 }
 
 } // namespace checkpoint
