@@ -239,3 +239,13 @@ def test_a_corrupted_checkpoint_raises_instead_of_crashing():
             context.loadCheckpoint(bytes(damaged))
     context.loadCheckpoint(good)  # the Context is still usable
     integrator.step(20)
+
+
+@pytest.mark.parametrize("mass", [float("inf"), float("nan"), -1.0])
+def test_a_bad_particle_mass_raises_when_the_context_is_made(mass):
+    # A System read from a damaged XML file with mass="inf" ran for minutes before; now the integrator refuses it.
+    system, x, force = builders.vesicle_system(*builders.sphere(162), BOX, kT=KT)
+    system.setParticleMass(5, mass)
+    integrator = ov.MPCDIntegrator(KT, 0.1, math.radians(130), 0.005)
+    with pytest.raises(openmm.OpenMMException, match="mass of particle 5"):
+        openmm.Context(system, integrator, openmm.Platform.getPlatformByName("Reference"))
