@@ -98,9 +98,10 @@ def main():
         n = len(x)
         ctx, integ = make_context(box, n, rate, args.threads, args.platform, args.flip_rate, args.seed, (x, t))
         coupled, halvings = time_per_interval(integ, 5, args.intervals)
-        print("%5d vertices: %.2f ms per collision interval, ratio %.2f, membrane %.1f us per vertex per interval, "
-              "%.2f halvings per MD step" % (n, 1e3 * coupled, coupled / solvent_time,
-                                             1e6 * (coupled - solvent_time) / n, halvings), flush=True)
+        print("%5d vertices: %.2f ms per collision interval (%.0f s per tau of 806 intervals), ratio %.2f, membrane "
+              "%.1f us per vertex per interval, %.2f halvings per MD step" % (
+                  n, 1e3 * coupled, 806 * coupled, coupled / solvent_time, 1e6 * (coupled - solvent_time) / n,
+                  halvings), flush=True)
         del ctx, integ
 
 
