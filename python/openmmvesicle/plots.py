@@ -1,0 +1,102 @@
+"""Figures of runs and sweeps (matplotlib with the Agg backend: PNG files, no display needed).
+
+- :func:`shape_and_angle`: asphericity alpha(t) and inclination theta(t) of a run, from a VesicleReporter CSV;
+- :func:`phase_diagram`: motion (tank-treading / tumbling) and final shape over two parameters, from sweep rows;
+- :func:`velocity_profile`: a measured flow profile against its theory.
+"""
+import csv
+
+import numpy as np
+
+__all__ = ["shape_and_angle", "phase_diagram", "velocity_profile"]
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def shape_and_angle(csv_path, png_path, membrane=0, title=None):
+    """alpha(t) and theta(t) of one membrane of a VesicleReporter CSV, against t/tau if the file has it (else t in
+    ps), as two stacked panels in ``png_path``. Returns the (time, alpha, theta) arrays plotted."""
+    rows = [r for r in _read(csv_path) if int(r.get("membrane", 0) or 0) == membrane]
+    if not rows:
+        raise ValueError("shape_and_angle: no rows for membrane %d in %s" % (membrane, csv_path))
+    use_tau = all(r.get("t_over_tau") not in (None, "") for r in rows)
+    t = np.array([float(r["t_over_tau"] if use_tau else r["time_ps"]) for r in rows])
+    alpha = np.array([float(r["asphericity"]) for r in rows])
+    theta = np.array([float(r["inclination"]) for r in rows])
+    plt = _pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(6, 5))
+    top.plot(t, alpha, color="tab:blue")
+    top.set_ylabel(r"asphericity $\alpha$")
+    top.set_ylim(0, 1)
+    bottom.plot(t, theta, color="tab:red")
+    bottom.axhline(0, color="0.6", lw=0.8)
+    bottom.set_ylabel(r"inclination $\theta$ (rad)")
+    bottom.set_ylim(-np.pi / 2, np.pi / 2)
+    bottom.set_xlabel(r"$t/\tau$" if use_tau else "t (ps)")
+    if title:
+        top.set_title(title)
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+    return t, alpha, theta
+
+
+def phase_diagram(rows, png_path, x="shear_rate_star", y="eta_mb_star", motion="motion", shape="final_shape"):
+    """The phases of a sweep: one marker per row at (x, y), its form by the motion (o tank-treading, x tumbling)
+    and its colour by the final shape (discocyte, prolate, oscillating, parachute). ``rows``: dicts (e.g.
+    ``sweep.load_results(directory)``) or a CSV path."""
+    if isinstance(rows, str):
+        rows = _read(rows)
+    if not rows:
+        raise ValueError("phase_diagram: no rows")
+    colours = {"discocyte": "tab:blue", "prolate": "tab:red", "oscillating": "tab:purple", "parachute": "tab:green"}
+    markers = {"tank-treading": "o", "tumbling": "x"}
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    seen = set()
+    for r in rows:
+        m, s = r.get(motion, ""), r.get(shape, "")
+        label = "%s, %s" % (m, s)
+        ax.scatter(float(r[x]), float(r[y]), marker=markers.get(m, "s"), color=colours.get(s, "0.4"), s=60,
+                   label=label if label not in seen else None)
+        seen.add(label)
+    ax.set_xlabel(x.replace("_", " "))
+    ax.set_ylabel(y.replace("_", " "))
+    ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+
+
+def velocity_profile(coordinate, velocity, png_path, theory=None, error=None, xlabel="z (nm)",
+                     ylabel="v (nm/ps)"):
+    """A measured profile (points, with error bars if ``error`` is given) and, if ``theory`` (a function of the
+    coordinate) is given, its theory as a line."""
+    coordinate = np.asarray(coordinate, dtype=float)
+    velocity = np.asarray(velocity, dtype=float)
+    if coordinate.shape != velocity.shape or coordinate.ndim != 1 or len(coordinate) == 0:
+        raise ValueError("velocity_profile: coordinate and velocity must be 1-D arrays of the same length")
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.errorbar(coordinate, velocity, yerr=error, fmt="o", color="tab:blue", label="measured")
+    if theory is not None:
+        fine = np.linspace(coordinate.min(), coordinate.max(), 200)
+        ax.plot(fine, [theory(c) for c in fine], color="k", lw=1, label="theory")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
