@@ -81,12 +81,14 @@ class VesicleReporter(object):
     reportInterval : int, steps between reports
     force : the openmmvesicle.MembraneForce in the Simulation's System
     tau : float or None, the time unit for ``t_over_tau`` (ps; e.g. eta0 R0^3 / kappa); None leaves it empty
-    inside : bool, count the solvent inside each membrane (costs a pass over the solvent)
+    inside : bool, count the solvent inside each membrane (costs a pass over the solvent and the triangles)
+    insideEvery : int, count it on every insideEvery-th report only (the column is empty on the others)
     progress : bool, also print speed (ns/day and steps/s) and the remaining time to standard output
     totalSteps : int or None, for the remaining time (with progress)
     """
 
-    def __init__(self, file, reportInterval, force, tau=None, inside=False, progress=False, totalSteps=None):
+    def __init__(self, file, reportInterval, force, tau=None, inside=False, progress=False, totalSteps=None,
+                 insideEvery=1):
         self._own = isinstance(file, str)
         self._out = open(file, "w") if self._own else file
         self._interval = int(reportInterval)
@@ -95,6 +97,8 @@ class VesicleReporter(object):
         self._force = force
         self._tau = None if tau is None else float(_unit(tau, openmm.unit.picosecond))
         self._inside = bool(inside)
+        self._insideEvery = max(1, int(insideEvery))
+        self._reports = 0
         self._progress = bool(progress)
         self._total = totalSteps
         self._header = False
@@ -127,7 +131,9 @@ class VesicleReporter(object):
         t_ps = state.getTime().value_in_unit(openmm.unit.picosecond)
         box = np.diag(state.getPeriodicBoxVectors(asNumpy=True).value_in_unit(openmm.unit.nanometer))
         solvent = None
-        if self._inside:
+        count = self._inside and self._reports % self._insideEvery == 0
+        self._reports += 1
+        if count:
             solvent = context.getIntegrator().getSolventPositions()
         for m, tri in enumerate(membrane_triangles(self._force, context)):
             ids = np.unique(tri)
@@ -140,7 +146,7 @@ class VesicleReporter(object):
                    "%.6g" % analysis.rotation_rate(p, u), "%.6f" % analysis.reduced_volume(area, volume),
                    "" if a0 is None else "%.6g" % (area / a0 - 1), "" if v0 is None else "%.6g" % (volume / v0 - 1)]
             if self._inside:
-                row.append(int(analysis.inside(solvent, p, local, box).sum()))
+                row.append(int(analysis.inside(solvent, p, local, box).sum()) if count else "")
             self._out.write(",".join(str(c) for c in row) + "\n")
         self._out.flush()
         if self._progress:

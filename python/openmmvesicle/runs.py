@@ -1,0 +1,172 @@
+"""Runs in a few lines: reduced parameters in, a ready ``openmm.app.Simulation`` out (physics.md sections 3-7).
+
+    from openmmvesicle import runs
+    run = runs.shear(0.5, taus=2)            # the vesicle prepared (and cached) and everything in place
+    run.simulation.step(run.steps)
+    print(run.summary())
+
+Units as the paper's: a = 1 nm, m = 1 amu, kT = 1 kJ/mol; n = 10, alpha = 130 degrees, h = 0.1 ps, dt = h/20,
+kappa = 20 kT, V* = 0.59. The time unit is tau = eta0 R0^3 / kappa (about 80 ps).
+"""
+import math
+import os
+
+import numpy as np
+import openmm
+import openmm.app as app
+
+from . import analysis, builders, calibration, flows, io, mesh, reporters
+
+__all__ = ["Run", "prepared_vesicle", "shear", "capillary"]
+
+KT = 1.0
+H = 0.1
+DT = H / 20
+KAPPA = 20.0
+ALPHA = math.radians(130)
+DENSITY = 10
+
+
+class Run(object):
+    """A prepared run: ``simulation`` (an openmm.app.Simulation with its reporters), ``steps`` (MD steps for the
+    requested time), ``tau`` (ps), ``force`` (the MembraneForce), ``csv`` (the VesicleReporter's file) and
+    ``parameters`` (what was asked for and derived: R0, eta0, flip rate, eta*_mb, ...)."""
+
+    def __init__(self, simulation, steps, tau, force, csv, parameters):
+        self.simulation, self.steps, self.tau, self.force, self.csv = simulation, steps, tau, force, csv
+        self.parameters = parameters
+
+    def summary(self, fraction=0.5):
+        """Motion, mean inclination and asphericity over the last ``fraction`` of the reporter's rows."""
+        import csv as csvmodule
+        with open(self.csv, newline="") as f:
+            rows = [r for r in csvmodule.DictReader(f) if r["membrane"] == "0"]
+        if len(rows) < 3:
+            return {"motion": "too short to say", "rows": len(rows)}
+        tail = rows[int(len(rows) * (1 - fraction)):]
+        t = np.array([float(r["time_ps"]) for r in tail])
+        theta = np.array([float(r["inclination"]) for r in tail])
+        alpha = np.array([float(r["asphericity"]) for r in tail])
+        motion = analysis.classify_motion(t, theta) if len(tail) >= 3 else "too short to say"
+        out = {"motion": motion, "inclination_mean": float(theta.mean()), "inclination_std": float(theta.std()),
+               "asphericity_mean": float(alpha.mean()), "rows": len(rows)}
+        counts = [int(r["inside"]) for r in rows if r.get("inside")]
+        if counts:
+            out["inside_first"], out["inside_last"] = counts[0], counts[-1]
+            out["inside_constant"] = len(set(counts)) == 1
+        return out
+
+
+def prepared_vesicle(vertices=500, shape="discocyte", reduced_volume=0.59, path=None, seed=1):
+    """The deflated vesicle (positions, triangles): made once by ``builders.deflate`` (about a minute for 500
+    vertices) and kept in ``path`` (default ``vesicle_<shape>_v<V*>_<N>.npz`` in the working directory)."""
+    path = path or "vesicle_%s_v%03d_%d.npz" % (shape, round(100 * reduced_volume), vertices)
+    if os.path.exists(path):
+        x, t, _ = io.load_vesicle(path)
+        return x, t
+    v, t = builders.sphere(vertices)
+    x, t = builders.deflate(v, t, reduced_volume, steps=20000, hold=20000, seed=seed, shape=shape)
+    io.save_vesicle(path, x, t, reduced_volume=reduced_volume, shape=shape)
+    return x, t
+
+
+def _topology(n):
+    top = app.Topology()
+    residue = top.addResidue("MEM", top.addChain())
+    for _ in range(n):
+        top.addAtom("V", None, residue)
+    return top
+
+
+def _finish(system, x, force, integrator, tau, taus, output, platform, threads, seed, mesh_every, parameters):
+    plat = openmm.Platform.getPlatformByName(platform)
+    properties = {"Threads": str(threads)} if threads and platform == "CPU" else {}
+    simulation = app.Simulation(_topology(len(x)), system, integrator, plat, properties)
+    simulation.context.setPositions(x)
+    simulation.context.setVelocitiesToTemperature(KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+        openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), seed)
+    steps = int(round(taus * tau / DT))
+    every = max(1, int(round(0.05 * tau / DT)))
+    csv = output + ".csv"
+    # The solvent inside is counted once per tau (20 reports): the count is a pass over all of it.
+    simulation.reporters.append(reporters.VesicleReporter(csv, every, force, tau=tau, inside=True, progress=True,
+                                                          totalSteps=steps, insideEvery=20))
+    if mesh_every:
+        simulation.reporters.append(reporters.MeshReporter(output, int(mesh_every), force))
+    return Run(simulation, steps, tau, force, csv, parameters)
+
+
+def _flip_rate(eta_mb_star, flip_rate, eta0, r0):
+    if eta_mb_star is not None:
+        return calibration.flip_rate(eta_mb_star, eta0, r0)
+    return flip_rate
+
+
+def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=500, shape="discocyte",
+          box=(36, 16, 24), vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None):
+    """A V* = 0.59 vesicle in Lees-Edwards simple shear at reduced rate gamma* = gamma tau (flow x, gradient z).
+
+    eta_mb_star (the calibrated membrane viscosity) or flip_rate (bond-flip attempts per bond per ps; default 30:
+    the least viscous calibrated membrane) sets the membrane viscosity; ``vesicle`` a prepared npz file
+    (default: made and cached by :func:`prepared_vesicle`); ``output`` the prefix of the reporters' files
+    (default ``shear_<gamma*>``); ``mesh_every`` writes VTK frames every that many steps (None: none).
+    Returns a :class:`Run`."""
+    if vesicle is not None:
+        x, t, _ = io.load_vesicle(vesicle)
+    else:
+        x, t = prepared_vesicle(vertices, shape)
+    r0 = analysis.equivalent_radius(mesh.area(x, t))
+    eta0 = flows.srd_viscosity(DENSITY, KT, 1.0, H, ALPHA)[2]
+    tau = eta0 * r0 ** 3 / (KAPPA * KT)
+    rate = _flip_rate(eta_mb_star, flip_rate, eta0, r0)
+    interval = int(round(H / DT))
+    system, x, force = builders.vesicle_system(builders.align(x), t, box, kT=KT, kappa=KAPPA,
+                                               flips=(rate * interval * DT, interval))
+    force.setBondFlipSeed(seed)
+    integrator = _integrator(seed)
+    integrator.setShearRate(shear_rate_star / tau)
+    parameters = {"shear_rate_star": shear_rate_star, "R0": r0, "tau": tau, "eta0": eta0, "flip_rate": rate,
+                  "eta_mb_star": eta_mb_star, "vertices": len(x), "box": tuple(box)}
+    return _finish(system, x, force, integrator, tau, taus, output or "shear_%g" % shear_rate_star, platform,
+                   threads, seed, mesh_every, parameters)
+
+
+def capillary(mean_velocity_star, taus=2.0, radius=8.0, eta_mb_star=None, flip_rate=30.0, rbc=False, vertices=500,
+              length=40.0, vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None):
+    """A V* = 0.59 vesicle (or, with ``rbc=True``, an RBC: mu R0^2 / kappa = 5.5) in Poiseuille flow through a
+    capillary of ``radius`` (nm) along z, driven by a body force chosen so that the mean velocity of the empty
+    capillary is v_m = mean_velocity_star R_cap / tau. Returns a :class:`Run`."""
+    if vesicle is not None:
+        x, t, _ = io.load_vesicle(vesicle)
+    else:
+        x, t = prepared_vesicle(vertices)
+    r0 = analysis.equivalent_radius(mesh.area(x, t))
+    eta0 = flows.srd_viscosity(DENSITY, KT, 1.0, H, ALPHA)[2]
+    tau = eta0 * r0 ** 3 / (KAPPA * KT)
+    rate = _flip_rate(eta_mb_star, flip_rate, eta0, r0)
+    vm = mean_velocity_star * radius / tau
+    # Poiseuille: v_max = n m g R^2 / (4 eta), v_m = v_max / 2.
+    g = 8 * eta0 * vm / (DENSITY * 1.0 * radius ** 2)
+    side = 2 * math.ceil(radius + 2)
+    interval = int(round(H / DT))
+    extra = {"shear_modulus": 5.5 * KAPPA * KT / r0 ** 2} if rbc else {}
+    system, x, force = builders.vesicle_system(builders.align(x, longest=2), t, (side, side, length), kT=KT,
+                                               kappa=KAPPA, flips=(rate * interval * DT, interval),
+                                               capillary_radius=radius, **extra)
+    force.setBondFlipSeed(seed)
+    integrator = _integrator(seed)
+    integrator.setCapillary(radius)
+    integrator.setBodyAcceleration(0, 0, g)
+    parameters = {"mean_velocity_star": mean_velocity_star, "R0": r0, "tau": tau, "eta0": eta0, "flip_rate": rate,
+                  "eta_mb_star": eta_mb_star, "rbc": rbc, "acceleration": g, "radius": radius}
+    return _finish(system, x, force, integrator, tau, taus, output or "capillary_%g" % mean_velocity_star,
+                   platform, threads, seed, mesh_every, parameters)
+
+
+def _integrator(seed):
+    from . import MPCDIntegrator
+    integrator = MPCDIntegrator(KT, H, ALPHA, DT)
+    integrator.setSolventDensity(DENSITY)
+    integrator.setThermostat(True)
+    integrator.setRandomNumberSeed(seed)
+    return integrator

@@ -1,0 +1,58 @@
+"""runs.shear and runs.capillary give ready Simulations with reporters (smoke runs of a few hundred steps)."""
+import numpy as np
+import pytest
+
+from openmmvesicle import builders, io, runs
+
+
+@pytest.fixture
+def small_vesicle(tmp_path):
+    v, t = builders.sphere(162)
+    path = str(tmp_path / "v.npz")
+    io.save_vesicle(path, v, t)
+    return path
+
+
+def test_shear_run_reports_and_summarises(tmp_path, small_vesicle):
+    run = runs.shear(0.5, taus=0.2, vesicle=small_vesicle, box=(16, 16, 16), output=str(tmp_path / "s"),
+                     mesh_every=100, threads=1)
+    assert run.parameters["tau"] == pytest.approx(8.70 * run.parameters["R0"] ** 3 / 20, rel=1e-3)
+    run.simulation.step(run.steps)
+    assert run.simulation.integrator.getShearRate() == pytest.approx(0.5 / run.tau)
+    summary = run.summary()
+    assert summary["rows"] >= 2 and summary["inside_first"] == summary["inside_last"] > 1000
+    assert (tmp_path / "s.pvd").exists() and (tmp_path / "s_00000.vtp").exists()
+
+
+def test_capillary_run_sets_the_mean_velocity(tmp_path, small_vesicle):
+    run = runs.capillary(1.0, taus=0.1, radius=6.0, length=20.0, vesicle=small_vesicle, rbc=True,
+                         output=str(tmp_path / "c"), threads=1)
+    g = run.simulation.integrator.getBodyAcceleration()[2]
+    # v_m = n m g R^2 / (8 eta0) = R / tau for v_m tau / R = 1.
+    assert 10 * g * 36.0 / (8 * run.parameters["eta0"]) == pytest.approx(6.0 / run.tau, rel=1e-12)
+    run.simulation.step(run.steps)
+    assert run.summary()["rows"] >= 1
+
+
+def test_command_line_help_sweep_and_plot(tmp_path, small_vesicle):
+    import subprocess
+    import sys
+    import os
+    import openmmvesicle
+    env = dict(os.environ)
+    # The package as this test imported it, by absolute path (the commands run in another directory).
+    env["PYTHONPATH"] = os.path.dirname(os.path.dirname(os.path.abspath(openmmvesicle.__file__)))
+    help_text = subprocess.run([sys.executable, "-m", "openmmvesicle", "--help"], capture_output=True, text=True,
+                               check=True, env=env).stdout
+    assert "shear" in help_text and "capillary" in help_text and "sweep" in help_text and "plot" in help_text
+    directory = str(tmp_path / "sweep")
+    out = subprocess.run([sys.executable, "-m", "openmmvesicle", "sweep", "--shear", "0.5", "1.0", "--taus", "0.2",
+                          "--vesicle", small_vesicle, "--directory", directory, "--threads", "1"],
+                         capture_output=True, text=True, check=True, env=env, cwd=str(tmp_path)).stdout
+    from openmmvesicle import sweep
+    rows = sweep.load_results(directory)
+    assert sorted(float(r["shear"]) for r in rows) == [0.5, 1.0] and all(r["motion"] for r in rows)
+    run_csv = [os.path.join(directory, d, "run.csv") for d in sorted(os.listdir(directory)) if "shear=0.5" in d][0]
+    subprocess.run([sys.executable, "-m", "openmmvesicle", "plot", run_csv, str(tmp_path / "run.png")], check=True,
+                   env=env, capture_output=True)
+    assert (tmp_path / "run.png").exists()
