@@ -30,8 +30,8 @@ def _shear_run(point):
     run = runs.shear(point["shear"], taus=point["taus"], eta_mb_star=point.get("eta_mb"),
                      flip_rate=point.get("flip_rate", 30.0), vertices=point.get("vertices", 500),
                      vesicle=point.get("vesicle"), output=point["directory"] + "/run", seed=point.get("seed", 3),
-                     threads=point.get("threads"))
-    run.simulation.step(run.steps)
+                     threads=point.get("threads"), checkpoint=point["directory"] + "/run.chk")
+    run.advance()  # an interrupted sweep resumes this run from its last checkpoint
     summary = run.summary()
     summary["tau"] = run.tau
     return summary
@@ -62,7 +62,8 @@ def main(argv=None):
     w.add_argument("--shear", type=float, nargs="+", required=True)
     w.add_argument("--directory", default="sweep")
     w.add_argument("--workers", type=int, default=1)
-    w.add_argument("--scheduler", default=None, help="a Dask scheduler address, e.g. tcp://host:8786")
+    w.add_argument("--scheduler", default=None,
+                   help="a Dask scheduler address, e.g. tcp://host:8786, or 'local' for a Dask cluster on this machine")
     _common(w)
     p = sub.add_parser("plot", help="alpha(t) and theta(t) of a run's CSV as a PNG")
     p.add_argument("csv")

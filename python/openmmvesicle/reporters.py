@@ -18,7 +18,8 @@ import openmm
 
 from . import analysis, mesh
 
-__all__ = ["VesicleReporter", "MeshReporter", "membrane_triangles", "mean_curvature"]
+__all__ = ["VesicleReporter", "MeshReporter", "membrane_triangles", "mean_curvature", "cell_field", "write_vtp",
+           "write_cell_field"]
 
 
 def membrane_triangles(force, context):
@@ -85,12 +86,14 @@ class VesicleReporter(object):
     insideEvery : int, count it on every insideEvery-th report only (the column is empty on the others)
     progress : bool, also print speed (ns/day and steps/s) and the remaining time to standard output
     totalSteps : int or None, for the remaining time (with progress)
+    append : bool, add to an existing file (a run resumed from a checkpoint) instead of starting it anew
     """
 
     def __init__(self, file, reportInterval, force, tau=None, inside=False, progress=False, totalSteps=None,
-                 insideEvery=1):
+                 insideEvery=1, append=False):
         self._own = isinstance(file, str)
-        self._out = open(file, "w") if self._own else file
+        resume = append and self._own and os.path.exists(file) and os.path.getsize(file) > 0
+        self._out = open(file, "a" if resume else "w") if self._own else file
         self._interval = int(reportInterval)
         if self._interval < 1:
             raise ValueError("VesicleReporter: reportInterval must be >= 1 step, got %r" % (reportInterval,))
@@ -102,6 +105,7 @@ class VesicleReporter(object):
         self._progress = bool(progress)
         self._total = totalSteps
         self._header = False
+        self._skipHeader = resume
         self._clock = None
         self._targets = None
 
@@ -118,7 +122,8 @@ class VesicleReporter(object):
             self._targets.append((a0 if a0 > 0 else None, v0 if v0 > 0 else None))
         columns = ["step", "time_ps", "t_over_tau", "membrane", "asphericity", "inclination", "rotation_rate",
                    "reduced_volume", "area_error", "volume_error"] + (["inside"] if self._inside else [])
-        self._out.write(",".join(columns) + "\n")
+        if not self._skipHeader:
+            self._out.write(",".join(columns) + "\n")
         self._header = True
         self._clock = (time.time(), simulation.currentStep)
 
@@ -171,16 +176,24 @@ class MeshReporter(object):
     Each report writes ``prefix_NNNNN.vtp`` (NNNNN counts the reports: all membranes in one file, point data
     ``velocity`` (nm/ps), ``mean_curvature`` (1/nm) and ``membrane``; the triangles as bond flips left them) and
     rewrites ``prefix.pvd``, the ParaView collection of all files so far with their times (ps). Open the .pvd in
-    ParaView to play the run.
+    ParaView to play the run. With ``solvent=True`` (an MPCDIntegrator run) each report also writes
+    ``prefix_NNNNN.vti``: the solvent's mean velocity and density in each collision cell (VTK ImageData), listed
+    in ``prefix_solvent.pvd``.
     """
 
-    def __init__(self, prefix, reportInterval, force):
+    def __init__(self, prefix, reportInterval, force, solvent=False, append=False):
+        self._solvent = bool(solvent)
         self._prefix = str(prefix)
         self._interval = int(reportInterval)
         if self._interval < 1:
             raise ValueError("MeshReporter: reportInterval must be >= 1 step, got %r" % (reportInterval,))
         self._force = force
         self._frames = []
+        if append and os.path.exists(self._prefix + ".pvd"):
+            # A resumed run: keep the frames written so far.
+            import xml.etree.ElementTree as ET
+            self._frames = [(float(d.get("timestep")), d.get("file"))
+                            for d in ET.parse(self._prefix + ".pvd").getroot().iter("DataSet")]
         directory = os.path.dirname(self._prefix)
         if directory:
             os.makedirs(directory, exist_ok=True)
@@ -208,12 +221,61 @@ class MeshReporter(object):
         name = "%s_%05d.vtp" % (self._prefix, len(self._frames))
         write_vtp(name, p, polys, {"velocity": u, "mean_curvature": H, "membrane": which})
         self._frames.append((t_ps, os.path.basename(name)))
-        with open(self._prefix + ".pvd", "w") as out:
-            out.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
-                      '  <Collection>\n')
-            for t, f in self._frames:
-                out.write('    <DataSet timestep="%.9g" group="" part="0" file="%s"/>\n' % (t, f))
-            out.write("  </Collection>\n</VTKFile>\n")
+        _write_pvd(self._prefix + ".pvd", self._frames)
+        if self._solvent:
+            integrator = simulation.context.getIntegrator()
+            box = np.diag(state.getPeriodicBoxVectors(asNumpy=True).value_in_unit(openmm.unit.nanometer))
+            cell = integrator.getCellSize()
+            cell = cell.value_in_unit(openmm.unit.nanometer) if openmm.unit.is_quantity(cell) else cell
+            vti = "%s_%05d.vti" % (self._prefix, len(self._frames) - 1)
+            write_cell_field(vti, integrator.getSolventPositions(), integrator.getSolventVelocities(), box, cell)
+            solvent_frames = [(t, f[:-4] + ".vti") for t, f in self._frames]
+            _write_pvd(self._prefix + "_solvent.pvd", solvent_frames)
+
+
+def _write_pvd(path, frames):
+    with open(path, "w") as out:
+        out.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
+                  '  <Collection>\n')
+        for t, f in frames:
+            out.write('    <DataSet timestep="%.9g" group="" part="0" file="%s"/>\n' % (t, f))
+        out.write("  </Collection>\n</VTKFile>\n")
+
+
+def cell_field(positions, velocities, box, cell_size):
+    """The mean velocity (nm/ps) and the number of particles in each cell of a grid of ``cell_size`` over the
+    periodic box: arrays of shape (nx, ny, nz, 3) and (nx, ny, nz) (empty cells: velocity 0)."""
+    box = np.asarray(box, dtype=float)
+    n = np.maximum(1, np.round(box / cell_size).astype(int))
+    idx = np.floor(np.mod(np.asarray(positions, dtype=float), box) / (box / n)).astype(int)
+    idx = np.minimum(idx, n - 1)
+    flat = (idx[:, 0] * n[1] + idx[:, 1]) * n[2] + idx[:, 2]
+    count = np.bincount(flat, minlength=n.prod()).astype(float)
+    mean = np.zeros((n.prod(), 3))
+    for d in range(3):
+        mean[:, d] = np.bincount(flat, weights=np.asarray(velocities)[:, d], minlength=n.prod())
+    mean[count > 0] /= count[count > 0, None]
+    return mean.reshape(n[0], n[1], n[2], 3), count.reshape(tuple(n))
+
+
+def write_cell_field(path, positions, velocities, box, cell_size):
+    """Write :func:`cell_field` as VTK XML ImageData (cell data ``velocity`` and ``count``)."""
+    mean, count = cell_field(positions, velocities, box, cell_size)
+    nx, ny, nz = count.shape
+    spacing = np.asarray(box, dtype=float) / np.array([nx, ny, nz])
+    # VTK orders cells x fastest.
+    v = np.transpose(mean, (2, 1, 0, 3)).reshape(-1, 3)
+    c = np.transpose(count, (2, 1, 0)).ravel()
+    with open(path, "w") as out:
+        out.write('<?xml version="1.0"?>\n<VTKFile type="ImageData" version="0.1" byte_order="LittleEndian">\n'
+                  '  <ImageData WholeExtent="0 %d 0 %d 0 %d" Origin="0 0 0" Spacing="%.9g %.9g %.9g">\n'
+                  '    <Piece Extent="0 %d 0 %d 0 %d">\n      <CellData>\n' % (nx, ny, nz, spacing[0], spacing[1],
+                                                                            spacing[2], nx, ny, nz))
+        out.write('        <DataArray type="Float64" Name="velocity" NumberOfComponents="3" format="ascii">%s'
+                  '</DataArray>\n' % " ".join("%.6g" % x for x in v.ravel()))
+        out.write('        <DataArray type="Float64" Name="count" format="ascii">%s</DataArray>\n'
+                  % " ".join("%d" % x for x in c))
+        out.write("      </CellData>\n    </Piece>\n  </ImageData>\n</VTKFile>\n")
 
 
 def write_vtp(path, points, triangles, point_data=None):

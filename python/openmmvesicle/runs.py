@@ -32,9 +32,25 @@ class Run(object):
     requested time), ``tau`` (ps), ``force`` (the MembraneForce), ``csv`` (the VesicleReporter's file) and
     ``parameters`` (what was asked for and derived: R0, eta0, flip rate, eta*_mb, ...)."""
 
-    def __init__(self, simulation, steps, tau, force, csv, parameters):
+    def __init__(self, simulation, steps, tau, force, csv, parameters, checkpoint=None):
         self.simulation, self.steps, self.tau, self.force, self.csv = simulation, steps, tau, force, csv
         self.parameters = parameters
+        self.checkpoint = checkpoint
+
+    def advance(self, every=None):
+        """Run to ``steps``. With a ``checkpoint`` file (see :func:`shear`): resume from it if it exists, and save it
+        every ``every`` steps (default: 20 times per run) and at the end, so that a run killed at any moment
+        continues from its last checkpoint exactly as if it had not been stopped."""
+        sim = self.simulation
+        if self.checkpoint:
+            if os.path.exists(self.checkpoint):
+                sim.loadCheckpoint(self.checkpoint)
+            sim.reporters.append(app.CheckpointReporter(self.checkpoint, int(every or max(1, self.steps // 20))))
+        remaining = self.steps - sim.currentStep
+        if remaining > 0:
+            sim.step(remaining)
+        if self.checkpoint:
+            sim.saveCheckpoint(self.checkpoint)
 
     def summary(self, fraction=0.5):
         """Motion, mean inclination and asphericity over the last ``fraction`` of the reporter's rows."""
@@ -78,7 +94,8 @@ def _topology(n):
     return top
 
 
-def _finish(system, x, force, integrator, tau, taus, output, platform, threads, seed, mesh_every, parameters):
+def _finish(system, x, force, integrator, tau, taus, output, platform, threads, seed, mesh_every, parameters,
+            checkpoint=None):
     plat = openmm.Platform.getPlatformByName(platform)
     properties = {"Threads": str(threads)} if threads and platform == "CPU" else {}
     simulation = app.Simulation(_topology(len(x)), system, integrator, plat, properties)
@@ -88,12 +105,13 @@ def _finish(system, x, force, integrator, tau, taus, output, platform, threads, 
     steps = int(round(taus * tau / DT))
     every = max(1, int(round(0.05 * tau / DT)))
     csv = output + ".csv"
+    resume = checkpoint is not None and os.path.exists(checkpoint)
     # The solvent inside is counted once per tau (20 reports): the count is a pass over all of it.
     simulation.reporters.append(reporters.VesicleReporter(csv, every, force, tau=tau, inside=True, progress=True,
-                                                          totalSteps=steps, insideEvery=20))
+                                                          totalSteps=steps, insideEvery=20, append=resume))
     if mesh_every:
-        simulation.reporters.append(reporters.MeshReporter(output, int(mesh_every), force))
-    return Run(simulation, steps, tau, force, csv, parameters)
+        simulation.reporters.append(reporters.MeshReporter(output, int(mesh_every), force, append=resume))
+    return Run(simulation, steps, tau, force, csv, parameters, checkpoint)
 
 
 def _flip_rate(eta_mb_star, flip_rate, eta0, r0):
@@ -103,13 +121,15 @@ def _flip_rate(eta_mb_star, flip_rate, eta0, r0):
 
 
 def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=500, shape="discocyte",
-          box=(36, 16, 24), vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None):
+          box=(36, 16, 24), vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None,
+          checkpoint=None):
     """A V* = 0.59 vesicle in Lees-Edwards simple shear at reduced rate gamma* = gamma tau (flow x, gradient z).
 
     eta_mb_star (the calibrated membrane viscosity) or flip_rate (bond-flip attempts per bond per ps; default 30:
     the least viscous calibrated membrane) sets the membrane viscosity; ``vesicle`` a prepared npz file
     (default: made and cached by :func:`prepared_vesicle`); ``output`` the prefix of the reporters' files
-    (default ``shear_<gamma*>``); ``mesh_every`` writes VTK frames every that many steps (None: none).
+    (default ``shear_<gamma*>``); ``mesh_every`` writes VTK frames every that many steps (None: none);
+    ``checkpoint`` a file that :meth:`Run.advance` resumes from and saves to (the reporters then append).
     Returns a :class:`Run`."""
     if vesicle is not None:
         x, t, _ = io.load_vesicle(vesicle)
@@ -128,14 +148,16 @@ def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=
     parameters = {"shear_rate_star": shear_rate_star, "R0": r0, "tau": tau, "eta0": eta0, "flip_rate": rate,
                   "eta_mb_star": eta_mb_star, "vertices": len(x), "box": tuple(box)}
     return _finish(system, x, force, integrator, tau, taus, output or "shear_%g" % shear_rate_star, platform,
-                   threads, seed, mesh_every, parameters)
+                   threads, seed, mesh_every, parameters, checkpoint)
 
 
 def capillary(mean_velocity_star, taus=2.0, radius=8.0, eta_mb_star=None, flip_rate=30.0, rbc=False, vertices=500,
-              length=40.0, vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None):
+              length=40.0, vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None,
+              checkpoint=None):
     """A V* = 0.59 vesicle (or, with ``rbc=True``, an RBC: mu R0^2 / kappa = 5.5) in Poiseuille flow through a
     capillary of ``radius`` (nm) along z, driven by a body force chosen so that the mean velocity of the empty
-    capillary is v_m = mean_velocity_star R_cap / tau. Returns a :class:`Run`."""
+    capillary is v_m = mean_velocity_star R_cap / tau; the other parameters as in :func:`shear`. Returns a
+    :class:`Run`."""
     if vesicle is not None:
         x, t, _ = io.load_vesicle(vesicle)
     else:
@@ -160,7 +182,7 @@ def capillary(mean_velocity_star, taus=2.0, radius=8.0, eta_mb_star=None, flip_r
     parameters = {"mean_velocity_star": mean_velocity_star, "R0": r0, "tau": tau, "eta0": eta0, "flip_rate": rate,
                   "eta_mb_star": eta_mb_star, "rbc": rbc, "acceleration": g, "radius": radius}
     return _finish(system, x, force, integrator, tau, taus, output or "capillary_%g" % mean_velocity_star,
-                   platform, threads, seed, mesh_every, parameters)
+                   platform, threads, seed, mesh_every, parameters, checkpoint)
 
 
 def _integrator(seed):

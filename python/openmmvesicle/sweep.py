@@ -58,7 +58,8 @@ def run(task, points, directory, workers=1, scheduler=None):
     directory : folder of the sweep (created): results.csv and one folder per point
     workers : local processes (1: in this process, one after another)
     scheduler : None, or the address of a running Dask distributed scheduler ("tcp://host:8786"), or a
-        ``distributed.Client``: the points then run on that cluster (Debian's python3-distributed)
+        ``distributed.Client``, or "local" (a Dask cluster of ``workers`` processes on this machine, started and
+        stopped here): the points then run on that cluster (Debian's python3-distributed)
     """
     os.makedirs(directory, exist_ok=True)
     points = list(points)
@@ -101,10 +102,22 @@ def run(task, points, directory, workers=1, scheduler=None):
         except ImportError:
             raise RuntimeError("sweep: a Dask scheduler was given but the distributed package is not installed "
                                "(Debian: apt-get install python3-distributed)")
-        client = scheduler if isinstance(scheduler, distributed.Client) else distributed.Client(scheduler)
-        futures = {client.submit(_call, task, p, os.path.abspath(directory), pure=False): p for p in todo}
-        for future in distributed.as_completed(futures):
-            record(futures[future], future.result())
+        cluster = None
+        if isinstance(scheduler, distributed.Client):
+            client = scheduler
+        elif scheduler == "local":
+            cluster = distributed.LocalCluster(n_workers=int(workers), threads_per_worker=1, dashboard_address=None)
+            client = distributed.Client(cluster)
+        else:
+            client = distributed.Client(scheduler)
+        try:
+            futures = {client.submit(_call, task, p, os.path.abspath(directory), pure=False): p for p in todo}
+            for future in distributed.as_completed(futures):
+                record(futures[future], future.result())
+        finally:
+            if cluster is not None:
+                client.close()
+                cluster.close()
     elif int(workers) == 1:
         for p in todo:
             record(p, _call(task, p, directory))

@@ -93,3 +93,19 @@ def test_mesh_reporter_writes_readable_vtk_and_a_paraview_collection(tmp_path):
                                   np.array(force.getTrianglesInContext(sim.context)).reshape(-1, 3))
     np.testing.assert_array_equal(arrays["offsets"], 3 * np.arange(1, 321))
     assert np.all(np.isfinite(arrays["mean_curvature"])) and np.median(arrays["mean_curvature"]) > 0
+
+
+def test_mesh_reporter_writes_the_solvent_cell_field(tmp_path):
+    sim, force, x, t = simulation(tmp_path)
+    prefix = str(tmp_path / "f")
+    sim.reporters.append(reporters.MeshReporter(prefix, 40, force, solvent=True))
+    sim.step(40)
+    image = ET.parse(prefix + "_00000.vti").getroot().find("ImageData")
+    assert image.get("WholeExtent") == "0 16 0 16 0 16"
+    arrays = {a.get("Name"): np.array(a.text.split(), dtype=float) for a in image.iter("DataArray")}
+    assert arrays["count"].sum() == sim.integrator.getNumSolventParticles()
+    # The cell means of the velocity, weighted by the counts, give the solvent's mean velocity.
+    v = arrays["velocity"].reshape(-1, 3)
+    np.testing.assert_allclose((v * arrays["count"][:, None]).sum(axis=0) / arrays["count"].sum(),
+                               sim.integrator.getSolventVelocities().mean(axis=0), atol=1e-5)
+    assert [d.get("file") for d in ET.parse(prefix + "_solvent.pvd").getroot().iter("DataSet")] == ["f_00000.vti"]

@@ -56,3 +56,46 @@ def test_command_line_help_sweep_and_plot(tmp_path, small_vesicle):
     subprocess.run([sys.executable, "-m", "openmmvesicle", "plot", run_csv, str(tmp_path / "run.png")], check=True,
                    env=env, capture_output=True)
     assert (tmp_path / "run.png").exists()
+
+
+def test_a_run_stopped_and_resumed_from_its_checkpoint_ends_exactly_as_an_uninterrupted_one(tmp_path, small_vesicle):
+    def make(name, checkpoint=None):
+        return runs.shear(0.5, taus=0.2, vesicle=small_vesicle, box=(16, 16, 16), output=str(tmp_path / name),
+                          threads=1, checkpoint=checkpoint)
+
+    whole = make("whole")
+    whole.simulation.step(whole.steps)
+    reference = whole.simulation.context.getState(getPositions=True, getVelocities=True)
+    chk = str(tmp_path / "part.chk")
+    first = make("part", chk)
+    first.simulation.reporters.append(__import__("openmm.app", fromlist=["app"]).CheckpointReporter(chk, 100))
+    first.simulation.step(350)  # stopped between checkpoints: the last one is at step 300
+    del first
+    second = make("part", chk)
+    second.advance()
+    state = second.simulation.context.getState(getPositions=True, getVelocities=True)
+    assert second.simulation.currentStep == whole.steps
+    np.testing.assert_array_equal(state.getPositions(asNumpy=True)._value, reference.getPositions(asNumpy=True)._value)
+    np.testing.assert_array_equal(state.getVelocities(asNumpy=True)._value,
+                                  reference.getVelocities(asNumpy=True)._value)
+    np.testing.assert_array_equal(second.simulation.integrator.getSolventPositions(),
+                                  whole.simulation.integrator.getSolventPositions())
+    # The CSV goes on after the resume (rows past the last checkpoint are written again by the resumed run).
+    steps = [int(l.split(",")[0]) for l in open(tmp_path / "part.csv").read().splitlines()[1:]]
+    every = steps[0]
+    assert steps[-1] == whole.steps // every * every and steps == sorted(steps)
+
+
+def test_command_line_sweep_on_a_local_dask_cluster(tmp_path, small_vesicle):
+    import os
+    import subprocess
+    import sys
+    import openmmvesicle
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.path.dirname(os.path.dirname(os.path.abspath(openmmvesicle.__file__)))
+    directory = str(tmp_path / "sweep")
+    subprocess.run([sys.executable, "-m", "openmmvesicle", "sweep", "--shear", "0.5", "1.0", "--taus", "0.2",
+                    "--vesicle", small_vesicle, "--directory", directory, "--threads", "1", "--workers", "2",
+                    "--scheduler", "local"], capture_output=True, text=True, check=True, env=env, cwd=str(tmp_path))
+    from openmmvesicle import sweep
+    assert sorted(float(r["shear"]) for r in sweep.load_results(directory)) == [0.5, 1.0]
