@@ -16,7 +16,7 @@ import numpy as np
 import openmm
 
 import openmmvesicle as ov
-from openmmvesicle import flows
+from openmmvesicle import flows, plots
 
 
 def make_context(box, configure, platform):
@@ -88,6 +88,16 @@ def poiseuille(cylinder, scale, platform, radius=4.0, g=0.05):
     print("%s (R = %.0f): curvature %+.2f %% +- %.2f %% of theory, wall velocity %+.2f %% +- %.2f %% of the centre's" % (
         "capillary" if cylinder else "slit", radius, 100 * (c / expected - 1), 100 * ce / expected,
         100 * w / (expected * radius ** 2), 100 * we / (expected * radius ** 2)))
+    # The last block's profile against the theory, as a PNG.
+    r, u = np.sqrt(np.concatenate(xs)), np.concatenate(vs)
+    edges = np.linspace(0, radius, 9)
+    which = np.digitize(r, edges) - 1
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    means = np.array([u[which == k].mean() for k in range(8)])
+    name = "poiseuille_%s.png" % ("capillary" if cylinder else "slit")
+    plots.velocity_profile(centres, means, name, theory=lambda q: expected * (radius ** 2 - q ** 2),
+                           xlabel="distance from the axis (nm)" if cylinder else "distance from the mid-plane (nm)")
+    print("wrote", name)
 
 
 def main():

@@ -21,9 +21,10 @@ parser.add_argument("--platform", default="CPU")
 parser.add_argument("--threads", type=int, default=None)
 parser.add_argument("--seed", type=int, default=3)
 a = parser.parse_args()
-run = runs.shear(a.shear, taus=a.taus, eta_mb_star=a.eta_mb, flip_rate=a.flip_rate, shape=a.shape, vesicle=a.vesicle,
+simulation = runs.shear(a.shear, taus=a.taus, eta_mb_star=a.eta_mb, flip_rate=a.flip_rate, shape=a.shape, vesicle=a.vesicle,
                  output=a.output, platform=a.platform, threads=a.threads, seed=a.seed, mesh_every=a.mesh_every)
 start = time.time()
-run.simulation.step(run.steps)
-plots.shape_and_angle(run.csv, run.csv[:-4] + ".png", title="gamma* = %g" % a.shear)
-print(json.dumps(dict(run.summary(), parameters=run.parameters, seconds_per_tau=(time.time() - start) / a.taus), indent=1))
+simulation.step(simulation.steps)  # an openmm.app.Simulation with the reporters in place
+plots.shape_and_angle(simulation.csv, simulation.csv[:-4] + ".png", title="gamma* = %g" % a.shear)
+print(json.dumps(dict(simulation.summary(), parameters=simulation.parameters,
+                      seconds_per_tau=(time.time() - start) / a.taus), indent=1))

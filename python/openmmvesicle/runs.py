@@ -1,9 +1,9 @@
 """Runs in a few lines: reduced parameters in, a ready ``openmm.app.Simulation`` out (physics.md sections 3-7).
 
     from openmmvesicle import runs
-    run = runs.shear(0.5, taus=2)            # the vesicle prepared (and cached) and everything in place
-    run.simulation.step(run.steps)
-    print(run.summary())
+    simulation = runs.shear(0.5, taus=2)     # the vesicle prepared (and cached) and everything in place
+    simulation.step(simulation.steps)        # or simulation.advance(), which resumes from its checkpoint
+    print(simulation.summary())
 
 Units as the paper's: a = 1 nm, m = 1 amu, kT = 1 kJ/mol; n = 10, alpha = 130 degrees, h = 0.1 ps, dt = h/20,
 kappa = 20 kT, V* = 0.59. The time unit is tau = eta0 R0^3 / kappa (about 80 ps).
@@ -27,21 +27,22 @@ ALPHA = math.radians(130)
 DENSITY = 10
 
 
-class Run(object):
-    """A prepared run: ``simulation`` (an openmm.app.Simulation with its reporters), ``steps`` (MD steps for the
-    requested time), ``tau`` (ps), ``force`` (the MembraneForce), ``csv`` (the VesicleReporter's file) and
-    ``parameters`` (what was asked for and derived: R0, eta0, flip rate, eta*_mb, ...)."""
+class Run(app.Simulation):
+    """An ``openmm.app.Simulation`` prepared for a vesicle run, with its reporters attached and: ``steps`` (MD steps
+    for the requested time), ``tau`` (ps), ``force`` (the MembraneForce), ``csv`` (the VesicleReporter's file),
+    ``parameters`` (what was asked for and derived: R0, eta0, flip rate, eta*_mb, ...) and ``checkpoint`` (a file
+    for :meth:`advance`, or None)."""
 
-    def __init__(self, simulation, steps, tau, force, csv, parameters, checkpoint=None):
-        self.simulation, self.steps, self.tau, self.force, self.csv = simulation, steps, tau, force, csv
-        self.parameters = parameters
-        self.checkpoint = checkpoint
+    @property
+    def simulation(self):
+        """The Simulation itself (for code that keeps a run and its Simulation apart)."""
+        return self
 
     def advance(self, every=None):
         """Run to ``steps``. With a ``checkpoint`` file (see :func:`shear`): resume from it if it exists, and save it
         every ``every`` steps (default: 20 times per run) and at the end, so that a run killed at any moment
         continues from its last checkpoint exactly as if it had not been stopped."""
-        sim = self.simulation
+        sim = self
         if self.checkpoint:
             if os.path.exists(self.checkpoint):
                 sim.loadCheckpoint(self.checkpoint)
@@ -98,7 +99,7 @@ def _finish(system, x, force, integrator, tau, taus, output, platform, threads, 
             checkpoint=None):
     plat = openmm.Platform.getPlatformByName(platform)
     properties = {"Threads": str(threads)} if threads and platform == "CPU" else {}
-    simulation = app.Simulation(_topology(len(x)), system, integrator, plat, properties)
+    simulation = Run(_topology(len(x)), system, integrator, plat, properties)
     simulation.context.setPositions(x)
     simulation.context.setVelocitiesToTemperature(KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
         openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), seed)
@@ -111,7 +112,9 @@ def _finish(system, x, force, integrator, tau, taus, output, platform, threads, 
                                                           totalSteps=steps, insideEvery=20, append=resume))
     if mesh_every:
         simulation.reporters.append(reporters.MeshReporter(output, int(mesh_every), force, append=resume))
-    return Run(simulation, steps, tau, force, csv, parameters, checkpoint)
+    simulation.steps, simulation.tau, simulation.force, simulation.csv = steps, tau, force, csv
+    simulation.parameters, simulation.checkpoint = parameters, checkpoint
+    return simulation
 
 
 def _flip_rate(eta_mb_star, flip_rate, eta0, r0):
@@ -130,7 +133,7 @@ def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=
     (default: made and cached by :func:`prepared_vesicle`); ``output`` the prefix of the reporters' files
     (default ``shear_<gamma*>``); ``mesh_every`` writes VTK frames every that many steps (None: none);
     ``checkpoint`` a file that :meth:`Run.advance` resumes from and saves to (the reporters then append).
-    Returns a :class:`Run`."""
+    Returns a :class:`Run` (an openmm.app.Simulation)."""
     if vesicle is not None:
         x, t, _ = io.load_vesicle(vesicle)
     else:
@@ -157,7 +160,7 @@ def capillary(mean_velocity_star, taus=2.0, radius=8.0, eta_mb_star=None, flip_r
     """A V* = 0.59 vesicle (or, with ``rbc=True``, an RBC: mu R0^2 / kappa = 5.5) in Poiseuille flow through a
     capillary of ``radius`` (nm) along z, driven by a body force chosen so that the mean velocity of the empty
     capillary is v_m = mean_velocity_star R_cap / tau; the other parameters as in :func:`shear`. Returns a
-    :class:`Run`."""
+    :class:`Run` (an openmm.app.Simulation)."""
     if vesicle is not None:
         x, t, _ = io.load_vesicle(vesicle)
     else:

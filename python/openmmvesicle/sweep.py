@@ -56,7 +56,7 @@ def run(task, points, directory, workers=1, scheduler=None):
     task : a picklable function point -> dict (a module-level function)
     points : iterable of dicts of parameters (JSON-serializable values)
     directory : folder of the sweep (created): results.csv and one folder per point
-    workers : local processes (1: in this process, one after another)
+    workers : local processes (a process pool; with a Dask scheduler "local", its workers)
     scheduler : None, or the address of a running Dask distributed scheduler ("tcp://host:8786"), or a
         ``distributed.Client``, or "local" (a Dask cluster of ``workers`` processes on this machine, started and
         stopped here): the points then run on that cluster (Debian's python3-distributed)
@@ -118,9 +118,6 @@ def run(task, points, directory, workers=1, scheduler=None):
             if cluster is not None:
                 client.close()
                 cluster.close()
-    elif int(workers) == 1:
-        for p in todo:
-            record(p, _call(task, p, directory))
     else:
         with ProcessPoolExecutor(max_workers=int(workers)) as pool:
             futures = {pool.submit(_call, task, p, directory): p for p in todo}

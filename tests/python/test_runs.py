@@ -16,6 +16,8 @@ def small_vesicle(tmp_path):
 def test_shear_run_reports_and_summarises(tmp_path, small_vesicle):
     run = runs.shear(0.5, taus=0.2, vesicle=small_vesicle, box=(16, 16, 16), output=str(tmp_path / "s"),
                      mesh_every=100, threads=1)
+    import openmm.app
+    assert isinstance(run, openmm.app.Simulation)  # a ready Simulation
     assert run.parameters["tau"] == pytest.approx(8.70 * run.parameters["R0"] ** 3 / 20, rel=1e-3)
     run.simulation.step(run.steps)
     assert run.simulation.integrator.getShearRate() == pytest.approx(0.5 / run.tau)
