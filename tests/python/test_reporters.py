@@ -109,3 +109,23 @@ def test_mesh_reporter_writes_the_solvent_cell_field(tmp_path):
     np.testing.assert_allclose((v * arrays["count"][:, None]).sum(axis=0) / arrays["count"].sum(),
                                sim.integrator.getSolventVelocities().mean(axis=0), atol=1e-5)
     assert [d.get("file") for d in ET.parse(prefix + "_solvent.pvd").getroot().iter("DataSet")] == ["f_00000.vti"]
+
+
+def test_vtk_reads_the_files(tmp_path):
+    # Read back by VTK itself where it is installed (Debian's python3-vtk9, not a dependency of the package).
+    vtk = pytest.importorskip("vtk")
+    sim, force, x, t = simulation(tmp_path)
+    prefix = str(tmp_path / "m")
+    sim.reporters.append(reporters.MeshReporter(prefix, 40, force, solvent=True))
+    sim.step(40)
+    reader = vtk.vtkXMLPolyDataReader()
+    reader.SetFileName(prefix + "_00000.vtp")
+    reader.Update()
+    surface = reader.GetOutput()
+    assert surface.GetNumberOfPoints() == 162 and surface.GetNumberOfPolys() == 320
+    assert surface.GetPointData().GetArray("velocity").GetNumberOfComponents() == 3
+    image_reader = vtk.vtkXMLImageDataReader()
+    image_reader.SetFileName(prefix + "_00000.vti")
+    image_reader.Update()
+    image = image_reader.GetOutput()
+    assert image.GetNumberOfCells() == 16 ** 3 and image.GetCellData().GetArray("count") is not None
