@@ -17,7 +17,7 @@ import openmm.app as app
 
 from . import analysis, builders, calibration, flows, io, mesh, reporters
 
-__all__ = ["Run", "prepared_vesicle", "shear", "capillary"]
+__all__ = ["Run", "prepared_vesicle", "shear", "capillary", "membrane_topology"]
 
 KT = 1.0
 H = 0.1
@@ -87,7 +87,9 @@ def prepared_vesicle(vertices=500, shape="discocyte", reduced_volume=0.59, path=
     return x, t
 
 
-def _topology(n):
+def membrane_topology(n):
+    """An openmm.app.Topology of n particles (one chain, one residue "MEM" of atoms "V"): what a Simulation of a
+    membrane System needs."""
     top = app.Topology()
     residue = top.addResidue("MEM", top.addChain())
     for _ in range(n):
@@ -99,7 +101,7 @@ def _finish(system, x, force, integrator, tau, taus, output, platform, threads, 
             checkpoint=None):
     plat = openmm.Platform.getPlatformByName(platform)
     properties = {"Threads": str(threads)} if threads and platform == "CPU" else {}
-    simulation = Run(_topology(len(x)), system, integrator, plat, properties)
+    simulation = Run(membrane_topology(len(x)), system, integrator, plat, properties)
     simulation.context.setPositions(x)
     simulation.context.setVelocitiesToTemperature(KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
         openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), seed)

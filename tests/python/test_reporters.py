@@ -11,15 +11,7 @@ import openmm.app as app
 import pytest
 
 import openmmvesicle as ov
-from openmmvesicle import analysis, builders, mesh, reporters
-
-
-def topology(n):
-    top = app.Topology()
-    residue = top.addResidue("MEM", top.addChain())
-    for _ in range(n):
-        top.addAtom("V", None, residue)
-    return top
+from openmmvesicle import analysis, builders, mesh, reporters, runs
 
 
 def simulation(tmp_path):
@@ -31,7 +23,7 @@ def simulation(tmp_path):
     integrator.setThermostat(True)
     integrator.setShearRate(0.01)
     integrator.setRandomNumberSeed(2)
-    sim = app.Simulation(topology(len(x)), system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    sim = app.Simulation(runs.membrane_topology(len(x)), system, integrator, openmm.Platform.getPlatformByName("CPU"))
     sim.context.setPositions(x)
     sim.context.setVelocitiesToTemperature(1.0 / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
         openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), 2)
