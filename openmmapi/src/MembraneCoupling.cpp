@@ -34,7 +34,8 @@ constexpr size_t MIN_NEAR_FOR_THREADS = 1000000;
 void MembraneCoupling::beginInterval(MPCDSolvent& solvent, const std::vector<int>& newCorners,
                                      const std::vector<Vec3>& positions, bool isSheared, Executor& executor) {
     fluid = &solvent;
-    corners = newCorners;
+    // Without solvent there is nothing to bounce (and the membrane may then span the whole box).
+    corners = solvent.numParticles() > 0 ? newCorners : std::vector<int>();
     sheared = isSheared;
     near.clear();
     nearActive.clear();

@@ -687,3 +687,103 @@ TEST(MembraneForce, TetherSplitSumsToTheModelAndIsAGradient) {
         }
     EXPECT_GE(checkedSwitch, 20);
 }
+
+TEST(MembraneForce, ForcesAreTheGradientAtTheTetherAndRepulsionWalls) {
+    // The whole force (tethers, excluded volume, bending, area and volume constraints) at non-unit tether
+    // parameters, on a 162-vertex mesh where four bonds sit on the steep walls: two near l_max (at l_max - 0.05
+    // and l_max - 0.008, where U_att is ~0.01 and ~1 eps) and two near l_min (at l_min + 0.05 and
+    // l_min + 0.012). Every component of every vertex within two bonds of them is checked by central
+    // differences. A random sample (ForcesAreTheGradientOfTheEnergy) hardly ever lands on such a vertex.
+    const double s = 0.9, eps = 1.7; // lengths scaled by 0.9, tether energy 1.7 kJ/mol
+    const double lmin = 0.67 * s, lc1 = 0.85 * s, lc0 = 1.15 * s, lmax = 1.33 * s;
+    Membrane m(2, 3.3 * s); // bonds about 0.98 s nm
+    std::vector<std::vector<int>> neighbours(m.positions.size());
+    for (const Triangle& t : m.triangles)
+        for (int k = 0; k < 3; k++)
+            neighbours[t[k]].push_back(t[(k + 1) % 3]);
+    auto allBondsInside = [&](const std::vector<Vec3>& x, double margin) {
+        for (size_t i = 0; i < x.size(); i++)
+            for (int j : neighbours[i]) {
+                const Vec3 d = x[i] - x[j];
+                const double r = std::sqrt(d.dot(d));
+                if (r < lmin + margin || r > lmax - margin)
+                    return false;
+            }
+        return true;
+    };
+    // Move vertices i and j apart or together symmetrically until their bond has the target length; keep the
+    // move only if every bond stays more than 0.004 nm inside the walls (the finite differences need 1e-6) and
+    // no vertex of an earlier move is touched.
+    std::vector<int> moved;
+    const double targets[] = {lmax - 0.05, lmax - 0.008, lmin + 0.05, lmin + 0.012};
+    std::vector<bool> used(m.positions.size(), false);
+    for (double target : targets) {
+        bool placed = false;
+        for (int i = 0; i < (int) m.positions.size() && !placed; i += 5) {
+            for (int j : neighbours[i]) {
+                if (placed || used[i] || used[j])
+                    continue;
+                std::vector<Vec3> x = m.positions;
+                const Vec3 d = x[i] - x[j], mid = (x[i] + x[j]) * 0.5;
+                const Vec3 half = d * (0.5 * target / std::sqrt(d.dot(d)));
+                x[i] = mid + half;
+                x[j] = mid - half;
+                if (allBondsInside(x, 0.004)) {
+                    m.positions = x;
+                    moved.push_back(i);
+                    moved.push_back(j);
+                    for (int k : {i, j}) {
+                        used[k] = true;
+                        for (int l : neighbours[k])
+                            used[l] = true;
+                    }
+                    placed = true;
+                }
+            }
+        }
+        ASSERT_TRUE(placed) << "no bond could be put on the wall at " << target;
+    }
+    m.force->setTetherParameters(eps, lmin, lc1, lc0, lmax, 1.0 * s);
+    m.force->setBendingRigidity(KAPPA);
+    m.force->setAreaConstraint(50.0, 1.02 * meshArea(m.positions, m.triangles));
+    m.force->setVolumeConstraint(30.0, 0.97 * meshVolume(m.positions, m.triangles));
+    Context& context = m.makeContext();
+    const std::vector<Vec3> forces = context.getState(State::Forces).getForces();
+    std::vector<bool> check(m.positions.size(), false);
+    for (int i : moved) {
+        check[i] = true;
+        for (int j : neighbours[i]) {
+            check[j] = true;
+            for (int k : neighbours[j])
+                check[k] = true;
+        }
+    }
+    double steepest = 0;
+    for (int i : moved)
+        steepest = std::max(steepest, std::sqrt(forces[i].dot(forces[i])));
+    // The walls must dominate where they act: the bond at l_max - 0.008 pulls with dU/dl = U [b/(l_c0 - l)^2 +
+    // 1/(l_max - l)], U = 1.7 e^(-0.9/0.154)/0.008 = 0.32 kJ/mol, i.e. about 50 kJ/mol/nm. (A dU/dl that drops
+    // the factor b, invisible at b = 1, fails here.)
+    ASSERT_GT(steepest, 20.0);
+    // h = 1e-6 nm: the truncation error h^2 U'''/6 at 0.008 nm from the wall (U''' ~ U/0.008^3 ~ 4e6) is
+    // ~1e-6; round-off ~ 1e-16 * 500 kJ/mol / h ~ 5e-8. Tolerance 1e-5 (1 + |F|): a 1 % error in the wall force fails.
+    const double h = 1e-6;
+    int checked = 0;
+    for (size_t i = 0; i < m.positions.size(); i++) {
+        if (!check[i])
+            continue;
+        for (int d = 0; d < 3; d++) {
+            std::vector<Vec3> x = m.positions;
+            x[i][d] = m.positions[i][d] + h;
+            context.setPositions(x);
+            const double up = m.energy();
+            x[i][d] = m.positions[i][d] - h;
+            context.setPositions(x);
+            const double down = m.energy();
+            EXPECT_NEAR(forces[i][d], -(up - down) / (2 * h), 1e-5 * (1 + std::abs(forces[i][d])))
+                << "particle " << i << " component " << d;
+            checked++;
+        }
+    }
+    EXPECT_GE(checked, 3 * 40);
+}

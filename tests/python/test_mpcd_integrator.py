@@ -179,3 +179,19 @@ def test_membrane_too_large_for_the_box_or_at_the_lees_edwards_boundary_raises()
         with pytest.raises(openmm.OpenMMException, match=message):
             integrator.step(1)
         del context
+
+
+def test_without_solvent_a_membrane_may_span_the_box():
+    # The span limit protects the solvent's bounce-back; with solvent density 0 (builders.deflate, Langevin-like
+    # friction) a membrane nearly as long as the box is legitimate: a 500-vertex prolate is ~26 nm long in the
+    # 28 nm box deflate chooses for it.
+    from openmmvesicle import builders, mesh
+    v, t = mesh.icosphere(2)
+    system, x, force = builders.vesicle_system(v * 3.3, t, (8.0, 12.0, 12.0))
+    integrator = ov.MPCDIntegrator(1.0, 0.1, math.radians(130), 0.005)
+    integrator.setSolventDensity(0)
+    integrator.setFriction(1.0)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    context.setPositions(x)
+    integrator.step(20)
+    assert np.isfinite(context.getState(getPositions=True).getPositions(asNumpy=True)._value).all()
