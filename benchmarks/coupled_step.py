@@ -28,7 +28,7 @@ H = 0.1
 DT = H / 20
 
 
-def make_context(box, vertices, shear_rate, threads, platform, flip_rate, seed, vesicle=None):
+def make_context(box, vertices, shear_rate, threads, platform, flip_rate, seed, vesicle=None, tolerance=0.0):
     if vesicle is None:
         system = openmm.System()
         system.setDefaultPeriodicBoxVectors(*(openmm.Vec3(*(box[i] if j == i else 0 for j in range(3)))
@@ -46,6 +46,7 @@ def make_context(box, vertices, shear_rate, threads, platform, flip_rate, seed, 
     integrator.setShearRate(shear_rate)
     integrator.setThermostat(True)
     integrator.setRandomNumberSeed(seed)
+    integrator.setStepEnergyTolerance(tolerance * KT)
     plat = openmm.Platform.getPlatformByName(platform)
     props = {"Threads": str(threads)} if platform == "CPU" else {}
     context = openmm.Context(system, integrator, plat, props)
@@ -75,6 +76,8 @@ def main():
     p.add_argument("--platform", default="CPU")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--seed", type=int, default=5)
+    p.add_argument("--energy-tolerance", type=float, default=0.0,
+                   help="MPCDIntegrator.setStepEnergyTolerance in kT (default 0: the integrator's default)")
     p.add_argument("--vesicle", default=None,
                    help="a prepared vesicle (openmmvesicle.io npz, e.g. the V* = 0.59 discocyte of examples/vesicle_in_shear.py) "
                         "instead of spheres")
@@ -96,7 +99,8 @@ def main():
         shapes = [(builders.align(x), t)]
     for x, t in shapes:
         n = len(x)
-        ctx, integ = make_context(box, n, rate, args.threads, args.platform, args.flip_rate, args.seed, (x, t))
+        ctx, integ = make_context(box, n, rate, args.threads, args.platform, args.flip_rate, args.seed, (x, t),
+                                  args.energy_tolerance)
         coupled, halvings = time_per_interval(integ, 5, args.intervals)
         print("%5d vertices: %.2f ms per collision interval (%.0f s per tau of 806 intervals), ratio %.2f, membrane "
               "%.1f us per vertex per interval, %.2f halvings per MD step" % (

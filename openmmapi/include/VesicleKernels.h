@@ -36,8 +36,11 @@ public:
      */
     virtual double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
                                   std::string* failure) = 0;
-    /** Choose the tether interactions that can act while no vertex moves farther than margin/2 (nm). */
-    virtual void selectSteepTethers(OpenMM::ContextImpl& context, double margin) = 0;
+    /**
+     * Choose the tether interactions that can act while no vertex moves farther than margin/2 (nm), and append
+     * the System particles they involve to particles.
+     */
+    virtual void selectSteepTethers(OpenMM::ContextImpl& context, double margin, std::vector<int>& particles) = 0;
     /** computeTethers() over those alone. */
     virtual double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
                                        std::string* failure) = 0;

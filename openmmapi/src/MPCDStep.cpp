@@ -30,6 +30,7 @@ void MPCDStep::initialize(const OpenMM::System& system, const MPCDIntegrator& in
     if (system.getNumConstraints() > 0)
         throw OpenMMException("MPCDIntegrator: constraints are not supported");
     masses.resize(system.getNumParticles());
+    allMoving.clear();
     for (int i = 0; i < system.getNumParticles(); i++) {
         if (system.isVirtualSite(i))
             throw OpenMMException("MPCDIntegrator: virtual sites are not supported");
@@ -37,6 +38,8 @@ void MPCDStep::initialize(const OpenMM::System& system, const MPCDIntegrator& in
         if (!(masses[i] >= 0) || !std::isfinite(masses[i]))
             throw OpenMMException("MPCDIntegrator: the mass of particle " + std::to_string(i) +
                                   " must be finite and >= 0, got " + std::to_string(masses[i]));
+        if (masses[i] > 0)
+            allMoving.push_back(i);
     }
     Vec3 a, b, c;
     system.getDefaultPeriodicBoxVectors(a, b, c);
@@ -145,12 +148,32 @@ void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
         stepV = V;
         stepF = fastForces;
         const double stepEnergy = fastEnergy;
+        steepParticles.clear();
         for (MembraneForceImpl* membrane : fastMembranes)
-            membrane->selectSteepTethers(context, steepMargin);
+            membrane->selectSteepTethers(context, steepMargin, steepParticles);
+        std::sort(steepParticles.begin(), steepParticles.end());
+        steepParticles.erase(std::unique(steepParticles.begin(), steepParticles.end()), steepParticles.end());
+        // No fast force reaches the others in this step: they drift (held by the walls) in one go, and the
+        // sub-steps move only the particles of the chosen interactions.
+        freeParticles.clear();
+        std::vector<int>::const_iterator steep = steepParticles.begin();
+        for (int i = 0; i < (int) masses.size(); i++) {
+            while (steep != steepParticles.end() && *steep < i)
+                ++steep;
+            if (masses[i] > 0 && (steep == steepParticles.end() || *steep != i)) {
+                freeParticles.push_back(i);
+                X[i] += V[i] * dt;
+            }
+        }
+        fluid.confine(X, V, masses, stepX, dt, &freeParticles);
         steepOnly = true;
         largestMove2 = 0;
         advanceFast(context, dt, 0);
         steepOnly = false;
+        for (int i : freeParticles) {
+            const Vec3 d = X[i] - stepX[i];
+            largestMove2 = std::max(largestMove2, d.dot(d));
+        }
         std::string failure;
         fastEnergy = computeFast(context, &failure, false);
         if (failure.empty() && largestMove2 <= 0.25 * steepMargin * steepMargin)
@@ -190,31 +213,44 @@ double MPCDStep::kineticEnergy() const {
     return energy;
 }
 
+double MPCDStep::kineticEnergy(const std::vector<int>& particles) const {
+    double energy = 0;
+    for (int i : particles)
+        energy += 0.5 * masses[i] * (*v)[i].dot((*v)[i]);
+    return energy;
+}
+
 void MPCDStep::advanceFast(OpenMM::ContextImpl& context, double tau, int depth) {
     std::vector<Vec3>& X = *x;
     std::vector<Vec3>& V = *v;
-    savedX = X;
-    savedV = V;
-    savedF = fastForces;
-    const double energyBefore = fastEnergy + kineticEnergy();
-    for (size_t i = 0; i < masses.size(); i++)
-        if (masses[i] > 0) {
-            V[i] += fastForces[i] * (0.5 * tau / masses[i]);
-            X[i] += V[i] * tau;
-        }
+    const std::vector<int>& active = steepOnly ? steepParticles : allMoving;
+    // Only the moving particles change (the fast forces of the others are zero): save those, in order.
+    savedX.resize(X.size());
+    savedV.resize(active.size());
+    savedF.resize(active.size());
+    for (size_t k = 0; k < active.size(); k++) {
+        const int i = active[k];
+        savedX[i] = X[i];
+        savedV[k] = V[i];
+        savedF[k] = fastForces[i];
+    }
+    const double energyBefore = fastEnergy + kineticEnergy(active);
+    for (int i : active) {
+        V[i] += fastForces[i] * (0.5 * tau / masses[i]);
+        X[i] += V[i] * tau;
+    }
     // The walls of a capillary or slit hold the System's particles too (bounce-back, as the solvent).
-    fluid.confine(X, V, masses, savedX, tau);
+    fluid.confine(X, V, masses, savedX, tau, &active);
     std::string failure;
     const double energy = computeFast(context, &failure, steepOnly);
     if (failure.empty()) {
-        for (size_t i = 0; i < masses.size(); i++)
-            if (masses[i] > 0)
-                V[i] += fastForces[i] * (0.5 * tau / masses[i]);
-        const double change = energy + kineticEnergy() - energyBefore;
+        for (int i : active)
+            V[i] += fastForces[i] * (0.5 * tau / masses[i]);
+        const double change = energy + kineticEnergy(active) - energyBefore;
         if (std::abs(change) <= energyTolerance || depth >= MAX_STEP_HALVINGS) {
             fastEnergy = energy;
             if (steepOnly)
-                for (int i : membraneVertices) {
+                for (int i : active) {
                     const Vec3 d = X[i] - stepX[i];
                     largestMove2 = std::max(largestMove2, d.dot(d));
                 }
@@ -225,9 +261,12 @@ void MPCDStep::advanceFast(OpenMM::ContextImpl& context, double tau, int depth) 
         throw OpenMMException("MPCDIntegrator: a step of " + std::to_string(tau) + " ps, the step size halved " +
                               std::to_string(depth) + " times, still crosses a tether wall. " + failure);
     // Undo the sub-step and do it in two halves.
-    X = savedX;
-    V = savedV;
-    fastForces = savedF;
+    for (size_t k = 0; k < active.size(); k++) {
+        const int i = active[k];
+        X[i] = savedX[i];
+        V[i] = savedV[k];
+        fastForces[i] = savedF[k];
+    }
     subdividedSteps++;
     advanceFast(context, 0.5 * tau, depth + 1);
     advanceFast(context, 0.5 * tau, depth + 1);
@@ -237,7 +276,7 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
     const int groups = integrator.getIntegrationForceGroups();
     dt = integrator.getStepSize();
     kT = integrator.getKT();
-    energyTolerance = integrator.getStepEnergyTolerance() > 0 ? integrator.getStepEnergyTolerance() : kT;
+    energyTolerance = integrator.getStepEnergyTolerance() > 0 ? integrator.getStepEnergyTolerance() : 0.01 * kT;
     findMembranes(context, groups);
     std::vector<Vec3>& V = *v;
     if (!membranes.empty()) {

@@ -505,7 +505,7 @@ double MembraneCalculator::computeTethers(const std::vector<Vec3>& positions, st
     return total;
 }
 
-void MembraneCalculator::selectSteep(const std::vector<Vec3>& positions, double margin) {
+void MembraneCalculator::selectSteep(const std::vector<Vec3>& positions, double margin, std::vector<int>* particles) {
     steepBonds.clear();
     steepPairs.clear();
     if (params.tetherEnergy == 0)
@@ -530,6 +530,14 @@ void MembraneCalculator::selectSteep(const std::vector<Vec3>& positions, double 
                 steepPairs.push_back(neighbors[k]);
             }
         }
+    if (particles != nullptr) {
+        for (int e : steepBonds) {
+            particles->push_back(mesh.particles[mesh.edges[2 * e]]);
+            particles->push_back(mesh.particles[mesh.edges[2 * e + 1]]);
+        }
+        for (int i : steepPairs)
+            particles->push_back(mesh.particles[i]);
+    }
 }
 
 double MembraneCalculator::computeSteepTethers(const std::vector<Vec3>& positions, std::vector<Vec3>& forces,

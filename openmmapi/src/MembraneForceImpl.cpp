@@ -23,8 +23,8 @@ double MembraneForceImpl::computeTethers(ContextImpl& context, std::vector<Vec3>
     return kernel.getAs<CalcMembraneForceKernel>().computeTethers(context, forces, failure);
 }
 
-void MembraneForceImpl::selectSteepTethers(ContextImpl& context, double margin) {
-    kernel.getAs<CalcMembraneForceKernel>().selectSteepTethers(context, margin);
+void MembraneForceImpl::selectSteepTethers(ContextImpl& context, double margin, std::vector<int>& particles) {
+    kernel.getAs<CalcMembraneForceKernel>().selectSteepTethers(context, margin, particles);
 }
 
 double MembraneForceImpl::computeSteepTethers(ContextImpl& context, std::vector<Vec3>& forces, std::string* failure) {

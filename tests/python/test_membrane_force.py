@@ -259,3 +259,47 @@ def test_reference_and_cpu_make_the_same_flips_for_the_same_seed():
     assert results[0][0] == results[1][0]
     np.testing.assert_array_equal(results[0][1], results[1][1])
     assert not np.array_equal(results[0][1], results[2][1])
+
+
+def test_set_triangle_parameters_changes_the_mesh_a_new_context_sees(platform):
+    # Two icospheres side by side written as one membrane with the second sphere's triangles pointing at the
+    # first one's vertices; setTriangleParameters moves them to the second sphere and into membrane 1. The
+    # energy must then be twice that of one sphere alone (8 pi kappa A/(4 pi R^2) to 2e-4), and the volume
+    # constraint of membrane 1 must see the second sphere.
+    v, t = ov.mesh.icosphere(2)
+    n = len(v)
+    x = np.vstack([3.3 * v, 3.3 * v + [10.0, 0.0, 0.0]])
+    system = openmm.System()
+    for _ in x:
+        system.addParticle(1.0)
+    force = ov.MembraneForce()
+    for tri in t:
+        force.addTriangle(*[int(i) for i in tri])
+    for tri in t:
+        force.addTriangle(*[int(i) for i in tri])   # wrong: on the first sphere again
+    force.setBendingRigidity(20.0)
+    system.addForce(force)
+    for k, tri in enumerate(t):
+        force.setTriangleParameters(len(t) + k, *[int(i) + n for i in tri], membrane=1)
+    assert force.getNumMembranes() == 2
+    assert force.getTriangleParameters(len(t) + 3) == [int(i) + n for i in t[3]] + [1]
+    volume = ov.mesh.volume(3.3 * v, t)
+    force.setVolumeConstraint(40.0, 1.1 * volume, 1)   # membrane 1 only: U_V = k (V - V0)^2 / (2 V0)
+    context, integ = context_for(system, x, platform)
+    single = openmm.System()
+    for _ in v:
+        single.addParticle(1.0)
+    alone = ov.MembraneForce()
+    for tri in t:
+        alone.addTriangle(*[int(i) for i in tri])
+    alone.setBendingRigidity(20.0)
+    single.addForce(alone)
+    one = energy(context_for(single, 3.3 * v, platform)[0])
+    assert one == pytest.approx(8 * math.pi * 20.0 * ov.mesh.area(v, t) / (4 * math.pi), rel=2e-4)
+    expected = 2 * one + 40.0 * (0.1 * volume) ** 2 / (2 * 1.1 * volume)
+    assert energy(context) == pytest.approx(expected, rel=1e-12)
+    # The mesh is checked like addTriangle's: bad indices raise and name the triangle.
+    with pytest.raises(openmm.OpenMMException, match="out of range"):
+        force.setTriangleParameters(2 * len(t), 0, 1, 2)
+    with pytest.raises(openmm.OpenMMException, match="repeats a particle index"):
+        force.setTriangleParameters(0, 1, 1, 2)

@@ -195,3 +195,32 @@ def test_without_solvent_a_membrane_may_span_the_box():
     context.setPositions(x)
     integrator.step(20)
     assert np.isfinite(context.getState(getPositions=True).getPositions(asNumpy=True)._value).all()
+
+
+def test_own_verlet_steps_conserve_energy_without_solvent():
+    # physics.md section 1: "check energy conservation without solvent". MPCDIntegrator's own velocity Verlet
+    # with its r-RESPA sub-steps of the tether walls, at non-unit kT = 2.49 kJ/mol and vertex mass 2.5: a
+    # 162-vertex vesicle (all terms, no flips, which are Monte Carlo and change the energy), 400 steps of
+    # 0.005 ps. Each sub-step may change the energy by at most the step tolerance (default 0.01 kT, = 0.025
+    # kJ/mol); about 3000 sub-steps with errors of either sign at that limit would walk sqrt(3000) * 0.025 =
+    # 1.4 kJ/mol, so |E - E0| stays below 2 kJ/mol (0.3 % of the kinetic energy, ~600 kJ/mol). Measured
+    # 0.38-0.47 for two seeds; with the former default tolerance of kT the energy rose by 130 kJ/mol.
+    from openmmvesicle import builders
+    kT = 2.49
+    v, t = builders.sphere(162)
+    system, x, force = builders.vesicle_system(v, t, (16.0, 16.0, 16.0), kT=kT, mass=2.5)
+    integrator = ov.MPCDIntegrator(kT, 0.1, math.radians(130), 0.005)
+    integrator.setSolventDensity(0)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    context.setPositions(x)
+    context.setVelocitiesToTemperature(kT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+        openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), 2)
+    energies = []
+    for _ in range(40):
+        state = context.getState(getEnergy=True)
+        energies.append((state.getPotentialEnergy() + state.getKineticEnergy()).value_in_unit(
+            openmm.unit.kilojoule_per_mole))
+        integrator.step(10)
+    assert state.getKineticEnergy().value_in_unit(openmm.unit.kilojoule_per_mole) > 300   # it did move
+    assert integrator.getNumSubdividedSteps() > 0   # the walls were met
+    assert np.abs(np.array(energies) - energies[0]).max() < 2.0

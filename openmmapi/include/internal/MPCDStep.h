@@ -79,8 +79,10 @@ private:
      * have moved farther than that choice allowed, the step is redone with every interaction.
      */
     void integrateFast(OpenMM::ContextImpl& context, double dt);
-    /** The fast sub-steps over tau, recursively halved. */
+    /** The fast sub-steps over tau, recursively halved (of steepParticles while steepOnly, else allMoving). */
     void advanceFast(OpenMM::ContextImpl& context, double tau, int depth);
+    /** The kinetic energy of some System particles. */
+    double kineticEnergy(const std::vector<int>& particles) const;
     /** The tether and excluded-volume forces of the integrated MembraneForces into fastForces; their energy. */
     double computeFast(OpenMM::ContextImpl& context, std::string* failure, bool steepOnly);
     /** All forces into f, the fast ones into fastForces, the rest into slowForces. */
@@ -118,6 +120,9 @@ private:
     std::vector<OpenMM::Vec3> stepX, stepV, stepF;
     double steepMargin = 0, largestMove2 = 0;
     bool steepOnly = false;
+    // The particles the fast sub-steps move: all of positive mass, or those of the chosen steep interactions
+    // (the others then drift in one go: freeParticles).
+    std::vector<int> allMoving, steepParticles, freeParticles;
     // Scratch of a fast sub-step (overwritten by deeper levels, used only before them).
     std::vector<OpenMM::Vec3> savedX, savedV, savedF;
     // The System's positions before the step's drift; whether the near solvent has been chosen.

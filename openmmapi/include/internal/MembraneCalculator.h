@@ -95,9 +95,9 @@ public:
      * Choose the bonds and pairs whose fast share can act while no vertex moves farther than margin/2 (nm) from
      * the given positions (bonds longer than l_max - fastZone - margin, pairs closer than l_min + fastZone +
      * margin): computeSteepTethers() then evaluates those alone. MPCDIntegrator's sub-steps within one MD step
-     * need no more.
+     * need no more. The System particles of the chosen interactions are appended to particles (if given).
      */
-    void selectSteep(const std::vector<OpenMM::Vec3>& positions, double margin);
+    void selectSteep(const std::vector<OpenMM::Vec3>& positions, double margin, std::vector<int>* particles = nullptr);
     /** computeTethers() over the interactions chosen by selectSteep() (serial). */
     double computeSteepTethers(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& forces,
                                std::string* failure) const;

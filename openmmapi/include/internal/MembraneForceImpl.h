@@ -35,7 +35,7 @@ public:
     /** The tether and excluded-volume terms alone (CalcMembraneForceKernel::computeTethers). */
     double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure);
     /** CalcMembraneForceKernel::selectSteepTethers and computeSteepTethers. */
-    void selectSteepTethers(OpenMM::ContextImpl& context, double margin);
+    void selectSteepTethers(OpenMM::ContextImpl& context, double margin, std::vector<int>& particles);
     double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure);
     /** All other terms (CalcMembraneForceKernel::computeSmooth). */
     double computeSmooth(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces);

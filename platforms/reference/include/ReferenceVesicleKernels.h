@@ -42,8 +42,8 @@ public:
     double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure) override {
         return calculator.computeTethers(*referenceData(context).positions, forces, executor(context), failure);
     }
-    void selectSteepTethers(OpenMM::ContextImpl& context, double margin) override {
-        calculator.selectSteep(*referenceData(context).positions, margin);
+    void selectSteepTethers(OpenMM::ContextImpl& context, double margin, std::vector<int>& particles) override {
+        calculator.selectSteep(*referenceData(context).positions, margin, &particles);
     }
     double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
                                std::string* failure) override {
