@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""Count the solvent particles inside a fluid vesicle at rest over a long run (physics.md section 4).
+"""Track which solvent particles are inside a fluid vesicle at rest over a long run (physics.md section 4).
 
 A 162-vertex vesicle (bonds about 1 nm, kappa = 20 kBT, tethers, area and volume constraints, bond flips) in a
-10^3 nm^3 box of solvent at n = 10, h = 0.1 ps, dt = h/20, thermostat on. The count inside (winding number of
-the membrane, openmmvesicle.analysis.inside) must never change.
+10^3 nm^3 box of solvent at n = 10, h = 0.1 ps, dt = h/20, thermostat on. The side of every solvent particle
+(winding number of the membrane, openmmvesicle.analysis.inside; the solvent comes back in a stable order) must
+never change: one particle leaking in and another out would leave a count unchanged, not the sides.
 
     PYTHONPATH=<prefix>/lib/python3/dist-packages /usr/bin/python3 examples/impermeability_check.py --steps 100000
 """
@@ -33,11 +34,11 @@ def vesicle_at_rest(seed, platform="CPU", flips=(0.5, 20)):
     return context, integrator, force
 
 
-def count_inside(context, integrator, force):
-    """The number of solvent particles inside the membrane now."""
+def inside_now(context, integrator, force):
+    """Which solvent particles are inside the membrane now (boolean array in the solvent's order)."""
     x = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
     box = context.getState().getPeriodicBoxVectors(asNumpy=True).value_in_unit(openmm.unit.nanometer).diagonal()
-    return int(analysis.inside(integrator.getSolventPositions(), x, force.getTrianglesInContext(context), box).sum())
+    return analysis.inside(integrator.getSolventPositions(), x, force.getTrianglesInContext(context), box)
 
 
 def main():
@@ -48,19 +49,21 @@ def main():
     parser.add_argument("--platform", default="CPU")
     args = parser.parse_args()
     context, integrator, force = vesicle_at_rest(args.seed, args.platform)
-    first = count_inside(context, integrator, force)
+    first = inside_now(context, integrator, force)
     start = time.time()
     done, changes = 0, 0
     while done < args.steps:
         chunk = min(args.check, args.steps - done)
         integrator.step(chunk)
         done += chunk
-        n = count_inside(context, integrator, force)
-        changes += n != first
-        print("%7d steps: %d inside (start %d), %d flips accepted, %d bounces" % (
-            done, n, first, force.getBondFlipStatistics(context)[1], integrator.getNumMembraneBounces()), flush=True)
-    print("%d steps in %.0f s; the count changed in %d of %d checks" % (done, time.time() - start, changes,
-                                                                       math.ceil(done / args.check)))
+        now = inside_now(context, integrator, force)
+        moved = int((now != first).sum())
+        changes += moved > 0
+        print("%7d steps: %d inside (start %d), %d changed sides, %d flips accepted, %d bounces" % (
+            done, now.sum(), first.sum(), moved, force.getBondFlipStatistics(context)[1],
+            integrator.getNumMembraneBounces()), flush=True)
+    print("%d steps in %.0f s; particles changed sides in %d of %d checks" % (done, time.time() - start, changes,
+                                                                             math.ceil(done / args.check)))
 
 
 if __name__ == "__main__":

@@ -50,9 +50,15 @@ def test_sphere_is_closed_outward_surface_with_even_bonds(n):
 
 def test_sphere_radius_and_bond_length_scaling():
     x, t = builders.sphere(500)
-    # physics.md: about 500 vertices for R0 = 5.7 a. With mean bond 1 nm the measured R0 is 5.83 nm; 3 % off the
-    # paper's value because the paper's mean bond length is not exactly a.
-    assert analysis.equivalent_radius(mesh.area(x, t)) == pytest.approx(5.7, rel=0.03)
+    # physics.md: about 500 vertices for R0 = 5.7 a. A closed mesh of N vertices has 2N - 4 triangles; were they
+    # equilateral with the mean bond l, R0 = sqrt((2N - 4) (sqrt(3)/4) l^2 / (4 pi)) = 5.858 nm for l = 1 nm.
+    # Edges that spread (relative std s, 6.6 % here) lower the area by O(s^2) ~ 0.5-1 %, R0 by half that:
+    # within 1 %. (The paper's R0 = 5.7 then means a mean bond of 0.97-0.98 a.)
+    e = mesh.edges(t)
+    lengths = np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
+    assert lengths.mean() == pytest.approx(1.0, rel=1e-12) and lengths.std() < 0.1
+    equilateral = math.sqrt((2 * len(x) - 4) * math.sqrt(3) / 4 / (4 * math.pi))
+    assert analysis.equivalent_radius(mesh.area(x, t)) == pytest.approx(equilateral, rel=0.01)
     y, u = builders.sphere(500, bond_length=0.5)
     assert np.array_equal(t, u)                                     # deterministic triangulation
     assert np.allclose(y, 0.5 * x, rtol=1e-12, atol=1e-12)
@@ -374,3 +380,55 @@ def test_align_puts_principal_axes_on_the_requested_axes():
     assert analysis.inclination_angle(y) == pytest.approx(0, abs=1e-9)
     with pytest.raises(ValueError, match="distinct"):
         builders.align(x, longest=1, shortest=1)
+
+
+def _quenched_bending(x, t, seed=4):
+    """E_bend / (8 pi kappa) of a deflated vesicle cooled to kT = 0.01 kJ/mol: the model at kappa = 20 kJ/mol and
+    tethers of 1 kJ/mol (its kT = 1 values), Langevin friction and flips at 0.01 kJ/mol, 10^4 steps of 0.005 ps.
+    The thermal part of the bending energy (about kT/2 per vertex) is then below 0.5 % of it."""
+    import math
+    import openmm
+    from openmmvesicle import analysis, builders, mesh
+    area = mesh.area(x, t)
+    volume = 0.59 * 4 * math.pi * analysis.equivalent_radius(area) ** 3 / 3
+    size = float(math.ceil(2 * np.ptp(x, axis=0).max() + 4))
+    system = openmm.System()
+    system.setDefaultPeriodicBoxVectors(openmm.Vec3(size, 0, 0), openmm.Vec3(0, size, 0), openmm.Vec3(0, 0, size))
+    for _ in x:
+        system.addParticle(1.0)
+    force = builders.membrane_force(t, kT=1.0, kappa=20.0, area=area, volume=volume, flips=(0.5, 10))
+    force.setBondFlips(0.01, 0.5, 10)
+    force.setBondFlipSeed(seed)
+    system.addForce(force)
+    integrator = ov.MPCDIntegrator(0.01, 1e4 * 0.005, math.pi / 2, 0.005)   # h = the whole run: no SRD
+    integrator.setSolventDensity(0)
+    integrator.setFriction(1.0)
+    integrator.setRandomNumberSeed(seed)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    context.setPositions(x - x.mean(axis=0) + size / 2)
+    integrator.step(10000)
+    return force.getMeasurements(context).bendingEnergy / (8 * math.pi * 20.0)
+
+
+def test_bending_energies_of_discocyte_and_prolate_match_the_axisymmetric_shape_theory():
+    # physics.md section 7 (Seifert, Berndl, Lipowsky 1991): at V* = 0.59, E_bend / 8 pi kappa = 1.982 for the
+    # discocyte and 2.114 for the prolate. A triangulated membrane has a discretisation error of second order in
+    # the bond length, i.e. ~1/N: measured (seed 1, cooled) 1.6625 and 1.7748 at N = 162, 1.9012 and 2.0310 at
+    # N = 500, 1.96 for the discocyte at N = 1000.
+    # 1. The ratio prolate/discocyte, where the discretisation error largely cancels: 1.0666 in theory, 1.0676
+    #    (N = 162) and 1.0683 (N = 500) measured; tolerance 1 %, five times that residue and a sixth of the two
+    #    shapes' difference (a bending energy off by a shape-dependent factor fails).
+    # 2. The discocyte extrapolated to N -> infinity from N = 162 and 500 assuming an error a/N (Richardson):
+    #    within 3 % of 1.982 (2.016 measured; the next order makes that estimate high by about 1 %).
+    from openmmvesicle import analysis, builders
+    energies = {}
+    for n in (162, 500):
+        v, t = builders.sphere(n)
+        for shape in (("discocyte", "prolate") if n == 162 else ("discocyte",)):
+            x, t2 = builders.deflate(v, t, 0.59, steps=10000, hold=5000, seed=1, shape=shape)
+            assert (analysis.asphericity(x) > 0.5) == (shape == "prolate")
+            energies[shape, n] = _quenched_bending(x, t2)
+    ratio = energies["prolate", 162] / energies["discocyte", 162]
+    assert ratio == pytest.approx(2.114 / 1.982, rel=0.01)
+    extrapolated = (500 * energies["discocyte", 500] - 162 * energies["discocyte", 162]) / (500 - 162)
+    assert extrapolated == pytest.approx(1.982, rel=0.03)

@@ -3,19 +3,27 @@ import math
 
 import numpy as np
 import openmm
+import pytest
 
 import openmmvesicle as ov
 from openmmvesicle import analysis, builders, flows, mesh
 
 
-def test_vesicle_in_capillary_flow_is_carried_downstream_and_stays_impermeable():
+@pytest.mark.parametrize("shear_modulus", [0.0, 3.4], ids=["fluid", "rbc"])
+def test_vesicle_in_capillary_flow_is_carried_downstream_and_stays_impermeable(shear_modulus):
     # A 162-vertex vesicle (radius 3.3 nm) in a capillary of radius 5 nm, g = 0.05 nm/ps^2 along z, 10^4 MD steps
     # (50 ps). The body force acts on the solvent near the membrane as a kick per MD step (straight paths for
     # the contact test) and a particle bouncing from the wall is tested against the membrane again: before
-    # both, one particle crossed within 2000 steps (measured).
+    # both, one particle crossed within 2000 steps (measured). The same for a red blood cell (the fixed spring
+    # network of physics.md section 2 on the vertices, mu = 3.4 kT/nm^2, an OpenMM HarmonicBondForce in the
+    # System beside the MembraneForce): the network must ride along, keep the solvent out and hold its springs
+    # (no spring stretched beyond l_max: they start as the mesh's bonds).
     v, t = mesh.icosphere(2)
     box = np.array([14.0, 14.0, 16.0])
-    system, x, force = builders.vesicle_system(v * 3.3, t, box, capillary_radius=5.0, flips=(0.5, 20))
+    extra = {"shear_modulus": shear_modulus} if shear_modulus else {}
+    system, x, force = builders.vesicle_system(v * 3.3, t, box, capillary_radius=5.0, flips=(0.5, 20), **extra)
+    springs = [f for f in system.getForces() if isinstance(f, openmm.HarmonicBondForce)]
+    assert len(springs) == (1 if shear_modulus else 0)
     integrator = ov.MPCDIntegrator(1.0, 0.1, math.radians(130), 0.005)
     integrator.setCapillary(5.0)
     integrator.setBodyAcceleration(0, 0, 0.05)
@@ -42,3 +50,12 @@ def test_vesicle_in_capillary_flow_is_carried_downstream_and_stays_impermeable()
     v_max = 10 * 0.05 * 25 / (4 * eta)
     moved = p[:, 2].mean() - p0[:, 2].mean()
     assert 0.3 * v_max * 50 < moved < v_max * 50 + 2.0
+    for network in springs:
+        # Each spring fluctuates about its rest length by sqrt(kT / k_el) = 0.36 nm (k_el = 4 mu / sqrt(3)); none
+        # may be off by more than 6 sigma (a network torn by the flow or by flips would be).
+        ends = np.array([network.getBondParameters(b)[:2] for b in range(network.getNumBonds())])
+        rest = np.array([network.getBondParameters(b)[2].value_in_unit(openmm.unit.nanometer)
+                         for b in range(network.getNumBonds())])
+        sigma = math.sqrt(1.0 / (4 * shear_modulus / math.sqrt(3)))
+        stretch = np.linalg.norm(p[ends[:, 0]] - p[ends[:, 1]], axis=1) - rest
+        assert np.abs(stretch).max() < 6 * sigma

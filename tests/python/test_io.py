@@ -96,3 +96,30 @@ def test_write_vtk_without_point_data_and_errors(tmp_path, vesicle):
         io.write_ply(path, x, t[:, :2])
     with pytest.raises(ValueError):
         io.write_ply(path, np.full_like(x, np.nan), t)
+
+
+def test_vtk_reads_ply_and_legacy_vtk(tmp_path, vesicle):
+    # Read back by another program's reader (VTK's, as ParaView uses; Debian's python3-vtk9): the same points,
+    # triangles and point data. (VTK's PLY reader stores points as float32: compared to 1e-6 relative.)
+    vtk = pytest.importorskip("vtk")
+    from vtk.util.numpy_support import vtk_to_numpy
+    x, t = vesicle
+    velocity = np.random.default_rng(2).normal(size=(len(x), 3))
+    io.write_ply(tmp_path / "v.ply", x, t)
+    io.write_vtk(tmp_path / "v.vtk", x, t, point_data={"velocity": velocity, "index": np.arange(len(x))})
+    ply = vtk.vtkPLYReader()
+    ply.SetFileName(str(tmp_path / "v.ply"))
+    ply.Update()
+    legacy = vtk.vtkPolyDataReader()
+    legacy.SetFileName(str(tmp_path / "v.vtk"))
+    legacy.Update()
+    for reader, rtol in ((ply, 1e-6), (legacy, 1e-12)):
+        surface = reader.GetOutput()
+        assert surface.GetNumberOfPoints() == len(x) and surface.GetNumberOfPolys() == len(t)
+        np.testing.assert_allclose(vtk_to_numpy(surface.GetPoints().GetData()), x, rtol=rtol)
+        cells = vtk_to_numpy(surface.GetPolys().GetData()).reshape(-1, 4)   # legacy layout: 3 a b c
+        assert (cells[:, 0] == 3).all()
+        np.testing.assert_array_equal(cells[:, 1:], t)
+    data = legacy.GetOutput().GetPointData()
+    np.testing.assert_allclose(vtk_to_numpy(data.GetArray("velocity")), velocity, rtol=1e-12)
+    np.testing.assert_array_equal(vtk_to_numpy(data.GetArray("index")), np.arange(len(x)))

@@ -118,15 +118,21 @@ def test_cpu_equals_reference():
     x = x + rng.uniform(-0.08, 0.08, x.shape)
     force.setAreaConstraint(100.0, 0.98 * ov.mesh.area(x, t))
     force.setVolumeConstraint(100.0, 1.02 * ov.mesh.volume(x, t))
+    # 2562 vertices: above MembraneCalculator's threading threshold (2000), so the CPU platform with 2 threads
+    # runs the threaded reductions that Reference and 1 thread do serially.
     states = []
-    for name in ("Reference", "CPU"):
-        c, i = context_for(system, x, openmm.Platform.getPlatformByName(name))
+    for name, threads in (("Reference", None), ("CPU", "1"), ("CPU", "2")):
+        integrator = openmm.VerletIntegrator(0.001)
+        c = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(name),
+                           {"Threads": threads} if threads else {})
+        c.setPositions(x)
         states.append(c.getState(getEnergy=True, getForces=True))
         del c
     e = [s.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole) for s in states]
     f = [s.getForces(asNumpy=True).value_in_unit(unit.kilojoule_per_mole / unit.nanometer) for s in states]
-    assert e[1] == pytest.approx(e[0], rel=1e-10)
-    assert np.abs(f[1] - f[0]).max() < 1e-10 * np.abs(f[0]).max()
+    for k in (1, 2):
+        assert e[k] == pytest.approx(e[0], rel=1e-10)
+        assert np.abs(f[k] - f[0]).max() < 1e-10 * np.abs(f[0]).max()
 
 
 def test_triangles_in_context(platform):
