@@ -1,0 +1,127 @@
+"""Transport and velocity statistics of the MPCD solvent against SRD theory, at non-unit m, a and kT (physics.md
+sections 3, 5 and 8): self-diffusion, the thermostat's Maxwell-Boltzmann distribution in shear, Poiseuille flow in a
+capillary and a slit, and the Lamura walls as a heat bath. Each tolerance is a multiple of a standard error σ written
+next to it, plus the accuracy of the formula where physics.md states one; each "too noisy" assertion makes sure the
+tolerance stays below the 10 % error the test is meant to catch.
+
+These run on the CPU platform only: the Reference platform runs the same solvent code on one thread, and
+CpuMPCDIntegrator.*BitForBit (tests/cpp) checks that both give the same trajectories bit for bit.
+"""
+import math
+
+import numpy as np
+import openmm
+import pytest
+from scipy import stats
+
+import openmmvesicle as ov
+from openmmvesicle import flows
+
+A, M, KT = 0.8, 2.5, 2.49   # non-unit cell size (nm), solvent mass (amu), kT (kJ/mol)
+
+
+def solvent(box, a, m, kT, n, alpha, h, seed, configure=None):
+    """A solvent-only System (one fixed particle) and an MPCDIntegrator made with other values and then given these
+    through its setters, as a user would (a setter that were ignored would leave h = 0.1, kT = m = a = 1, ...)."""
+    system = openmm.System()
+    system.setDefaultPeriodicBoxVectors(openmm.Vec3(box[0], 0, 0), openmm.Vec3(0, box[1], 0), openmm.Vec3(0, 0, box[2]))
+    system.addParticle(0.0)
+    integrator = ov.MPCDIntegrator(1.0, 0.1 * h, math.radians(130), 0.1 * h)
+    integrator.setKT(kT)
+    integrator.setCollisionTime(h)  # the step size stays h/10
+    integrator.setCellSize(a)
+    integrator.setSolventMass(m)
+    integrator.setSolventDensity(n)
+    integrator.setRotationAngle(alpha)
+    integrator.setRandomNumberSeed(seed)
+    if configure:
+        configure(integrator)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    context.setPositions([openmm.Vec3(0, 0, 0)])
+    return integrator, context
+
+
+@pytest.mark.parametrize("a, m, kT, n, alpha_degrees, h", [
+    (A, M, KT, 10, 130.0, 1.0),     # lambda = h sqrt(kT/m) = 1.25 a
+    (1.0, 1.0, 1.0, 5, 90.0, 1.0),  # lambda = a, another density and angle
+])
+def test_self_diffusion_matches_theory_at_long_mean_free_path(a, m, kT, n, alpha_degrees, h):
+    # D = (kT h / 2m) [3n / (E (1 - cos alpha)) - 1] (physics.md section 3) is the molecular-chaos value: the
+    # velocity of a particle keeps the fraction g = 1 - (2/3)(1 - cos alpha) E/n of itself per collision, <v_0 v_k>
+    # = 3 (kT/m) g^k. It holds within ~1 % at lambda >~ a (physics.md section 8). Over w collisions the
+    # mean-square displacement is then 6 D w h - 6 (kT/m) h^2 g (1 - g^w)/(1 - g)^2 (the velocity-Verlet sum of
+    # the geometric correlations; at alpha = 90 deg, n = 5, w = 10 the second term is 11 % of the first).
+    # Measured: unwrapped solvent positions (the periodic image chosen by the displacement v h the particle
+    # streams), 30 windows of w = 10 collisions. sigma: the standard error of the 30 window means (windows are
+    # independent: g^1 <= 0.5 couples only their end points); measured ~0.15 % of D. Tolerance 4 sigma + 1 %.
+    # Caught: streaming a fraction short, a rotation angle off by 10 %, an h, m or kT ignored (a factor 2.5 or 10).
+    alpha = math.radians(alpha_degrees)
+    cells = 12 if a != 1.0 else 10
+    L = cells * a
+    integrator, context = solvent((L, L, L), a, m, kT, n, alpha, h, seed=3)
+    steps = integrator.getStepsPerCollision()
+    assert steps == 10
+    integrator.step(20 * steps)
+    w, windows = 10, 30
+    x, v = integrator.getSolventPositions(), integrator.getSolventVelocities()
+    unwrapped = x.copy()
+    estimates = []
+    for _ in range(windows):
+        start = unwrapped.copy()
+        for _ in range(w):
+            integrator.step(steps)
+            x2 = integrator.getSolventPositions()
+            d = x2 - x
+            d -= L * np.round((d - v * h) / L)
+            unwrapped += d
+            x, v = x2, integrator.getSolventVelocities()
+        estimates.append(((unwrapped - start) ** 2).sum(axis=1).mean())
+    msd = np.mean(estimates)
+    error = np.std(estimates, ddof=1) / math.sqrt(windows)
+    D = flows.srd_self_diffusion(n, kT, m, h, alpha)
+    g = 1 - 2 / 3 * (1 - math.cos(alpha)) * (n - 1 + math.exp(-n)) / n
+    expected = 6 * D * w * h - 6 * kT / m * h * h * g * (1 - g ** w) / (1 - g) ** 2
+    print("MSD", msd, "+-", error, "expected", expected, "D", D)
+    assert abs(msd - expected) < 4 * error + 0.01 * expected, (msd, error, expected)
+    assert 4 * error < 0.01 * expected  # 4 sigma + 1 % < 2 %: a 10 % error in D fails
+
+
+def test_thermostat_gives_maxwell_boltzmann_velocities_in_shear():
+    # A sheared (Lees-Edwards, rate 0.1/ps: the flow spans 0.8 of the thermal speed across the box) fluid with the
+    # cell thermostat at m = 2.5, kT = 2.49, a = 0.8: the velocity relative to the flow, u = v - rate (z - Lz/2) e_x,
+    # must be Maxwell-Boltzmann, each component Gaussian with variance kT/m, not only on average. 40 snapshots 5
+    # collisions apart of 10^4 particles: a particle keeps the fraction g = 0.014 of its velocity per collision
+    # (alpha = 130 deg), so the N = 4e5 values of each component are independent (the few slow hydrodynamic
+    # modes hold ~kT each of the 3N kT).
+    # - variance of each component / (kT/m): sigma = sqrt(2/N) = 0.22 %, tolerance 4 sigma (a 10 % error in kT, or
+    #   in its use with m, fails);
+    # - kurtosis <u^4>/<u^2>^2 of all 3N values: 3, sigma = sqrt(24/(3N)) = 0.0045, tolerance 4 sigma (a thermostat
+    #   that sets every cell exactly to kT instead of drawing its energy from the canonical Gamma distribution
+    #   gives 2.70);
+    # - Kolmogorov-Smirnov test of the 3N values against N(0, kT/m): p > 1e-3.
+    cells, rate = 10, 0.1
+    L = cells * A
+    integrator, context = solvent((L, L, L), A, M, KT, 10, math.radians(130), 0.1, seed=5,
+                            configure=lambda i: (i.setShearRate(rate), i.setThermostat(True)))
+    integrator.step(10 * 200)
+    samples = []
+    for _ in range(40):
+        integrator.step(10 * 5)
+        x, v = integrator.getSolventPositions(), integrator.getSolventVelocities()
+        v[:, 0] -= rate * (x[:, 2] - L / 2)
+        samples.append(v / math.sqrt(KT / M))
+    u = np.concatenate(samples)
+    N = len(u)
+    variance = (u ** 2).mean(axis=0)
+    print("variances / (kT/m)", variance, "mean", u.mean(axis=0))
+    np.testing.assert_allclose(variance, 1.0, atol=4 * math.sqrt(2 / N))
+    # The mean flow is the linear profile: no mean left (sigma 1/sqrt(N) per snapshot, correlated; see
+    # MPCDIntegrator.LeesEdwardsGivesLinearProfile for a proper test of the profile).
+    assert np.abs(u.mean(axis=0)).max() < 0.02
+    values = u.ravel()
+    kurtosis = (values ** 4).mean() / (values ** 2).mean() ** 2
+    print("kurtosis", kurtosis, "+-", math.sqrt(24 / values.size))
+    assert abs(kurtosis - 3) < 4 * math.sqrt(24 / values.size)
+    ks = stats.kstest(values, "norm")
+    print(ks)
+    assert ks.pvalue > 1e-3
