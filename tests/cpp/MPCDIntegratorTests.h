@@ -18,6 +18,16 @@ namespace {
 
 const double ALPHA = 130.0 * M_PI / 180.0;
 
+/**
+ * The statistical tests (temperatures, distributions, profiles, transport) run on the CPU platform only: the Reference
+ * platform runs the same solvent code on one thread, and CpuMPCDIntegrator.*BitForBit (TestCpuMembraneForce.cpp)
+ * checks that both platforms give the same trajectories bit for bit (bulk, Lees-Edwards, both wall schemes), so a
+ * second statistical run would test nothing new.
+ */
+#define STATISTICAL_TEST_ON_CPU_ONLY()                                                                         \
+    if (std::string(PLATFORM_NAME) != "CPU")                                                                    \
+        GTEST_SKIP() << "statistical: runs on CPU; CpuMPCDIntegrator.*BitForBit checks Reference = CPU"
+
 /** A solvent box of L^3 cells with the paper's parameters (n = 10, h = 0.1, alpha = 130 deg, kT = 1). */
 struct Fluid {
     System system;
@@ -76,145 +86,6 @@ struct Fluid {
 
 } // namespace
 
-TEST(MPCDIntegrator, FillsTheBoxAtContextCreation) {
-    Fluid f(6.0);
-    EXPECT_EQ(f.integrator->getNumSolventParticles(), 0);
-    f.make();
-    ASSERT_EQ(f.integrator->getNumSolventParticles(), 2160); // n L^3
-    std::vector<double> x = f.integrator->getSolventPositions();
-    for (double xi : x) {
-        EXPECT_GE(xi, 0.0);
-        EXPECT_LT(xi, 6.0);
-    }
-    Vec3 p = f.totalMomentum();
-    EXPECT_LT(std::sqrt(p.dot(p)), 1e-10); // the filling removes the net momentum (the solutes are at rest)
-    // Maxwell–Boltzmann at kT = 1: the temperature estimate has a relative error sqrt(2/(3N)) = 1.8 %.
-    EXPECT_NEAR(f.temperature(), 1.0, 5 * std::sqrt(2.0 / (3 * 2160)));
-}
-
-TEST(MPCDIntegrator, CollisionsConserveMomentumAndEnergy) {
-    // Streaming and SRD collisions without thermostat, with 20 solutes of mass 5 taking part: the total
-    // momentum and kinetic energy of solvent plus solutes are conserved to round-off.
-    Fluid f(5.0, 1, 20);
-    Context& context = f.make();
-    const Vec3 p0 = f.totalMomentum();
-    const double e0 = f.integrator->getSolventKineticEnergy() + context.getState(State::Energy).getKineticEnergy();
-    f.integrator->step(50);
-    EXPECT_EQ(f.integrator->getNumCollisions(), 50);
-    const Vec3 p1 = f.totalMomentum();
-    const double e1 = f.integrator->getSolventKineticEnergy() + context.getState(State::Energy).getKineticEnergy();
-    EXPECT_LT(std::sqrt((p1 - p0).dot(p1 - p0)), 1e-9);
-    EXPECT_NEAR(e1, e0, 1e-10 * e0);
-    // The solutes took part: their velocities changed.
-    EXPECT_NE(context.getState(State::Velocities).getVelocities()[1][0], std::sin(1.0));
-}
-
-TEST(MPCDIntegrator, RelaxesToMaxwellBoltzmann) {
-    // Start with every solvent speed equal (a delta distribution at kT = 1): collisions make each velocity
-    // component Gaussian, <v^4>/<v^2>^2 = 3, while the energy is conserved.
-    Fluid f(6.0);
-    f.make();
-    std::vector<double> v = f.integrator->getSolventVelocities();
-    for (size_t i = 0; i < v.size(); i += 3) {
-        const double s = std::sqrt(v[i] * v[i] + v[i + 1] * v[i + 1] + v[i + 2] * v[i + 2]);
-        for (int d = 0; d < 3; d++)
-            v[i + d] *= std::sqrt(3.0) / s;
-    }
-    f.integrator->setSolventVelocities(v);
-    f.integrator->step(100);
-    v = f.integrator->getSolventVelocities();
-    double m2 = 0, m4 = 0;
-    for (double vi : v) {
-        m2 += vi * vi;
-        m4 += vi * vi * vi * vi;
-    }
-    m2 /= v.size();
-    m4 /= v.size();
-    // Standard error of the kurtosis estimate for N Gaussian samples: sqrt(24/N) = 0.06.
-    EXPECT_NEAR(m4 / (m2 * m2), 3.0, 4 * std::sqrt(24.0 / v.size()));
-    EXPECT_NEAR(m2, 1.0, 1e-9); // no thermostat: energy conserved
-}
-
-TEST(MPCDIntegrator, ThermostatHoldsTemperatureInShear) {
-    // Viscous heating at a shear rate of 0.1/ps; the cell thermostat keeps the temperature at kT.
-    Fluid f(8.0);
-    f.integrator->setShearRate(0.1);
-    f.integrator->setThermostat(true);
-    f.make();
-    double sum = 0;
-    const int samples = 20;
-    f.integrator->step(100);
-    for (int i = 0; i < samples; i++) {
-        f.integrator->step(10);
-        sum += f.temperature(0.1);
-    }
-    // 5120 particles: each estimate has a relative error of 1.1 %; 20 correlated samples, tolerance 3 %.
-    EXPECT_NEAR(sum / samples, 1.0, 0.03);
-}
-
-TEST(MPCDIntegrator, LeesEdwardsGivesLinearProfile) {
-    // Simple shear: <vx>(z) = rate (z - Lz/2), slope and zero at the box centre.
-    const double L = 8.0, rate = 0.2;
-    Fluid f(L);
-    f.integrator->setShearRate(rate);
-    f.integrator->setThermostat(true);
-    f.make();
-    f.integrator->step(200);
-    const int bins = 8;
-    std::vector<double> sum(bins, 0), count(bins, 0);
-    for (int i = 0; i < 100; i++) {
-        f.integrator->step(5);
-        std::vector<double> x = f.integrator->getSolventPositions(), v = f.integrator->getSolventVelocities();
-        for (size_t k = 0; k < x.size(); k += 3) {
-            const int b = std::min(bins - 1, (int) (x[k + 2] / L * bins));
-            sum[b] += v[k];
-            count[b]++;
-        }
-    }
-    // Least-squares line through the bin means.
-    double sz = 0, sv = 0, szz = 0, szv = 0;
-    for (int b = 0; b < bins; b++) {
-        const double z = (b + 0.5) * L / bins - 0.5 * L, u = sum[b] / count[b];
-        sz += z;
-        sv += u;
-        szz += z * z;
-        szv += z * u;
-    }
-    const double slope = (bins * szv - sz * sv) / (bins * szz - sz * sz), intercept = (sv - slope * sz) / bins;
-    // Each bin mean averages ~64000 (correlated) samples of unit variance: errors of order 0.01 nm/ps.
-    EXPECT_NEAR(slope, rate, 0.1 * rate);
-    EXPECT_NEAR(intercept, 0.0, 0.02);
-    EXPECT_GT(f.integrator->getShearOffset(), 0.0);
-}
-
-TEST(MPCDIntegrator, ShearStressGivesTheViscosity) {
-    // physics.md: n = 10, alpha = 130 deg, h = 0.1 give eta = 0.486 + 8.214 = 8.700 (Kikuchi et al. 2003).
-    // 10^3 cells at shear rate 0.1: 600 collisions of equilibration, 8000 measured; the standard error of
-    // the mean stress, from 20 block means, is about 1 % of eta.
-    const double rate = 0.1;
-    Fluid f(10.0);
-    f.integrator->setShearRate(rate);
-    f.integrator->setThermostat(true);
-    f.make();
-    f.integrator->step(600);
-    std::vector<double> blocks;
-    for (int b = 0; b < 20; b++) {
-        f.integrator->resetShearStress();
-        f.integrator->step(400);
-        blocks.push_back(f.integrator->getShearStress() / rate);
-    }
-    double mean = 0, var = 0;
-    for (double x : blocks)
-        mean += x / blocks.size();
-    for (double x : blocks)
-        var += (x - mean) * (x - mean) / (blocks.size() - 1);
-    const double error = std::sqrt(var / blocks.size());
-    EXPECT_LT(error, 0.015 * 8.700) << "too noisy to test";
-    EXPECT_NEAR(mean, 8.700, 0.03 * 8.700 + 2 * error);
-    double kinetic, collisional;
-    EXPECT_EQ(f.integrator->getShearStressParts(kinetic, collisional), 400);
-}
-
 namespace {
 
 /** Least-squares fit v = c0 - c1 x (x = r^2 or s^2) over every particle sample of a block. */
@@ -253,13 +124,180 @@ struct Stat {
 
 } // namespace
 
+TEST(MPCDIntegrator, FillsTheBoxAtContextCreation) {
+    Fluid f(6.0);
+    EXPECT_EQ(f.integrator->getNumSolventParticles(), 0);
+    f.make();
+    ASSERT_EQ(f.integrator->getNumSolventParticles(), 2160); // n L^3
+    std::vector<double> x = f.integrator->getSolventPositions();
+    for (double xi : x) {
+        EXPECT_GE(xi, 0.0);
+        EXPECT_LT(xi, 6.0);
+    }
+    Vec3 p = f.totalMomentum();
+    EXPECT_LT(std::sqrt(p.dot(p)), 1e-10); // the filling removes the net momentum (the solutes are at rest)
+    // Maxwell–Boltzmann at kT = 1: the temperature estimate has a relative error sqrt(2/(3N)) = 1.8 %.
+    EXPECT_NEAR(f.temperature(), 1.0, 5 * std::sqrt(2.0 / (3 * 2160)));
+}
+
+TEST(MPCDIntegrator, CollisionsConserveMomentumAndEnergy) {
+    // Streaming and SRD collisions without thermostat, with 20 solutes of mass 5 taking part: the total
+    // momentum and kinetic energy of solvent plus solutes are conserved to round-off.
+    Fluid f(5.0, 1, 20);
+    Context& context = f.make();
+    const Vec3 p0 = f.totalMomentum();
+    const double e0 = f.integrator->getSolventKineticEnergy() + context.getState(State::Energy).getKineticEnergy();
+    f.integrator->step(50);
+    EXPECT_EQ(f.integrator->getNumCollisions(), 50);
+    const Vec3 p1 = f.totalMomentum();
+    const double e1 = f.integrator->getSolventKineticEnergy() + context.getState(State::Energy).getKineticEnergy();
+    EXPECT_LT(std::sqrt((p1 - p0).dot(p1 - p0)), 1e-9);
+    EXPECT_NEAR(e1, e0, 1e-10 * e0);
+    // The solutes took part: their velocities changed.
+    EXPECT_NE(context.getState(State::Velocities).getVelocities()[1][0], std::sin(1.0));
+}
+
+TEST(MPCDIntegrator, RelaxesToMaxwellBoltzmann) {
+    // Start with every solvent speed equal (a delta distribution at kT = 1): collisions make each velocity
+    // component Gaussian, <v^4>/<v^2>^2 = 3, while the energy is conserved.
+    STATISTICAL_TEST_ON_CPU_ONLY();
+    Fluid f(6.0);
+    f.make();
+    std::vector<double> v = f.integrator->getSolventVelocities();
+    for (size_t i = 0; i < v.size(); i += 3) {
+        const double s = std::sqrt(v[i] * v[i] + v[i + 1] * v[i + 1] + v[i + 2] * v[i + 2]);
+        for (int d = 0; d < 3; d++)
+            v[i + d] *= std::sqrt(3.0) / s;
+    }
+    f.integrator->setSolventVelocities(v);
+    f.integrator->step(100);
+    v = f.integrator->getSolventVelocities();
+    double m2 = 0, m4 = 0;
+    for (double vi : v) {
+        m2 += vi * vi;
+        m4 += vi * vi * vi * vi;
+    }
+    m2 /= v.size();
+    m4 /= v.size();
+    // Standard error of the kurtosis estimate for N Gaussian samples: sqrt(24/N) = 0.06.
+    EXPECT_NEAR(m4 / (m2 * m2), 3.0, 4 * std::sqrt(24.0 / v.size()));
+    EXPECT_NEAR(m2, 1.0, 1e-9); // no thermostat: energy conserved
+}
+
+TEST(MPCDIntegrator, ThermostatHoldsTemperatureInShear) {
+    // Viscous heating at a shear rate of 0.1/ps; the cell thermostat keeps the temperature at kT.
+    STATISTICAL_TEST_ON_CPU_ONLY();
+    Fluid f(8.0);
+    f.integrator->setShearRate(0.1);
+    f.integrator->setThermostat(true);
+    f.make();
+    double sum = 0;
+    const int samples = 40;
+    f.integrator->step(100);
+    for (int i = 0; i < samples; i++) {
+        f.integrator->step(10);
+        sum += f.temperature(0.1);
+    }
+    // 5120 particles: each estimate has a relative error sigma_1 = sqrt(2/(3N)) = 1.1 %. The thermostat draws every
+    // cell's relative kinetic energy afresh at each collision, so samples 10 collisions apart are independent (only
+    // the few slow flow modes, ~kT each of 3N kT, carry over): sigma = sigma_1/sqrt(40) = 0.18 %, tolerance 4 sigma
+    // (0.7 %; it was 3 %). A thermostat at 0.98 kT fails.
+    const double sigma = std::sqrt(2.0 / (3 * f.integrator->getNumSolventParticles())) / std::sqrt((double) samples);
+    EXPECT_NEAR(sum / samples, 1.0, 4 * sigma);
+}
+
+TEST(MPCDIntegrator, LeesEdwardsGivesLinearProfile) {
+    // Simple shear: <vx>(z) = rate (z - Lz/2), slope and zero at the box centre (physics.md section 5).
+    STATISTICAL_TEST_ON_CPU_ONLY();
+    const double L = 8.0, rate = 0.2;
+    Fluid f(L);
+    f.integrator->setShearRate(rate);
+    f.integrator->setThermostat(true);
+    f.make();
+    f.integrator->step(200);
+    const int bins = 8, blocks = 10;
+    Stat slopes, intercepts;
+    for (int block = 0; block < blocks; block++) {
+        std::vector<double> sum(bins, 0), count(bins, 0);
+        for (int i = 0; i < 20; i++) {
+            f.integrator->step(5);
+            std::vector<double> x = f.integrator->getSolventPositions(), v = f.integrator->getSolventVelocities();
+            for (size_t k = 0; k < x.size(); k += 3) {
+                const int b = std::min(bins - 1, (int) (x[k + 2] / L * bins));
+                sum[b] += v[k];
+                count[b]++;
+            }
+        }
+        // Least-squares line through the bin means.
+        double sz = 0, sv = 0, szz = 0, szv = 0;
+        for (int b = 0; b < bins; b++) {
+            const double z = (b + 0.5) * L / bins - 0.5 * L, u = sum[b] / count[b];
+            sz += z;
+            sv += u;
+            szz += z * z;
+            szv += z * u;
+        }
+        const double slope = (bins * szv - sz * sv) / (bins * szz - sz * sz);
+        slopes.values.push_back(slope);
+        intercepts.values.push_back((sv - slope * sz) / bins);
+    }
+    // sigma: the standard error of the 10 block means (100 collisions each; the slab velocities' slowest mode, k =
+    // 2 pi/L, decays in L^2 rho/(4 pi^2 eta) = 19 collisions, so blocks are nearly independent). A slab mean of 640
+    // particles fluctuates by 1/sqrt(640) = 0.04 nm/ps per snapshot, 0.6 % of rate L/2 on the slope over ~25
+    // independent snapshots; measured sigma ~0.5 % of the rate. Tolerance 4 sigma (it was 10 %), and 4 sigma below
+    // 5 % so that a Lees-Edwards velocity jump 5 % short fails. The intercept is the mean velocity relative to the
+    // profile, which Lees-Edwards conserves exactly (a crossing changes v_x and z together, v_x - rate z stays): it
+    // differs from 0 only through unequal slab counts, sigma ~1e-3 nm/ps (measured); a profile not centred on the
+    // box would be off by rate L/2 = 0.8.
+    EXPECT_NEAR(slopes.mean(), rate, 4 * slopes.error());
+    EXPECT_LT(4 * slopes.error(), 0.05 * rate) << "too noisy to test";
+    EXPECT_NEAR(intercepts.mean(), 0.0, 4 * intercepts.error());
+    EXPECT_LT(4 * intercepts.error(), 0.01) << "too noisy to test";
+    EXPECT_GT(f.integrator->getShearOffset(), 0.0);
+}
+
+TEST(MPCDIntegrator, ShearStressGivesTheViscosity) {
+    // physics.md: n = 10, alpha = 130 deg, h = 0.1 give eta = 0.486 + 8.214 = 8.700 (Kikuchi et al. 2003).
+    // 10^3 cells at shear rate 0.1: 600 collisions of equilibration, 8000 measured; the standard error of
+    // the mean stress, from 20 block means, is about 1 % of eta.
+    STATISTICAL_TEST_ON_CPU_ONLY();
+    const double rate = 0.1;
+    Fluid f(10.0);
+    f.integrator->setShearRate(rate);
+    f.integrator->setThermostat(true);
+    f.make();
+    f.integrator->step(600);
+    std::vector<double> blocks;
+    for (int b = 0; b < 20; b++) {
+        f.integrator->resetShearStress();
+        f.integrator->step(400);
+        blocks.push_back(f.integrator->getShearStress() / rate);
+    }
+    double mean = 0, var = 0;
+    for (double x : blocks)
+        mean += x / blocks.size();
+    for (double x : blocks)
+        var += (x - mean) * (x - mean) / (blocks.size() - 1);
+    const double error = std::sqrt(var / blocks.size());
+    EXPECT_LT(error, 0.015 * 8.700) << "too noisy to test";
+    EXPECT_NEAR(mean, 8.700, 0.03 * 8.700 + 2 * error);
+    double kinetic, collisional;
+    EXPECT_EQ(f.integrator->getShearStressParts(kinetic, collisional), 400);
+}
+
 TEST(MPCDIntegrator, PoiseuilleFlowHasNoSlip) {
     // physics.md section 5: v_z(r) = n m g (R^2 - r^2)/(4 eta) in a capillary, v_x(s) = n m g (H^2 - s^2)/(2 eta)
-    // in a slit, with eta = 8.70 (n = 10, alpha = 130 deg, h = 0.1). Radius / half-width 4 nm, g = 0.05 nm/ps^2,
-    // 1000 collisions to develop the flow (its viscous time R^2 rho/eta is 18 ps = 180 collisions), then
-    // 10 blocks of 400. The curvature must match within 3 % (+ 3 sigma), the extrapolated wall velocity must
-    // be zero within 1 % of the centre velocity (+ 3 sigma).
-    const double eta = 8.700, g = 0.05, W = 4.0;
+    // in a slit, with eta = 8.70 (n = 10, alpha = 130 deg, h = 0.1). Radius / half-width 4 nm, g = 0.1 nm/ps^2 (the
+    // centre at 0.46 of the thermal speed; wall shear rate 0.23/ps, gamma h = 0.02: Newtonian), 600 collisions to
+    // develop the flow (the slowest mode decays as exp(-5.8 eta t/(rho R^2)): e^-19), then 16 blocks of 400 with 40
+    // snapshots each. sigma: the standard error of the block values (thermal flow fluctuations, correlated over ~30
+    // collisions, dominate); measured at 8 seeds 0.6-1.6 % of the curvature, 0.25-0.5 % of the centre velocity for
+    // the wall velocity, with 10 blocks. Curvature within 2 % (the viscosity formula holds within ~1 % at lambda =
+    // 0.1 a, physics.md section 8; measured means +0.5 %) + 4 sigma, and 4 sigma < 7 %: a 10 % viscosity error fails.
+    // The extrapolated wall velocity zero within 1 % of the centre velocity + 4 sigma (a slip length of 0.1 a is 5 %).
+    // (It was 3 % + 3 sigma and 1 % + 3 sigma at g = 0.05, with "too noisy" at sigma > 2 %: that failed 4 seeds in 5.)
+    STATISTICAL_TEST_ON_CPU_ONLY();
+    const double eta = 8.700, g = 0.1, W = 4.0;
     for (int geometry : {MPCDIntegrator::Capillary, MPCDIntegrator::Slit}) {
         const bool cylinder = geometry == MPCDIntegrator::Capillary;
         VesicleTest::loadPlugins();
@@ -280,9 +318,9 @@ TEST(MPCDIntegrator, PoiseuilleFlowHasNoSlip) {
         }
         Context context(system, integrator, Platform::getPlatformByName(PLATFORM_NAME));
         context.setPositions(std::vector<Vec3>(1));
-        integrator.step(1000);
+        integrator.step(600);
         Stat curvature, wall;
-        for (int block = 0; block < 10; block++) {
+        for (int block = 0; block < 16; block++) {
             ParabolaFit fit;
             for (int sample = 0; sample < 40; sample++) {
                 integrator.step(10);
@@ -304,9 +342,10 @@ TEST(MPCDIntegrator, PoiseuilleFlowHasNoSlip) {
             wall.values.push_back(c0 - c1 * W * W);
         }
         const double expected = 10 * 1.0 * g / ((cylinder ? 4 : 2) * eta), centre = expected * W * W;
-        EXPECT_NEAR(curvature.mean(), expected, 0.03 * expected + 3 * curvature.error()) << "geometry " << geometry;
-        EXPECT_NEAR(wall.mean(), 0.0, 0.01 * centre + 3 * wall.error()) << "geometry " << geometry;
-        EXPECT_LT(curvature.error(), 0.02 * expected) << "too noisy to test";
+        EXPECT_NEAR(curvature.mean(), expected, 0.02 * expected + 4 * curvature.error()) << "geometry " << geometry;
+        EXPECT_NEAR(wall.mean(), 0.0, 0.01 * centre + 4 * wall.error()) << "geometry " << geometry;
+        EXPECT_LT(4 * curvature.error(), 0.07 * expected) << "too noisy to test";
+        EXPECT_LT(4 * wall.error(), 0.04 * centre) << "too noisy to test";
     }
 }
 
@@ -521,8 +560,10 @@ TEST(MPCDIntegrator, VesicleInSolventStaysWithinTetherLimits) {
     const std::vector<Vec3> y = context.getState(State::Positions).getPositions();
     for (size_t i = 0; i < x.size(); i++)
         ASSERT_EQ(x[i], y[i]);
-    // Equipartition: 3/2 kT per vertex; 20 samples of 162 vertices give a relative error of about 2 %.
-    EXPECT_NEAR(kinetic / (1.5 * vertices.size()), 1.0, 0.1);
+    // Equipartition: 3/2 kT per vertex. 20 samples 0.5 ps (5 collisions) apart of 162 vertices, independent (the
+    // collisions renew a vertex's velocity within ~1 collision): sigma = sqrt(2/(3 * 162 * 20)) = 1.4 %; tolerance
+    // 4 sigma (5.7 %; it was 10 %).
+    EXPECT_NEAR(kinetic / (1.5 * vertices.size()), 1.0, 4 * std::sqrt(2.0 / (3 * vertices.size() * 20)));
     long long attempted, accepted;
     force->getBondFlipStatistics(context, attempted, accepted);
     EXPECT_GT(accepted, 0);

@@ -125,3 +125,91 @@ def test_thermostat_gives_maxwell_boltzmann_velocities_in_shear():
     ks = stats.kstest(values, "norm")
     print(ks)
     assert ks.pvalue > 1e-3
+
+
+@pytest.mark.parametrize("geometry", ["capillary", "slit"])
+def test_poiseuille_profile_at_non_unit_parameters(geometry):
+    # physics.md section 5 at m = 2.5, a = 0.8 nm, kT = 2.49 (n = 10, alpha = 130 deg, h = 0.1: lambda = 0.125 a):
+    # v_z(r) = rho g (R^2 - r^2)/(4 eta) in a capillary, v_x(s) = rho g (H^2 - s^2)/(2 eta) in a slit, rho = n m/a^3,
+    # eta from flows.srd_viscosity (28.1 amu/(nm ps) here). R = H = 4 nm (5 cells), g so that the centre moves at
+    # ~0.7 of the thermal speed sqrt(kT/m) (wall shear rate 0.35/ps, gamma h = 0.035: Newtonian).
+    # Fit v = c0 - c1 x (x = r^2 or s^2) to every particle of 30 snapshots 10 collisions apart, per block; 10 blocks
+    # after 600 collisions (the slowest mode of the start-up decays as exp(-5.8 nu t/R^2): e^-12 by then).
+    # sigma: the standard error of the 10 block values (the flow's thermal fluctuations, correlated over ~50
+    # collisions, dominate; measured 0.6-0.8 % of c1 in the capillary, 0.9-1.3 % in the slit over 6 seeds).
+    # Curvature c1 within 4 sigma + 2 % of theory (the viscosity formula holds within ~1 % here,
+    # test_mpcd_units measures +0.65 %; 1 % for the walls); the wall velocity c0 - c1 W^2 (no slip) within 4 sigma
+    # + 1 % of the centre velocity. A viscosity 10 % off fails the first; a slip of 0.1 a (2 % of the centre
+    # velocity at R = 5 a) the second.
+    cylinder = geometry == "capillary"
+    W = 4.0
+    box = (13 * A, 13 * A, 6 * A) if cylinder else (6 * A, 6 * A, 12 * A)
+    g = 0.1 if cylinder else 0.05
+
+    def configure(i):
+        i.setThermostat(True)
+        if cylinder:
+            i.setCapillary(W)
+            i.setBodyAcceleration(0, 0, g)
+        else:
+            i.setSlit(W)
+            i.setBodyAcceleration(g, 0, 0)
+
+    integrator, context = solvent(box, A, M, KT, 10, math.radians(130), 0.1, seed=2, configure=configure)
+    integrator.step(10 * 600)
+    curvature, wall = [], []
+    for _ in range(10):
+        X, V = [], []
+        for _ in range(30):
+            integrator.step(10 * 10)
+            x, v = integrator.getSolventPositions(), integrator.getSolventVelocities()
+            if cylinder:
+                X.append((x[:, 0] - box[0] / 2) ** 2 + (x[:, 1] - box[1] / 2) ** 2)
+                V.append(v[:, 2])
+            else:
+                X.append((x[:, 2] - box[2] / 2) ** 2)
+                V.append(v[:, 0])
+        slope, c0 = np.polyfit(np.concatenate(X), np.concatenate(V), 1)
+        curvature.append(-slope)
+        wall.append(c0 + slope * W * W)
+    eta = flows.srd_viscosity(10, KT, M, 0.1, math.radians(130), cell_size=A)[2]
+    expected = 10 * M / A ** 3 * g / ((4 if cylinder else 2) * eta)
+    centre = expected * W * W
+    c, c_error = np.mean(curvature), np.std(curvature, ddof=1) / math.sqrt(10)
+    w, w_error = np.mean(wall), np.std(wall, ddof=1) / math.sqrt(10)
+    print(geometry, "curvature / theory", c / expected, "+-", c_error / expected, "wall / centre", w / centre, "+-",
+          w_error / centre, "centre / thermal speed", centre / math.sqrt(KT / M))
+    assert abs(c - expected) < 4 * c_error + 0.02 * expected
+    assert abs(w) < 4 * w_error + 0.01 * centre
+    assert 4 * c_error < 0.07 * expected  # too noisy to tell a 10 % viscosity error otherwise
+
+
+def test_lamura_walls_are_a_heat_bath_at_kt():
+    # Lamura et al.'s virtual particles (setWallScheme(Lamura)) carry a Gaussian momentum of variance
+    # (n - n_c) m kT: the wall is a heat bath at kT. Without the cell thermostat, a capillary fluid started at 2 kT
+    # (m = 2.5, a = 0.8, kT = 2.49) must cool to kT through the walls alone (kT is the fixed point: the collision
+    # with fresh Maxwell-Boltzmann virtual particles maps the canonical distribution at kT onto itself). The
+    # default bounce-back images carry the fluid's own velocities and know nothing of kT: with them the fluid
+    # stays at ~2 kT (measured 2.02 kT after 300 collisions), so an ignored setWallScheme fails.
+    # Relaxation: measured e-folding time ~80 collisions; after 600 the excess is e^-7.5 kT < 0.1 %.
+    # sigma: 60 samples 10 collisions apart of N = 2262 particles: relative sqrt(2/(3N)) = 1.7 % each, correlated
+    # over the ~80-collision exchange with the walls: ~8 independent, sigma ~0.6 %; tolerance 3 % (5 sigma).
+    # Virtual momenta without kT or without m (variance n_v kT) would leave the fluid at 0.4 kT.
+    L = 8 * A
+
+    def configure(i):
+        i.setCapillary(3 * A)
+        i.setWallScheme(ov.MPCDIntegrator.Lamura)
+
+    integrator, context = solvent((L, L, L), A, M, KT, 10, math.radians(130), 0.1, seed=1, configure=configure)
+    assert not integrator.getThermostat()
+    N = integrator.getNumSolventParticles()
+    integrator.setSolventVelocities(integrator.getSolventVelocities() * math.sqrt(2.0))
+    assert integrator.getSolventKineticEnergy() / (1.5 * N) == pytest.approx(2 * KT, rel=0.05)
+    integrator.step(10 * 600)
+    samples = []
+    for _ in range(60):
+        integrator.step(10 * 10)
+        samples.append(integrator.getSolventKineticEnergy() / (1.5 * N))
+    print("temperature / kT", np.mean(samples) / KT, "spread", np.std(samples) / KT)
+    assert np.mean(samples) == pytest.approx(KT, rel=0.03)

@@ -59,6 +59,58 @@ TEST(CpuMPCDIntegrator, AgreesWithReferenceBitForBit) {
     EXPECT_EQ(v[0], v[1]);
 }
 
+TEST(CpuMPCDIntegrator, BulkAndWallsAgreeWithReferenceBitForBit) {
+    // The paths AgreesWithReferenceBitForBit does not take (it has solutes and shear): the bulk collision without
+    // solutes (fixed-point cell sums over the threads), a capillary and a slit with gravity under both wall schemes,
+    // at non-unit m, a, kT. The statistical MPCDIntegrator tests run on CPU only and rely on this.
+    struct Case {
+        int geometry;
+        MPCDIntegrator::WallScheme scheme;
+        bool thermostat;
+    };
+    const Case cases[] = {{MPCDIntegrator::Periodic, MPCDIntegrator::MirrorImages, true},
+                          {MPCDIntegrator::Periodic, MPCDIntegrator::MirrorImages, false},
+                          {MPCDIntegrator::Capillary, MPCDIntegrator::MirrorImages, true},
+                          {MPCDIntegrator::Capillary, MPCDIntegrator::Lamura, false},
+                          {MPCDIntegrator::Slit, MPCDIntegrator::MirrorImages, true},
+                          {MPCDIntegrator::Slit, MPCDIntegrator::Lamura, true}};
+    for (const Case& c : cases) {
+        std::vector<double> x[2], v[2];
+        const char* names[2] = {"Reference", "CPU"};
+        for (int p = 0; p < 2; p++) {
+            VesicleTest::loadPlugins();
+            System system;
+            const double a = 0.8, L = 10 * a;
+            system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
+            system.addParticle(0.0);
+            MPCDIntegrator integrator(2.49, 0.1, ALPHA, 0.05);
+            integrator.setCellSize(a);
+            integrator.setSolventMass(2.5);
+            integrator.setRandomNumberSeed(11);
+            integrator.setThermostat(c.thermostat);
+            integrator.setWallScheme(c.scheme);
+            if (c.geometry == MPCDIntegrator::Capillary) {
+                integrator.setCapillary(2.5);
+                integrator.setBodyAcceleration(0, 0, 0.2);
+            } else if (c.geometry == MPCDIntegrator::Slit) {
+                integrator.setSlit(2.5);
+                integrator.setBodyAcceleration(0.2, 0, 0);
+            }
+            std::map<std::string, std::string> properties;
+            if (p == 1)
+                properties["Threads"] = "2";
+            Context context(system, integrator, Platform::getPlatformByName(names[p]), properties);
+            context.setPositions(std::vector<Vec3>(1));
+            integrator.step(60); // 30 collisions
+            x[p] = integrator.getSolventPositions();
+            v[p] = integrator.getSolventVelocities();
+        }
+        ASSERT_GT(x[0].size(), 1000u);
+        EXPECT_EQ(x[0], x[1]) << "geometry " << c.geometry << " scheme " << c.scheme;
+        EXPECT_EQ(v[0], v[1]) << "geometry " << c.geometry << " scheme " << c.scheme;
+    }
+}
+
 TEST(CpuMembraneForce, SameFlipsAsReference) {
     std::vector<int> result[2];
     const char* names[2] = {"Reference", "CPU"};
