@@ -52,15 +52,22 @@ def test_self_diffusion_matches_theory_at_long_mean_free_path(a, m, kT, n, alpha
     # mean-square displacement is then 6 D w h - 6 (kT/m) h^2 g (1 - g^w)/(1 - g)^2 (the velocity-Verlet sum of
     # the geometric correlations; at alpha = 90 deg, n = 5, w = 10 the second term is 11 % of the first).
     # Measured: unwrapped solvent positions (the periodic image chosen by the displacement v h the particle
-    # streams), 30 windows of w = 10 collisions. sigma: the standard error of the 30 window means (windows are
-    # independent: g^1 <= 0.5 couples only their end points); measured ~0.15 % of D. Tolerance 4 sigma + 1 %.
-    # Caught: streaming a fraction short, a rotation angle off by 10 %, an h, m or kT ignored (a factor 2.5 or 10).
+    # streams), 30 windows of w = 10 collisions. D is proportional to the temperature, and without thermostat the
+    # run keeps the filling's energy, kT within sigma_T = sqrt(2/(3N)) (0.6 % for N = 17280, 1.2 % for N = 5000):
+    # that is checked to 4 sigma_T, and D compared at the run's own temperature (else the filling's error, fixed
+    # for a run, would be most of the scatter between seeds: measured 1.2 % at N = 5000). sigma: the standard
+    # error of the 30 window means (windows are independent: g^1 <= 0.4 couples only their end points); measured
+    # 0.15-0.2 % of the MSD. Tolerance 4 sigma + 1 %, below 2 % in all. Caught: streaming a fraction short, a
+    # rotation angle off by 10 %, an ignored setCollisionTime, setSolventMass or setKT (factors 10, 2.5, 2.5).
     alpha = math.radians(alpha_degrees)
     cells = 12 if a != 1.0 else 10
     L = cells * a
     integrator, context = solvent((L, L, L), a, m, kT, n, alpha, h, seed=3)
     steps = integrator.getStepsPerCollision()
     assert steps == 10
+    N = integrator.getNumSolventParticles()
+    kT_run = integrator.getSolventKineticEnergy() / (1.5 * N)
+    assert abs(kT_run - kT) < 4 * math.sqrt(2 / (3 * N)) * kT
     integrator.step(20 * steps)
     w, windows = 10, 30
     x, v = integrator.getSolventPositions(), integrator.getSolventVelocities()
@@ -78,10 +85,11 @@ def test_self_diffusion_matches_theory_at_long_mean_free_path(a, m, kT, n, alpha
         estimates.append(((unwrapped - start) ** 2).sum(axis=1).mean())
     msd = np.mean(estimates)
     error = np.std(estimates, ddof=1) / math.sqrt(windows)
-    D = flows.srd_self_diffusion(n, kT, m, h, alpha)
+    assert integrator.getSolventKineticEnergy() / (1.5 * N) == pytest.approx(kT_run, rel=1e-9)  # no thermostat
+    D = flows.srd_self_diffusion(n, kT_run, m, h, alpha)
     g = 1 - 2 / 3 * (1 - math.cos(alpha)) * (n - 1 + math.exp(-n)) / n
-    expected = 6 * D * w * h - 6 * kT / m * h * h * g * (1 - g ** w) / (1 - g) ** 2
-    print("MSD", msd, "+-", error, "expected", expected, "D", D)
+    expected = 6 * D * w * h - 6 * kT_run / m * h * h * g * (1 - g ** w) / (1 - g) ** 2
+    print("MSD", msd, "+-", error, "expected", expected, "D", D, "kT_run / kT", kT_run / kT)
     assert abs(msd - expected) < 4 * error + 0.01 * expected, (msd, error, expected)
     assert 4 * error < 0.01 * expected  # 4 sigma + 1 % < 2 %: a 10 % error in D fails
 
