@@ -560,10 +560,10 @@ TEST(MPCDIntegrator, VesicleInSolventStaysWithinTetherLimits) {
     const std::vector<Vec3> y = context.getState(State::Positions).getPositions();
     for (size_t i = 0; i < x.size(); i++)
         ASSERT_EQ(x[i], y[i]);
-    // Equipartition: 3/2 kT per vertex. 20 samples 0.5 ps (5 collisions) apart of 162 vertices, independent (the
-    // collisions renew a vertex's velocity within ~1 collision): sigma = sqrt(2/(3 * 162 * 20)) = 1.4 %; tolerance
-    // 4 sigma (5.7 %; it was 10 %).
-    EXPECT_NEAR(kinetic / (1.5 * vertices.size()), 1.0, 4 * std::sqrt(2.0 / (3 * vertices.size() * 20)));
+    // Equipartition: 3/2 kT per vertex. 20 samples 0.5 ps (5 collisions) apart of 162 vertices: sigma =
+    // sqrt(2/(3 * 162 * 20)) = 1.4 % if independent; measured over 8 seeds: mean 1.018 (the tether sub-steps' small
+    // heating, README "Time step"), spread 1.7 %. Tolerance 4 sigma with sigma = 1.7 %: 6.8 % (it was 10 %).
+    EXPECT_NEAR(kinetic / (1.5 * vertices.size()), 1.0, 4 * 0.017);
     long long attempted, accepted;
     force->getBondFlipStatistics(context, attempted, accepted);
     EXPECT_GT(accepted, 0);
