@@ -5,7 +5,7 @@ next to it, plus the accuracy of the formula where physics.md states one; each "
 tolerance stays below the 10 % error the test is meant to catch.
 
 These run on the CPU platform only: the Reference platform runs the same solvent code on one thread, and
-CpuMPCDIntegrator.*BitForBit (tests/cpp) checks that both give the same trajectories bit for bit.
+CpuMPCDIntegrator.*BitForBit (platforms/cpu/tests/TestCpuMembraneForce.cpp) checks that both give the same trajectories bit for bit.
 """
 import math
 
@@ -197,8 +197,9 @@ def test_lamura_walls_are_a_heat_bath_at_kt():
     # (n - n_c) m kT: the wall is a heat bath at kT. Without the cell thermostat, a capillary fluid started at 2 kT
     # (m = 2.5, a = 0.8, kT = 2.49) must cool to kT through the walls alone (kT is the fixed point: the collision
     # with fresh Maxwell-Boltzmann virtual particles maps the canonical distribution at kT onto itself). The
-    # default bounce-back images carry the fluid's own velocities and know nothing of kT: with them the fluid
-    # stays at ~2 kT (measured 2.02 kT after 300 collisions), so an ignored setWallScheme fails.
+    # default bounce-back images carry the fluid's own velocities and know nothing of kT: with them an
+    # unthermostatted fluid never relaxes to kT (measured: a slit stays at 2.02 kT after 300 collisions, a capillary
+    # heats without bound, README "Tests"), so an ignored setWallScheme fails.
     # Relaxation: measured e-folding time ~80 collisions; after 600 the excess is e^-7.5 kT < 0.1 %.
     # sigma: 60 samples 10 collisions apart of N = 2262 particles: relative sqrt(2/(3N)) = 1.7 % each, correlated
     # over the ~80-collision exchange with the walls: ~8 independent, sigma ~0.6 %; tolerance 3 % (5 sigma).
