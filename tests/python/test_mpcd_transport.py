@@ -201,10 +201,11 @@ def test_lamura_walls_are_a_heat_bath_at_kt():
     # unthermostatted fluid never relaxes to kT (measured: a slit stays at 2.02 kT after 300 collisions, a capillary
     # heats without bound, README "Tests"), so an ignored setWallScheme fails.
     # Relaxation: measured e-folding time ~80 collisions; after 600 the excess is e^-7.5 kT < 0.1 %.
-    # sigma: 60 samples 10 collisions apart of N = 2262 particles: relative sqrt(2/(3N)) = 1.7 % each, correlated
-    # over the ~80-collision exchange with the walls: ~8 independent, sigma ~0.6 %; tolerance 3 % (5 sigma).
-    # Virtual momenta without kT or without m (variance n_v kT) would leave the fluid at 0.4 kT.
-    L = 8 * A
+    # sigma: 60 samples 10 collisions apart of N = 2827 particles: relative sqrt(2/(3N)) = 1.5 % each, correlated
+    # over the ~80-collision exchange with the walls: ~8 independent, sigma ~0.55 %; tolerance 3 % (5 sigma).
+    # Virtual momenta without kT or without m (variance n_v kT) would leave the fluid at 0.4 kT. (The box leaves
+    # room for the default scheme's images, so that an ignored setWallScheme fails here, not at Context creation.)
+    L = 10 * A
 
     def configure(i):
         i.setCapillary(3 * A)
@@ -220,5 +221,5 @@ def test_lamura_walls_are_a_heat_bath_at_kt():
     for _ in range(60):
         integrator.step(10 * 10)
         samples.append(integrator.getSolventKineticEnergy() / (1.5 * N))
-    print("temperature / kT", np.mean(samples) / KT, "spread", np.std(samples) / KT)
+    print("temperature / kT", np.mean(samples) / KT, "spread", np.std(samples) / KT, "N", N)
     assert np.mean(samples) == pytest.approx(KT, rel=0.03)
