@@ -1,0 +1,225 @@
+"""Transport and velocity statistics of the MPCD solvent against SRD theory, at non-unit m, a and kT (physics.md
+sections 3, 5 and 8): self-diffusion, the thermostat's Maxwell-Boltzmann distribution in shear, Poiseuille flow in a
+capillary and a slit, and the Lamura walls as a heat bath. Each tolerance is a multiple of a standard error σ written
+next to it, plus the accuracy of the formula where physics.md states one; each "too noisy" assertion makes sure the
+tolerance stays below the 10 % error the test is meant to catch.
+
+These run on the CPU platform only: the Reference platform runs the same solvent code on one thread, and
+CpuMPCDIntegrator.*BitForBit (platforms/cpu/tests/TestCpuMembraneForce.cpp) checks that both give the same trajectories bit for bit.
+"""
+import math
+
+import numpy as np
+import openmm
+import pytest
+from scipy import stats
+
+import openmmvesicle as ov
+from openmmvesicle import flows
+
+A, M, KT = 0.8, 2.5, 2.49   # non-unit cell size (nm), solvent mass (amu), kT (kJ/mol)
+
+
+def solvent(box, a, m, kT, n, alpha, h, seed, configure=None):
+    """A solvent-only System (one fixed particle) and an MPCDIntegrator made with other values and then given these
+    through its setters, as a user would (a setter that were ignored would leave h = 0.1, kT = m = a = 1, ...)."""
+    system = openmm.System()
+    system.setDefaultPeriodicBoxVectors(openmm.Vec3(box[0], 0, 0), openmm.Vec3(0, box[1], 0), openmm.Vec3(0, 0, box[2]))
+    system.addParticle(0.0)
+    integrator = ov.MPCDIntegrator(1.0, 0.1 * h, math.radians(130), 0.1 * h)
+    integrator.setKT(kT)
+    integrator.setCollisionTime(h)  # the step size stays h/10
+    integrator.setCellSize(a)
+    integrator.setSolventMass(m)
+    integrator.setSolventDensity(n)
+    integrator.setRotationAngle(alpha)
+    integrator.setRandomNumberSeed(seed)
+    if configure:
+        configure(integrator)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    context.setPositions([openmm.Vec3(0, 0, 0)])
+    return integrator, context
+
+
+@pytest.mark.parametrize("a, m, kT, n, alpha_degrees, h", [
+    (A, M, KT, 10, 130.0, 1.0),     # lambda = h sqrt(kT/m) = 1.25 a
+    (1.0, 1.0, 1.0, 5, 90.0, 1.0),  # lambda = a, another density and angle
+])
+def test_self_diffusion_matches_theory_at_long_mean_free_path(a, m, kT, n, alpha_degrees, h):
+    # D = (kT h / 2m) [3n / (E (1 - cos alpha)) - 1] (physics.md section 3) is the molecular-chaos value: the
+    # velocity of a particle keeps the fraction g = 1 - (2/3)(1 - cos alpha) E/n of itself per collision, <v_0 v_k>
+    # = 3 (kT/m) g^k. It holds within ~1 % at lambda >~ a (physics.md section 8). Over w collisions the
+    # mean-square displacement is then 6 D w h - 6 (kT/m) h^2 g (1 - g^w)/(1 - g)^2 (the velocity-Verlet sum of
+    # the geometric correlations; at alpha = 90 deg, n = 5, w = 10 the second term is 11 % of the first).
+    # Measured: unwrapped solvent positions (the periodic image chosen by the displacement v h the particle
+    # streams), 30 windows of w = 10 collisions. D is proportional to the temperature, and without thermostat the
+    # run keeps the filling's energy, kT within sigma_T = sqrt(2/(3N)) (0.6 % for N = 17280, 1.2 % for N = 5000):
+    # that is checked to 4 sigma_T, and D compared at the run's own temperature (else the filling's error, fixed
+    # for a run, would be most of the scatter between seeds: measured 1.2 % at N = 5000). sigma: the standard
+    # error of the 30 window means (windows are independent: g^1 <= 0.4 couples only their end points); measured
+    # 0.15-0.2 % of the MSD. Tolerance 4 sigma + 1 %, below 2 % in all. Caught: streaming a fraction short, a
+    # rotation angle off by 10 %, an ignored setCollisionTime, setSolventMass or setKT (factors 10, 2.5, 2.5).
+    alpha = math.radians(alpha_degrees)
+    cells = 12 if a != 1.0 else 10
+    L = cells * a
+    integrator, context = solvent((L, L, L), a, m, kT, n, alpha, h, seed=3)
+    steps = integrator.getStepsPerCollision()
+    assert steps == 10
+    N = integrator.getNumSolventParticles()
+    kT_run = integrator.getSolventKineticEnergy() / (1.5 * N)
+    assert abs(kT_run - kT) < 4 * math.sqrt(2 / (3 * N)) * kT
+    integrator.step(20 * steps)
+    w, windows = 10, 30
+    x, v = integrator.getSolventPositions(), integrator.getSolventVelocities()
+    unwrapped = x.copy()
+    estimates = []
+    for _ in range(windows):
+        start = unwrapped.copy()
+        for _ in range(w):
+            integrator.step(steps)
+            x2 = integrator.getSolventPositions()
+            d = x2 - x
+            d -= L * np.round((d - v * h) / L)
+            unwrapped += d
+            x, v = x2, integrator.getSolventVelocities()
+        estimates.append(((unwrapped - start) ** 2).sum(axis=1).mean())
+    msd = np.mean(estimates)
+    error = np.std(estimates, ddof=1) / math.sqrt(windows)
+    assert integrator.getSolventKineticEnergy() / (1.5 * N) == pytest.approx(kT_run, rel=1e-9)  # no thermostat
+    D = flows.srd_self_diffusion(n, kT_run, m, h, alpha)
+    g = 1 - 2 / 3 * (1 - math.cos(alpha)) * (n - 1 + math.exp(-n)) / n
+    expected = 6 * D * w * h - 6 * kT_run / m * h * h * g * (1 - g ** w) / (1 - g) ** 2
+    print("MSD", msd, "+-", error, "expected", expected, "D", D, "kT_run / kT", kT_run / kT)
+    assert abs(msd - expected) < 4 * error + 0.01 * expected, (msd, error, expected)
+    assert 4 * error < 0.01 * expected  # 4 sigma + 1 % < 2 %: a 10 % error in D fails
+
+
+def test_thermostat_gives_maxwell_boltzmann_velocities_in_shear():
+    # A sheared (Lees-Edwards, rate 0.1/ps: the flow spans 0.8 of the thermal speed across the box) fluid with the
+    # cell thermostat at m = 2.5, kT = 2.49, a = 0.8: the velocity relative to the flow, u = v - rate (z - Lz/2) e_x,
+    # must be Maxwell-Boltzmann, each component Gaussian with variance kT/m, not only on average. 40 snapshots 5
+    # collisions apart of 10^4 particles: a particle keeps the fraction g = 0.014 of its velocity per collision
+    # (alpha = 130 deg), so the N = 4e5 values of each component are independent (the few slow hydrodynamic
+    # modes hold ~kT each of the 3N kT).
+    # - variance of each component / (kT/m): sigma = sqrt(2/N) = 0.22 %, tolerance 4 sigma (a 10 % error in kT, or
+    #   in its use with m, fails);
+    # - kurtosis <u^4>/<u^2>^2 of all 3N values: 3, sigma = sqrt(24/(3N)) = 0.0045, tolerance 4 sigma (a thermostat
+    #   that sets every cell exactly to kT instead of drawing its energy from the canonical Gamma distribution
+    #   gives 2.70);
+    # - Kolmogorov-Smirnov test of the 3N values against N(0, kT/m): p > 1e-3.
+    cells, rate = 10, 0.1
+    L = cells * A
+    integrator, context = solvent((L, L, L), A, M, KT, 10, math.radians(130), 0.1, seed=5,
+                            configure=lambda i: (i.setShearRate(rate), i.setThermostat(True)))
+    integrator.step(10 * 200)
+    samples = []
+    for _ in range(40):
+        integrator.step(10 * 5)
+        x, v = integrator.getSolventPositions(), integrator.getSolventVelocities()
+        v[:, 0] -= rate * (x[:, 2] - L / 2)
+        samples.append(v / math.sqrt(KT / M))
+    u = np.concatenate(samples)
+    N = len(u)
+    variance = (u ** 2).mean(axis=0)
+    print("variances / (kT/m)", variance, "mean", u.mean(axis=0))
+    np.testing.assert_allclose(variance, 1.0, atol=4 * math.sqrt(2 / N))
+    # The mean flow is the linear profile: no mean left (sigma 1/sqrt(N) per snapshot, correlated; see
+    # MPCDIntegrator.LeesEdwardsGivesLinearProfile for a proper test of the profile).
+    assert np.abs(u.mean(axis=0)).max() < 0.02
+    values = u.ravel()
+    kurtosis = (values ** 4).mean() / (values ** 2).mean() ** 2
+    print("kurtosis", kurtosis, "+-", math.sqrt(24 / values.size))
+    assert abs(kurtosis - 3) < 4 * math.sqrt(24 / values.size)
+    ks = stats.kstest(values, "norm")
+    print(ks)
+    assert ks.pvalue > 1e-3
+
+
+@pytest.mark.parametrize("geometry", ["capillary", "slit"])
+def test_poiseuille_profile_at_non_unit_parameters(geometry):
+    # physics.md section 5 at m = 2.5, a = 0.8 nm, kT = 2.49 (n = 10, alpha = 130 deg, h = 0.1: lambda = 0.125 a):
+    # v_z(r) = rho g (R^2 - r^2)/(4 eta) in a capillary, v_x(s) = rho g (H^2 - s^2)/(2 eta) in a slit, rho = n m/a^3,
+    # eta from flows.srd_viscosity (28.1 amu/(nm ps) here). R = H = 4 nm (5 cells), g so that the centre moves at
+    # ~0.7 of the thermal speed sqrt(kT/m) (wall shear rate 0.35/ps, gamma h = 0.035: Newtonian).
+    # Fit v = c0 - c1 x (x = r^2 or s^2) to every particle of 30 snapshots 10 collisions apart, per block; 10 blocks
+    # after 600 collisions (the slowest mode of the start-up decays as exp(-5.8 nu t/R^2): e^-12 by then).
+    # sigma: the standard error of the 10 block values (the flow's thermal fluctuations, correlated over ~50
+    # collisions, dominate; measured 0.6-0.8 % of c1 in the capillary, 0.9-1.3 % in the slit over 6 seeds).
+    # Curvature c1 within 4 sigma + 2 % of theory (the viscosity formula holds within ~1 % here,
+    # test_mpcd_units measures +0.65 %; 1 % for the walls); the wall velocity c0 - c1 W^2 (no slip) within 4 sigma
+    # + 1 % of the centre velocity. A viscosity 10 % off fails the first; a slip of 0.1 a (2 % of the centre
+    # velocity at R = 5 a) the second.
+    cylinder = geometry == "capillary"
+    W = 4.0
+    box = (13 * A, 13 * A, 6 * A) if cylinder else (6 * A, 6 * A, 12 * A)
+    g = 0.1 if cylinder else 0.05
+
+    def configure(i):
+        i.setThermostat(True)
+        if cylinder:
+            i.setCapillary(W)
+            i.setBodyAcceleration(0, 0, g)
+        else:
+            i.setSlit(W)
+            i.setBodyAcceleration(g, 0, 0)
+
+    integrator, context = solvent(box, A, M, KT, 10, math.radians(130), 0.1, seed=2, configure=configure)
+    integrator.step(10 * 600)
+    curvature, wall = [], []
+    for _ in range(10):
+        X, V = [], []
+        for _ in range(30):
+            integrator.step(10 * 10)
+            x, v = integrator.getSolventPositions(), integrator.getSolventVelocities()
+            if cylinder:
+                X.append((x[:, 0] - box[0] / 2) ** 2 + (x[:, 1] - box[1] / 2) ** 2)
+                V.append(v[:, 2])
+            else:
+                X.append((x[:, 2] - box[2] / 2) ** 2)
+                V.append(v[:, 0])
+        slope, c0 = np.polyfit(np.concatenate(X), np.concatenate(V), 1)
+        curvature.append(-slope)
+        wall.append(c0 + slope * W * W)
+    eta = flows.srd_viscosity(10, KT, M, 0.1, math.radians(130), cell_size=A)[2]
+    expected = 10 * M / A ** 3 * g / ((4 if cylinder else 2) * eta)
+    centre = expected * W * W
+    c, c_error = np.mean(curvature), np.std(curvature, ddof=1) / math.sqrt(10)
+    w, w_error = np.mean(wall), np.std(wall, ddof=1) / math.sqrt(10)
+    print(geometry, "curvature / theory", c / expected, "+-", c_error / expected, "wall / centre", w / centre, "+-",
+          w_error / centre, "centre / thermal speed", centre / math.sqrt(KT / M))
+    assert abs(c - expected) < 4 * c_error + 0.02 * expected
+    assert abs(w) < 4 * w_error + 0.01 * centre
+    assert 4 * c_error < 0.07 * expected  # too noisy to tell a 10 % viscosity error otherwise
+
+
+def test_lamura_walls_are_a_heat_bath_at_kt():
+    # Lamura et al.'s virtual particles (setWallScheme(Lamura)) carry a Gaussian momentum of variance
+    # (n - n_c) m kT: the wall is a heat bath at kT. Without the cell thermostat, a capillary fluid started at 2 kT
+    # (m = 2.5, a = 0.8, kT = 2.49) must cool to kT through the walls alone (kT is the fixed point: the collision
+    # with fresh Maxwell-Boltzmann virtual particles maps the canonical distribution at kT onto itself). The
+    # default bounce-back images carry the fluid's own velocities and know nothing of kT: with them an
+    # unthermostatted fluid never relaxes to kT (measured: a slit stays at 2.02 kT after 300 collisions, a capillary
+    # heats without bound, README "Tests"), so an ignored setWallScheme fails.
+    # Relaxation: measured e-folding time ~80 collisions; after 600 the excess is e^-7.5 kT < 0.1 %.
+    # sigma: 60 samples 10 collisions apart of N = 2827 particles: relative sqrt(2/(3N)) = 1.5 % each, correlated
+    # over the ~80-collision exchange with the walls: ~8 independent, sigma ~0.55 %; tolerance 3 % (5 sigma).
+    # Virtual momenta without kT or without m (variance n_v kT) would leave the fluid at 0.4 kT. (The box leaves
+    # room for the default scheme's images, so that an ignored setWallScheme fails here, not at Context creation.)
+    L = 10 * A
+
+    def configure(i):
+        i.setCapillary(3 * A)
+        i.setWallScheme(ov.MPCDIntegrator.Lamura)
+
+    integrator, context = solvent((L, L, L), A, M, KT, 10, math.radians(130), 0.1, seed=1, configure=configure)
+    assert not integrator.getThermostat()
+    N = integrator.getNumSolventParticles()
+    integrator.setSolventVelocities(integrator.getSolventVelocities() * math.sqrt(2.0))
+    assert integrator.getSolventKineticEnergy() / (1.5 * N) == pytest.approx(2 * KT, rel=0.05)
+    integrator.step(10 * 600)
+    samples = []
+    for _ in range(60):
+        integrator.step(10 * 10)
+        samples.append(integrator.getSolventKineticEnergy() / (1.5 * N))
+    print("temperature / kT", np.mean(samples) / KT, "spread", np.std(samples) / KT, "N", N)
+    assert np.mean(samples) == pytest.approx(KT, rel=0.03)
