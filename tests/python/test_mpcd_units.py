@@ -105,3 +105,30 @@ def test_collisions_conserve_momentum_with_solutes_at_non_unit_masses():
     before = momentum()
     integrator.step(100)
     np.testing.assert_allclose(momentum(), before, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("walls", ["capillary", "slit"])
+def test_mirror_image_walls_without_thermostat_conserve_energy(walls):
+    # The default wall scheme (MirrorImages) and no thermostat: bounce-back and the collisions, image cells
+    # included, keep the solvent's kinetic energy to round-off (a fluid at rest, no body force). Before, the
+    # images, copies of real velocities with the capillary's heavier mass factor, heated the fluid without bound
+    # (2 -> 665 kT over 2000 collisions) and cooled a slit by 6 % over 4000. Non-unit m, a, kT.
+    m, a, kT = 2.5, 0.8, 2.49
+    system = openmm.System()
+    lz = 6 * a if walls == "capillary" else 10 * a   # the capillary is along z, the slit's plates across it
+    system.setDefaultPeriodicBoxVectors(openmm.Vec3(11 * a, 0, 0), openmm.Vec3(0, 11 * a, 0), openmm.Vec3(0, 0, lz))
+    system.addParticle(0.0)
+    integrator = ov.MPCDIntegrator(kT, 0.1, math.radians(130), 0.1)
+    integrator.setCellSize(a)
+    integrator.setSolventMass(m)
+    integrator.setRandomNumberSeed(21)
+    if walls == "capillary":
+        integrator.setCapillary(4.0 * a)
+    else:
+        integrator.setSlit(4.0 * a)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    context.setPositions([openmm.Vec3(0, 0, 0)])
+    e0 = integrator.getSolventKineticEnergy()
+    assert e0 == pytest.approx(1.5 * integrator.getNumSolventParticles() * kT, rel=0.05)
+    integrator.step(300)
+    assert integrator.getSolventKineticEnergy() == pytest.approx(e0, rel=1e-9)

@@ -232,25 +232,40 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
             for (int d = 0; d < 3; d++) mom.centre[d] = lo[d] + 0.5 * a;
             rotate<true>(solvent, order, img, s0, s1, jump, u, R, &mom);
             if (haveSolute) rotate<true>(*solute, uorder, uimg, u0, u1, jump, u, R, &mom);
-            if (imageCell && p.thermostat != Thermostat::None && nReal >= 2) {
+            if (imageCell && (nReal >= 2 || p.thermostat == Thermostat::None)) {
                 // Image cells: the rotation about u (which includes the images) does not
                 // conserve the real particles' energy, and the images are no heat bath.
                 // Thermostat the real particles about their own new mean: this keeps
-                // their momentum, so the wall friction is the rotation's alone.
+                // their momentum, so the wall friction is the rotation's alone. Without a
+                // thermostat, scale them about that mean to their kinetic energy from before
+                // the collision instead: the images carry copies of real velocities (heavier
+                // ones in a capillary), a bath at a temperature above the fluid's that heated
+                // a capillary exponentially (2 -> 665 kT over 2000 collisions, R = 4). The
+                // wall's friction then turns flow into heat, as a no-slip wall does.
                 CellSums after;
                 accumulate(solvent, order, img, s0, s1, jump, after);
                 if (haveSolute) accumulate(*solute, uorder, uimg, u0, u1, jump, after);
-                const double um[3] = {after.px / after.M, after.py / after.M, after.pz / after.M};
+                // (A lone particle keeps its energy by scaling its velocity: about zero.)
+                const double um[3] = {nReal >= 2 ? after.px / after.M : 0.0, nReal >= 2 ? after.py / after.M : 0.0,
+                                      nReal >= 2 ? after.pz / after.M : 0.0};
                 const double K = 0.5 * (after.S - (um[0] * after.px + um[1] * after.py + um[2] * after.pz));
                 const double halfDof = 1.5 * (nReal - 1);
-                if (K > 0.0) {
-                    const double Kt = (p.thermostat == Thermostat::Rescale) ? halfDof * p.kT
-                                                                             : p.kT * rng.gamma(halfDof);
+                const double KtKeep = 0.5 * (sums.S - (um[0] * after.px + um[1] * after.py + um[2] * after.pz));
+                if (p.thermostat == Thermostat::None && !(KtKeep > 0.0 && K > 0.0)) {
+                    // The new mean alone holds more energy than the cell had (a cell of two or three
+                    // particles): undo the collision there (R is orthogonal: its transpose inverts it).
+                    const double Rt[9] = {R[0], R[3], R[6], R[1], R[4], R[7], R[2], R[5], R[8]};
+                    rotate<false>(solvent, order, img, s0, s1, jump, u, Rt, nullptr);
+                    if (haveSolute) rotate<false>(*solute, uorder, uimg, u0, u1, jump, u, Rt, nullptr);
+                } else if (K > 0.0) {
+                    const double Kt = (p.thermostat == Thermostat::None) ? KtKeep
+                                      : (p.thermostat == Thermostat::Rescale) ? halfDof * p.kT
+                                                                               : p.kT * rng.gamma(halfDof);
                     const double l = std::sqrt(Kt / K);
                     const double Rl[9] = {l, 0, 0, 0, l, 0, 0, 0, l};
                     rotate<false>(solvent, order, img, s0, s1, jump, um, Rl, nullptr);
                     if (haveSolute) rotate<false>(*solute, uorder, uimg, u0, u1, jump, um, Rl, nullptr);
-                    if (stats) stats->thermostatCells++;
+                    if (stats && p.thermostat != Thermostat::None) stats->thermostatCells++;
                 }
             }
             if (stats) {
