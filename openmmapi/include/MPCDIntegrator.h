@@ -171,7 +171,9 @@ public:
     long long getNumSubdividedSteps() const;
     /**
      * The largest change of energy (kinetic plus the steep tether potential, kJ/mol) that one sub-step of the
-     * tether walls may make before it is redone as two halves; 0 (the default) means 0.01 kT. Sub-steps that
+     * tether walls may make before it is redone as two halves; 0 (the default) means 0.01 kT. The bonds and
+     * pairs near a wall fall into clusters that share no vertex: each is sub-stepped on its own, and the
+     * tolerance applies to each cluster's sub-steps. Sub-steps that
      * would take a membrane past its tether limits are always redone. Errors up to the tolerance are mostly
      * gains (a step into a wall comes back faster): at a tolerance of kT a 642-vertex vesicle without solvent
      * gained 96 kJ/mol in 2 ps (kT = 1 kJ/mol), at 0.01 kT it kept its energy to 0.2 kJ/mol.

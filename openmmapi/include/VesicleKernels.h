@@ -41,9 +41,13 @@ public:
      * the System particles they involve to particles.
      */
     virtual void selectSteepTethers(OpenMM::ContextImpl& context, double margin, std::vector<int>& particles) = 0;
-    /** computeTethers() over those alone. */
+    /** computeTethers() over those alone: all, or (cluster >= 0) one cluster's (see getSteepCluster()). */
     virtual double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
-                                       std::string* failure) = 0;
+                                       std::string* failure, int cluster = -1) = 0;
+    /** The number of clusters (groups sharing no vertex) of the interactions chosen by selectSteepTethers(). */
+    virtual int getNumSteepClusters(OpenMM::ContextImpl& context) = 0;
+    /** The System particles of one cluster. */
+    virtual void getSteepCluster(OpenMM::ContextImpl& context, int cluster, std::vector<int>& particles) = 0;
     /** Add the forces of all other terms (bending, area and volume constraints) and return their energy. */
     virtual double computeSmooth(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces) = 0;
     /** Copy the force's parameters (not its triangles) into the kernel. */

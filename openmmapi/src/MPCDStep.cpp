@@ -124,6 +124,12 @@ void MPCDStep::gatherCorners() {
 }
 
 double MPCDStep::computeFast(OpenMM::ContextImpl& context, std::string* failure, bool steepOnly) {
+    if (steepOnly) {
+        // One cluster of steep interactions: its particles' forces are its own alone.
+        for (int i : clusterParticles)
+            fastForces[i] = Vec3();
+        return clusterMembrane->computeSteepTethers(context, fastForces, failure, cluster);
+    }
     fastForces.assign(masses.size(), Vec3());
     double energy = 0;
     for (MembraneForceImpl* membrane : fastMembranes)
@@ -166,9 +172,27 @@ void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
             }
         }
         fluid.confine(X, V, masses, stepX, dt, &freeParticles);
+        // The chosen interactions fall into clusters that share no vertex: each is integrated on its own, so
+        // that a sub-step halved near one wall redoes only that cluster.
         steepOnly = true;
         largestMove2 = 0;
-        advanceFast(context, dt, 0);
+        for (MembraneForceImpl* membrane : fastMembranes) {
+            const int numClusters = membrane->getNumSteepClusters(context);
+            for (int k = 0; k < numClusters; k++) {
+                membrane->getSteepCluster(context, k, clusterParticles);
+                clusterParticles.erase(std::remove_if(clusterParticles.begin(), clusterParticles.end(),
+                                                      [&](int i) { return !(masses[i] > 0); }),
+                                       clusterParticles.end());
+                clusterMembrane = membrane;
+                cluster = k;
+                std::string failure;
+                fastEnergy = computeFast(context, &failure, true); // the cluster's forces where it starts
+                if (failure.empty())
+                    advanceFast(context, dt, 0);
+                else
+                    largestMove2 = INFINITY; // cannot be: the whole step is redone below
+            }
+        }
         steepOnly = false;
         for (int i : freeParticles) {
             const Vec3 d = X[i] - stepX[i];
@@ -223,7 +247,7 @@ double MPCDStep::kineticEnergy(const std::vector<int>& particles) const {
 void MPCDStep::advanceFast(OpenMM::ContextImpl& context, double tau, int depth) {
     std::vector<Vec3>& X = *x;
     std::vector<Vec3>& V = *v;
-    const std::vector<int>& active = steepOnly ? steepParticles : allMoving;
+    const std::vector<int>& active = steepOnly ? clusterParticles : allMoving;
     // Only the moving particles change (the fast forces of the others are zero): save those, in order.
     savedX.resize(X.size());
     savedV.resize(active.size());

@@ -508,6 +508,10 @@ double MembraneCalculator::computeTethers(const std::vector<Vec3>& positions, st
 void MembraneCalculator::selectSteep(const std::vector<Vec3>& positions, double margin, std::vector<int>* particles) {
     steepBonds.clear();
     steepPairs.clear();
+    clusterBondStart.assign(1, 0);
+    clusterPairStart.assign(1, 0);
+    clusterParticleStart.assign(1, 0);
+    clusterParticles.clear();
     if (params.tetherEnergy == 0)
         return;
     if (!(margin >= 0 && margin < NEIGHBOR_SKIN))
@@ -530,18 +534,84 @@ void MembraneCalculator::selectSteep(const std::vector<Vec3>& positions, double 
                 steepPairs.push_back(neighbors[k]);
             }
         }
-    if (particles != nullptr) {
-        for (int e : steepBonds) {
-            particles->push_back(mesh.particles[mesh.edges[2 * e]]);
-            particles->push_back(mesh.particles[mesh.edges[2 * e + 1]]);
+    buildSteepClusters();
+    if (particles != nullptr)
+        particles->insert(particles->end(), clusterParticles.begin(), clusterParticles.end());
+}
+
+void MembraneCalculator::buildSteepClusters() {
+    // Union-find over the local vertices of the chosen bonds and pairs.
+    const int n = mesh.numVertices();
+    clusterRoot.resize(n);
+    for (int i = 0; i < n; i++)
+        clusterRoot[i] = i;
+    auto find = [&](int i) {
+        while (clusterRoot[i] != i) {
+            clusterRoot[i] = clusterRoot[clusterRoot[i]];
+            i = clusterRoot[i];
         }
-        for (int i : steepPairs)
-            particles->push_back(mesh.particles[i]);
-    }
+        return i;
+    };
+    auto unite = [&](int i, int j) {
+        i = find(i);
+        j = find(j);
+        if (i != j)
+            clusterRoot[std::max(i, j)] = std::min(i, j);
+    };
+    for (int e : steepBonds)
+        unite(mesh.edges[2 * e], mesh.edges[2 * e + 1]);
+    for (size_t k = 0; k < steepPairs.size(); k += 2)
+        unite(steepPairs[k], steepPairs[k + 1]);
+    // Number the clusters by their smallest vertex, in vertex order.
+    clusterIndex.assign(n, -1);
+    std::vector<char> used(n, 0);
+    for (int e : steepBonds)
+        used[mesh.edges[2 * e]] = used[mesh.edges[2 * e + 1]] = 1;
+    for (int i : steepPairs)
+        used[i] = 1;
+    int numClusters = 0;
+    for (int i = 0; i < n; i++)
+        if (used[i] && clusterIndex[find(i)] < 0)
+            clusterIndex[find(i)] = numClusters++;
+    // Counting sorts of the vertices, bonds and pairs by cluster (stable: each stays in its order).
+    auto group = [&](std::vector<int>& items, int width, auto clusterOf, std::vector<int>& start) {
+        start.assign(numClusters + 1, 0);
+        const int count = (int) items.size() / width;
+        for (int k = 0; k < count; k++)
+            start[clusterOf(&items[width * k]) + 1]++;
+        for (int c = 0; c < numClusters; c++)
+            start[c + 1] += start[c];
+        clusterScratch.resize(items.size());
+        std::vector<int> cursor(start.begin(), start.end() - 1);
+        for (int k = 0; k < count; k++) {
+            const int slot = cursor[clusterOf(&items[width * k])]++;
+            for (int w = 0; w < width; w++)
+                clusterScratch[width * slot + w] = items[width * k + w];
+        }
+        items.swap(clusterScratch);
+    };
+    group(steepBonds, 1, [&](const int* e) { return clusterIndex[find(mesh.edges[2 * *e])]; }, clusterBondStart);
+    group(steepPairs, 2, [&](const int* p) { return clusterIndex[find(p[0])]; }, clusterPairStart);
+    std::vector<int> vertices;
+    for (int i = 0; i < n; i++)
+        if (used[i])
+            vertices.push_back(i);
+    group(vertices, 1, [&](const int* i) { return clusterIndex[find(*i)]; }, clusterParticleStart);
+    clusterParticles.resize(vertices.size());
+    for (size_t k = 0; k < vertices.size(); k++)
+        clusterParticles[k] = mesh.particles[vertices[k]];
+    // System particles ascending within each cluster (the local order need not be the System's).
+    for (int c = 0; c < numClusters; c++)
+        std::sort(clusterParticles.begin() + clusterParticleStart[c], clusterParticles.begin() + clusterParticleStart[c + 1]);
+}
+
+void MembraneCalculator::getSteepCluster(int cluster, std::vector<int>& particles) const {
+    particles.assign(clusterParticles.begin() + clusterParticleStart[cluster],
+                     clusterParticles.begin() + clusterParticleStart[cluster + 1]);
 }
 
 double MembraneCalculator::computeSteepTethers(const std::vector<Vec3>& positions, std::vector<Vec3>& forces,
-                                               std::string* failure) const {
+                                               std::string* failure, int cluster) const {
     if (params.tetherEnergy == 0)
         return 0;
     const double bondStart = params.lmax - fastZone(true), pairEnd = params.lmin + fastZone(false);
@@ -551,7 +621,11 @@ double MembraneCalculator::computeSteepTethers(const std::vector<Vec3>& position
             *failure = pairMessage(mesh.particles[i], mesh.particles[j], tether);
         energy = INF;
     };
-    for (int e : steepBonds) {
+    const bool all = cluster < 0;
+    const int b0 = all ? 0 : clusterBondStart[cluster], b1 = all ? (int) steepBonds.size() : clusterBondStart[cluster + 1];
+    const int q0 = all ? 0 : clusterPairStart[cluster], q1 = all ? (int) steepPairs.size() / 2 : clusterPairStart[cluster + 1];
+    for (int k = b0; k < b1; k++) {
+        const int e = steepBonds[k];
         const int i = mesh.edges[2 * e], j = mesh.edges[2 * e + 1];
         const int pi = mesh.particles[i], pj = mesh.particles[j];
         const Vec3 d = positions[pi] - positions[pj];
@@ -571,8 +645,8 @@ double MembraneCalculator::computeSteepTethers(const std::vector<Vec3>& position
         forces[pi] += f;
         forces[pj] -= f;
     }
-    for (size_t k = 0; k < steepPairs.size(); k += 2) {
-        const int i = steepPairs[k], j = steepPairs[k + 1];
+    for (int q = q0; q < q1; q++) {
+        const int i = steepPairs[2 * q], j = steepPairs[2 * q + 1];
         const int pi = mesh.particles[i], pj = mesh.particles[j];
         const Vec3 d = positions[pi] - positions[pj];
         const double r2 = d.dot(d);

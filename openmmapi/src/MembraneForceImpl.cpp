@@ -27,8 +27,17 @@ void MembraneForceImpl::selectSteepTethers(ContextImpl& context, double margin, 
     kernel.getAs<CalcMembraneForceKernel>().selectSteepTethers(context, margin, particles);
 }
 
-double MembraneForceImpl::computeSteepTethers(ContextImpl& context, std::vector<Vec3>& forces, std::string* failure) {
-    return kernel.getAs<CalcMembraneForceKernel>().computeSteepTethers(context, forces, failure);
+double MembraneForceImpl::computeSteepTethers(ContextImpl& context, std::vector<Vec3>& forces, std::string* failure,
+                                              int cluster) {
+    return kernel.getAs<CalcMembraneForceKernel>().computeSteepTethers(context, forces, failure, cluster);
+}
+
+int MembraneForceImpl::getNumSteepClusters(ContextImpl& context) {
+    return kernel.getAs<CalcMembraneForceKernel>().getNumSteepClusters(context);
+}
+
+void MembraneForceImpl::getSteepCluster(ContextImpl& context, int cluster, std::vector<int>& particles) {
+    kernel.getAs<CalcMembraneForceKernel>().getSteepCluster(context, cluster, particles);
 }
 
 double MembraneForceImpl::computeSmooth(ContextImpl& context, std::vector<Vec3>& forces) {

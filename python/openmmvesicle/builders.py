@@ -387,9 +387,11 @@ def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0
     vertices: (N, 3) positions in nm; triangles: (M, 3) vertex indices, outward.
     kT (kJ/mol), kappa (in units of kT), friction (1/ps), flips = (attempts per bond, interval in steps).
     report: optional callable report(step, positions, measurements) called every 1000 steps.
-    shape: "discocyte" (the equilibrium shape at V* = 0.59: a free deflation) or "prolate" (metastable there:
-    while the volume is lowered the membrane is squeezed into a cylinder along z of radius 0.55 R0 by a soft
-    wall, which is removed for the ``hold`` steps; the vesicle stays elongated, asphericity about 0.7-0.8).
+    shape: "discocyte" (the equilibrium shape at V* = 0.59: while the volume is lowered the membrane is held
+    within 0.35 R0 of the plane z = centre by a soft wall, removed for the ``hold`` steps, so that it flattens
+    instead of turning into the metastable prolate, as a free deflation of a small vesicle often does) or
+    "prolate" (squeezed likewise into a cylinder along z of radius 0.55 R0; it stays elongated, asphericity
+    about 0.7-0.8).
     Returns (positions (N, 3) in nm, triangles (M, 3)): the flips change the triangulation.
     """
     import openmm
@@ -417,16 +419,21 @@ def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0
     force.setBondFlipSeed(seed)
     system.addForce(force)
     volume_stiffness, _ = force.getVolumeConstraint(0)
+    # A soft wall while the volume is lowered (off during the hold): a cylinder around the z axis through the
+    # centre for the prolate, a slab about z = centre for the discocyte. A free deflation of a small vesicle ends
+    # in either shape (162 vertices, seeds 1-8: 2-4 prolates, depending on the integrator's details).
     if shape == "prolate":
-        # A soft cylindrical wall around the z axis through the centre (off during the hold).
         squeeze = openmm.CustomExternalForce(
             "squeeze * step(rho - rc) * (rho - rc)^2; rho = sqrt((x - c)^2 + (y - c)^2)")
-        squeeze.addGlobalParameter("squeeze", 0.0)
         squeeze.addGlobalParameter("rc", 0.55 * equivalent_radius(area0))
-        squeeze.addGlobalParameter("c", size / 2)
-        for i in range(len(x)):
-            squeeze.addParticle(i, [])
-        system.addForce(squeeze)
+    else:
+        squeeze = openmm.CustomExternalForce("squeeze * step(d - rc) * (d - rc)^2; d = abs(z - c)")
+        squeeze.addGlobalParameter("rc", 0.35 * equivalent_radius(area0))
+    squeeze.addGlobalParameter("squeeze", 0.0)
+    squeeze.addGlobalParameter("c", size / 2)
+    for i in range(len(x)):
+        squeeze.addParticle(i, [])
+    system.addForce(squeeze)
     integrator = MPCDIntegrator(kT, 10 * step_size, math.pi / 2, step_size)
     integrator.setSolventDensity(0)
     integrator.setFriction(friction)
@@ -441,8 +448,7 @@ def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0
         fraction = min(1.0, (done + chunk) / steps)
         force.setVolumeConstraint(volume_stiffness, volume0 + fraction * (target - volume0))
         force.updateParametersInContext(context)
-        if shape == "prolate":
-            context.setParameter("squeeze", 20.0 * kT if done < steps else 0.0)  # kJ/mol/nm^2
+        context.setParameter("squeeze", 20.0 * kT if done < steps else 0.0)  # kJ/mol/nm^2
         integrator.step(chunk)
         done += chunk
         if report is not None:

@@ -335,9 +335,9 @@ def test_vesicle_system():
 def test_deflate_to_discocyte_at_paper_reduced_volume():
     # physics.md section 7: at V* = 0.59 the discocyte is the equilibrium shape (asphericity about 0.2; a
     # prolate would be about 0.8). A 162-vertex sphere, deflated over 10^4 Langevin steps (50 ps) with bond
-    # flips and held for 5000 more, ends discoidal or in the metastable prolate: measured for seeds 1-8, 4
-    # prolates (asphericity 0.66-0.69, the others 0.17-0.18); seed 1 ends discoidal. Area and volume stay within
-    # 1 % of their targets.
+    # flips and held for 5000 more, ends discoidal. A free deflation ended in the metastable prolate for 2-4 of
+    # seeds 1-8 (asphericity 0.64-0.69); held flat while deflating (deflate's slab), seeds 1-8 all end at
+    # 0.16-0.20. Area and volume stay within 1 % of their targets.
     import math
     from openmmvesicle import analysis, builders, mesh
     v, t = builders.sphere(162)
@@ -413,22 +413,23 @@ def _quenched_bending(x, t, seed=4):
 def test_bending_energies_of_discocyte_and_prolate_match_the_axisymmetric_shape_theory():
     # physics.md section 7 (Seifert, Berndl, Lipowsky 1991): at V* = 0.59, E_bend / 8 pi kappa = 1.982 for the
     # discocyte and 2.114 for the prolate. A triangulated membrane has a discretisation error of second order in
-    # the bond length, i.e. ~1/N: measured (seed 1, cooled) 1.6625 and 1.7748 at N = 162, 1.9012 and 2.0310 at
-    # N = 500, 1.96 for the discocyte at N = 1000.
-    # 1. The ratio prolate/discocyte, where the discretisation error largely cancels: 1.0666 in theory, 1.0676
-    #    (N = 162) and 1.0683 (N = 500) measured; tolerance 1 %, five times that residue and a sixth of the two
-    #    shapes' difference (a bending energy off by a shape-dependent factor fails).
+    # the bond length, i.e. ~1/N. Measured (cooled, seeds 1-3): discocyte 1.653-1.660 at N = 162, 1.8977-1.8983 at
+    # N = 500 (1.959 at N = 1000); prolate 1.741-1.749 at 162 (too coarse for its ends: asphericity 0.63-0.71),
+    # 2.0304-2.0311 at 500.
+    # 1. The ratio prolate/discocyte at N = 500, where the discretisation error largely cancels: 1.0666 in
+    #    theory, 1.0699-1.0702 measured; tolerance 1 %, three times that residue and a sixth of the two shapes'
+    #    difference (a bending energy off by a shape-dependent factor fails).
     # 2. The discocyte extrapolated to N -> infinity from N = 162 and 500 assuming an error a/N (Richardson):
-    #    within 3 % of 1.982 (2.016 measured; the next order makes that estimate high by about 1 %).
+    #    within 3 % of 1.982 (2.012 measured; the next order makes that estimate high by about 1 %).
     from openmmvesicle import analysis, builders
     energies = {}
     for n in (162, 500):
         v, t = builders.sphere(n)
-        for shape in (("discocyte", "prolate") if n == 162 else ("discocyte",)):
+        for shape in (("discocyte", "prolate") if n == 500 else ("discocyte",)):
             x, t2 = builders.deflate(v, t, 0.59, steps=10000, hold=5000, seed=1, shape=shape)
             assert (analysis.asphericity(x) > 0.5) == (shape == "prolate")
             energies[shape, n] = _quenched_bending(x, t2)
-    ratio = energies["prolate", 162] / energies["discocyte", 162]
+    ratio = energies["prolate", 500] / energies["discocyte", 500]
     assert ratio == pytest.approx(2.114 / 1.982, rel=0.01)
     extrapolated = (500 * energies["discocyte", 500] - 162 * energies["discocyte", 162]) / (500 - 162)
     assert extrapolated == pytest.approx(1.982, rel=0.03)

@@ -79,7 +79,7 @@ private:
      * have moved farther than that choice allowed, the step is redone with every interaction.
      */
     void integrateFast(OpenMM::ContextImpl& context, double dt);
-    /** The fast sub-steps over tau, recursively halved (of steepParticles while steepOnly, else allMoving). */
+    /** The fast sub-steps over tau, recursively halved (of one cluster's particles while steepOnly, else all). */
     void advanceFast(OpenMM::ContextImpl& context, double tau, int depth);
     /** The kinetic energy of some System particles. */
     double kineticEnergy(const std::vector<int>& particles) const;
@@ -122,7 +122,9 @@ private:
     bool steepOnly = false;
     // The particles the fast sub-steps move: all of positive mass, or those of the chosen steep interactions
     // (the others then drift in one go: freeParticles).
-    std::vector<int> allMoving, steepParticles, freeParticles;
+    std::vector<int> allMoving, steepParticles, freeParticles, clusterParticles;
+    MembraneForceImpl* clusterMembrane = nullptr; // the cluster of steep interactions being integrated
+    int cluster = -1;
     // Scratch of a fast sub-step (overwritten by deeper levels, used only before them).
     std::vector<OpenMM::Vec3> savedX, savedV, savedF;
     // The System's positions before the step's drift; whether the near solvent has been chosen.

@@ -98,9 +98,17 @@ public:
      * need no more. The System particles of the chosen interactions are appended to particles (if given).
      */
     void selectSteep(const std::vector<OpenMM::Vec3>& positions, double margin, std::vector<int>* particles = nullptr);
-    /** computeTethers() over the interactions chosen by selectSteep() (serial). */
+    /**
+     * computeTethers() over the interactions chosen by selectSteep() (serial): all of them, or (cluster >= 0)
+     * those of one cluster. The chosen interactions fall into clusters that share no vertex: each can be
+     * integrated on its own.
+     */
     double computeSteepTethers(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& forces,
-                               std::string* failure) const;
+                               std::string* failure, int cluster = -1) const;
+    /** The number of clusters of the interactions chosen by selectSteep(). */
+    int numSteepClusters() const { return (int) clusterBondStart.size() - 1; }
+    /** The System particles of one cluster (ascending). */
+    void getSteepCluster(int cluster, std::vector<int>& particles) const;
     /** The area, volume and each energy term of every membrane (serial). */
     std::vector<MembraneMeasurements> measure(const std::vector<OpenMM::Vec3>& positions);
     /**
@@ -171,6 +179,11 @@ private:
     bool neighborListValid = false;
     std::vector<std::vector<OpenMM::Vec3>> threadForces;
     std::vector<int> steepBonds, steepPairs; // selectSteep(): edge indices, and local vertex pairs
+    // Both grouped by cluster: cluster k holds steepBonds[clusterBondStart[k] ..) and the pairs
+    // steepPairs[2 clusterPairStart[k] ..), its System particles clusterParticles[clusterParticleStart[k] ..).
+    std::vector<int> clusterBondStart = {0}, clusterPairStart = {0}, clusterParticleStart = {0}, clusterParticles;
+    std::vector<int> clusterRoot, clusterIndex, clusterScratch; // union-find and sorting scratch
+    void buildSteepClusters();
 };
 
 } // namespace VesiclePlugin

@@ -36,7 +36,10 @@ public:
     double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure);
     /** CalcMembraneForceKernel::selectSteepTethers and computeSteepTethers. */
     void selectSteepTethers(OpenMM::ContextImpl& context, double margin, std::vector<int>& particles);
-    double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure);
+    double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure,
+                               int cluster = -1);
+    int getNumSteepClusters(OpenMM::ContextImpl& context);
+    void getSteepCluster(OpenMM::ContextImpl& context, int cluster, std::vector<int>& particles);
     /** All other terms (CalcMembraneForceKernel::computeSmooth). */
     double computeSmooth(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces);
     double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);

@@ -46,8 +46,14 @@ public:
         calculator.selectSteep(*referenceData(context).positions, margin, &particles);
     }
     double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
-                               std::string* failure) override {
-        return calculator.computeSteepTethers(*referenceData(context).positions, forces, failure);
+                               std::string* failure, int cluster) override {
+        return calculator.computeSteepTethers(*referenceData(context).positions, forces, failure, cluster);
+    }
+    int getNumSteepClusters(OpenMM::ContextImpl& context) override {
+        return calculator.numSteepClusters();
+    }
+    void getSteepCluster(OpenMM::ContextImpl& context, int cluster, std::vector<int>& particles) override {
+        calculator.getSteepCluster(cluster, particles);
     }
     double computeSmooth(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces) override {
         return calculator.compute(*referenceData(context).positions, &forces, executor(context),
