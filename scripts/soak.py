@@ -4,9 +4,12 @@ capillary, and an RBC in a capillary, for many MD steps each.
 
 Every --check steps it records, per run: which solvent particles are inside the membrane (per particle: the
 solvent comes back in a stable order, so the set inside must stay the same set), NaN anywhere, the area and volume
-errors, and the total momentum (conserved at rest without thermostat). A line per check goes to
-<directory>/<case>.log; the last state is kept in <directory>/<case>.chk (Context.createCheckpoint), so a run that
-is stopped resumes from its last check. The summary is <directory>/summary.txt.
+errors, and the total momentum (conserved at rest: the cell thermostat rescales the velocities relative to each
+cell's mean, so it keeps every cell's momentum, and with no walls and no shear the total is conserved to round-off).
+A line per check goes to <directory>/<case>.log; the last state is kept in <directory>/<case>.chk
+(Context.createCheckpoint, written to a temporary file and renamed, so a killed run never leaves half a checkpoint),
+so a run that is stopped resumes from its last check, and the summary covers the whole log, before and after the
+restart. The summary is <directory>/summary.txt.
 
     PYTHONPATH=build/lib/python3/dist-packages /usr/bin/python3 scripts/soak.py --steps 1000000 --check 20000
 
@@ -41,10 +44,9 @@ def build(case, seed):
     integrator = ov.MPCDIntegrator(KT, 0.1, math.radians(130), 0.005)
     integrator.setSolventDensity(10)
     integrator.setRandomNumberSeed(seed)
-    if case == "rest":
-        integrator.setThermostat(False)  # momentum must then be conserved exactly
-    else:
-        integrator.setThermostat(True)
+    # The cell thermostat conserves each cell's momentum (it scales the velocities relative to the cell's mean), so
+    # at rest the total momentum is conserved with it too; without it the NVE run heats slowly (README, "Time step").
+    integrator.setThermostat(True)
     if case == "shear":
         integrator.setShearRate(0.5 / 80.6)
     if capillary:
@@ -91,7 +93,6 @@ def run(case, steps, check, directory, seed):
         np.save(os.path.join(directory, case + "_p0.npy"), p0)
         with open(log, "w") as f:
             f.write("# %s: %d steps, check every %d, %d inside at the start\n" % (case, steps, check, first_inside.sum()))
-    worst = {"changed": 0, "area": 0.0, "volume": 0.0, "momentum": 0.0, "finite": True}
     start = time.time()
     while done < steps:
         integrator.step(check)
@@ -99,16 +100,30 @@ def run(case, steps, check, directory, seed):
         inside, p, finite, da, dv = observe()
         changed = int((inside != first_inside).sum())
         dp = float(np.abs(p - p0).max())
-        worst["changed"] = max(worst["changed"], changed)
-        worst["area"] = max(worst["area"], abs(da))
-        worst["volume"] = max(worst["volume"], abs(dv))
-        worst["momentum"] = max(worst["momentum"], dp)
-        worst["finite"] = worst["finite"] and finite
         with open(log, "a") as f:
             f.write("step %d changed_sides %d finite %d area_error %+.5f volume_error %+.5f momentum_change %.3g "
                     "wall_s %.0f\n" % (done, changed, finite, da, dv, dp, time.time() - start))
-        with open(chk, "wb") as f:
-            f.write(context.createCheckpoint())
+        ov.io.write_atomic(chk, context.createCheckpoint())
+    return worst_of_log(log, steps)
+
+
+def worst_of_log(log, steps):
+    """The worst values over every check line of a case's log (all segments of a resumed run) up to steps."""
+    worst = {"changed": 0, "area": 0.0, "volume": 0.0, "momentum": 0.0, "finite": True, "checks": 0}
+    with open(log) as f:
+        for line in f:
+            if not line.startswith("step"):
+                continue
+            w = line.split()
+            fields = dict(zip(w[0::2], w[1::2]))
+            if int(fields["step"]) > steps:
+                break
+            worst["checks"] += 1
+            worst["changed"] = max(worst["changed"], int(fields["changed_sides"]))
+            worst["finite"] = worst["finite"] and fields["finite"] == "1"
+            worst["area"] = max(worst["area"], abs(float(fields["area_error"])))
+            worst["volume"] = max(worst["volume"], abs(float(fields["volume_error"])))
+            worst["momentum"] = max(worst["momentum"], float(fields["momentum_change"]))
     return worst
 
 
@@ -124,10 +139,10 @@ def main():
     with open(os.path.join(args.directory, "summary.txt"), "a") as out:
         for case in args.cases:
             worst = run(case, args.steps, args.check, args.directory, args.seed)
-            line = ("%s: %d MD steps, particles that changed sides (most at any check) %d, all finite %s, "
+            line = ("%s: %d MD steps (%d checks), particles that changed sides (most at any check) %d, all finite %s, "
                     "largest |area error| %.4f, |volume error| %.4f, |momentum change| %.3g amu nm/ps%s"
-                    % (case, args.steps, worst["changed"], worst["finite"], worst["area"], worst["volume"],
-                       worst["momentum"], "" if case == "rest" else " (not conserved: thermostat/walls)"))
+                    % (case, args.steps, worst["checks"], worst["changed"], worst["finite"], worst["area"], worst["volume"],
+                       worst["momentum"], " (conserved: no walls, no shear)" if case == "rest" else " (not conserved: walls/shear/body force)"))
             print(line, flush=True)
             out.write(line + "\n")
 

@@ -4,14 +4,40 @@ Positions are (N, 3) float arrays in nm, triangles (M, 3) int arrays of vertex i
 from outside).
 """
 import json
+import os
+import tempfile
 
 import numpy as np
 
 from .mesh import positions_nm
 
-__all__ = ["save_vesicle", "load_vesicle", "write_ply", "write_vtk"]
+__all__ = ["save_vesicle", "load_vesicle", "write_ply", "write_vtk", "write_atomic"]
 
 _FORMAT = "openmmvesicle-vesicle-1"
+
+
+def write_atomic(path, data):
+    """Write ``data`` (bytes) to ``path`` so that the file is either the old one or the new one, never a part.
+
+    The bytes go to a temporary file in the same folder, are flushed to the disk (fsync), and the temporary file
+    replaces ``path`` with ``os.replace`` (atomic on POSIX): a process killed at any moment leaves the previous
+    complete file behind (and at worst a stray temporary file).
+    """
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
 
 
 def _as_mesh(positions, triangles, name):
