@@ -13,6 +13,7 @@
 
 %{
 #define SWIG_FILE_WITH_INIT
+#include "ContextCheckpoint.h"
 #include "MPCDIntegrator.h"
 #include "MembraneForce.h"
 #include <cstring>
@@ -90,8 +91,26 @@ def _value(x, unitName):
     kV, V0 = _value(kV, "kilojoule_per_mole/nanometer**3"), _value(V0, "nanometer**3")
 %}
 
+// Checkpoints are bytes in Python, as OpenMM's Context.createCheckpoint().
+%typemap(out) std::string createCheckpoint, std::string createContextCheckpoint {
+    $result = PyBytes_FromStringAndSize($1.data(), (Py_ssize_t) $1.size());
+}
+%typemap(in) const std::string& checkpointData (std::string temp) {
+    char* buffer;
+    Py_ssize_t length;
+    if (PyBytes_AsStringAndSize($input, &buffer, &length) < 0)
+        SWIG_fail;
+    temp.assign(buffer, (size_t) length);
+    $1 = &temp;
+}
+%typemap(freearg) const std::string& checkpointData ""
+%typemap(typecheck, precedence=SWIG_TYPECHECK_STRING) const std::string& checkpointData {
+    $1 = PyBytes_Check($input) ? 1 : 0;
+}
+
 #define OPENMM_EXPORT
 %include "MembraneForce.h"
+%include "ContextCheckpoint.h"
 
 %extend VesiclePlugin::MembraneForce {
     static VesiclePlugin::MembraneForce& _cast(OpenMM::Force& force) {

@@ -3,6 +3,7 @@
 
 #include "openmm/Context.h"
 #include "openmm/Force.h"
+#include <string>
 #include <vector>
 
 namespace VesiclePlugin {
@@ -52,6 +53,12 @@ struct MembraneMeasurements {
  * The force owns the triangulation. A Context holds its own copy, which Monte Carlo bond flips may change
  * while it runs: read it with getTrianglesInContext() and replace it with setTrianglesInContext().
  * updateParametersInContext() copies the strengths and lengths, never the triangles.
+ *
+ * Checkpoints: the Context gets a parameter "MembraneForce.triangulation", a hash of the triangles of all its
+ * MembraneForces, which OpenMM saves in checkpoints and States. When one is loaded whose triangles are not those in
+ * the Context (OpenMM's checkpoints hold the triangles only under MPCDIntegrator), the next step or force evaluation
+ * raises an OpenMMException that says how to restore them: createCheckpoint()/loadCheckpoint() here, or
+ * VesiclePlugin::createContextCheckpoint()/loadContextCheckpoint() for the whole Context.
  *
  * Positions are used as they are (no periodic images): a membrane must be contiguous in space.
  */
@@ -161,6 +168,19 @@ public:
      * its number of triangles and its set of vertices, and stay a closed, consistently oriented surface.
      */
     void setTrianglesInContext(OpenMM::Context& context, const std::vector<int>& triangles);
+    /**
+     * The state a Context adds to this force, as bytes: its triangles (bond flips change them), the flips' random
+     * state and counts, in a frame with a format version and a checksum. OpenMM's Context::createCheckpoint()
+     * holds them under MPCDIntegrator only (its kernel writes them); with any other integrator save them with this,
+     * or save the whole Context with VesiclePlugin::createContextCheckpoint() (ContextCheckpoint.h).
+     */
+    std::string createCheckpoint(OpenMM::Context& context);
+    /**
+     * Restore a state written by createCheckpoint() for this force (in this or another Context of the same System).
+     * A damaged or cut one raises an OpenMMException saying "corrupted" or "truncated"; triangles that are not a
+     * closed, oriented surface of the membrane's vertices raise too.
+     */
+    void loadCheckpoint(OpenMM::Context& context, const std::string& checkpointData);
 
     bool usesPeriodicBoundaryConditions() const { return false; }
 

@@ -92,6 +92,27 @@ MPCDSettings MPCDSettings::fromIntegrator(const MPCDIntegrator& integrator) {
         fail("the shear rate must be finite");
     if (s.geometry != MPCDIntegrator::Periodic && s.shearRate != 0)
         fail("Lees-Edwards shear needs the periodic geometry (no walls)");
+    // Finite but absurd values (read from a damaged file) would overflow the velocities within a few collisions:
+    // bound the dimensionless numbers of the collision interval (typical values are near 0.1 or far below).
+    const double path = s.h * std::sqrt(s.kT / s.mass);
+    if (!(path <= 100 * s.cellSize)) {
+        std::stringstream m;
+        m << "the thermal path per collision h sqrt(kT/m) = " << path << " nm is more than 100 cell sizes ("
+          << s.cellSize << " nm): kT, the collision time or the solvent mass is wrong";
+        fail(m.str());
+    }
+    if (!(std::abs(s.shearRate) * s.h <= 1)) {
+        std::stringstream m;
+        m << "the shear rate " << s.shearRate << " /ps times the collision time " << s.h << " ps is more than 1";
+        fail(m.str());
+    }
+    for (double g : s.acceleration)
+        if (!(std::abs(g) * s.h * s.h <= 100 * s.cellSize)) {
+            std::stringstream m;
+            m << "the body acceleration " << g << " nm/ps^2 moves a particle more than 100 cell sizes per collision "
+                 "time";
+            fail(m.str());
+        }
     if (s.geometry == MPCDIntegrator::Capillary && (s.acceleration[0] != 0 || s.acceleration[1] != 0))
         fail("in a capillary the body acceleration must be along its axis (z)");
     return s;
@@ -597,6 +618,28 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     read(in, newBulkTime);
     if (!(newBulkTime >= 0 && newBulkTime <= settings.h))
         fail("the checkpoint is corrupt");
+    // Every value is checked before it is used (the frame's checksum catches damage; these catch a checkpoint
+    // that is consistent but wrong): the counters, the shear, each particle inside the box and the free volume
+    // with a finite velocity, and the user order a permutation.
+    if (collisions > (uint64_t(1) << 62) || !(time >= 0 && std::isfinite(time)) || !std::isfinite(le.shearRate) ||
+        !std::isfinite(le.originOffset) || !std::isfinite(le.originTime))
+        fail("the checkpoint is corrupt (time, collision count or shear)");
+    for (size_t i = 0; i < n; i++) {
+        const double r[3] = {s.x[i], s.y[i], s.z[i]};
+        for (int d = 0; d < 3; d++)
+            if (!(r[d] >= 0 && r[d] <= box.L[d]))
+                fail("the checkpoint is corrupt (solvent particle " + std::to_string(i) + " outside the box)");
+        if (isOutside(r))
+            fail("the checkpoint is corrupt (solvent particle " + std::to_string(i) + " outside the walls)");
+        if (!(std::isfinite(s.vx[i]) && std::isfinite(s.vy[i]) && std::isfinite(s.vz[i])))
+            fail("the checkpoint is corrupt (solvent particle " + std::to_string(i) + " has a velocity that is not finite)");
+    }
+    std::vector<char> seen(n, 0);
+    for (int id : newIds) {
+        if (id < 0 || id >= (int64_t) n || seen[id])
+            fail("the checkpoint is corrupt (the solvent's order)");
+        seen[id] = 1;
+    }
     bulkTime = newBulkTime;
     solvent = std::move(s);
     ids = std::move(newIds);

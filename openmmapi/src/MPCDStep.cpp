@@ -83,7 +83,33 @@ void MPCDStep::findMembranes(OpenMM::ContextImpl& context, int groups) {
     foundGroups = groups;
 }
 
+void MPCDStep::checkState(const char* when) const {
+    if (loadFailed)
+        throw OpenMMException("MPCDIntegrator: the last loadCheckpoint() failed, so the Context's state is incomplete; "
+                              "load a good checkpoint before stepping");
+    const std::vector<Vec3>& X = *x;
+    const std::vector<Vec3>& V = *v;
+    // Positions are not wrapped (membranes are contiguous), but a particle 10^5 box lengths away is damaged input
+    // (and its cell indices would overflow).
+    const double far = 1e5 * std::max(box[0], std::max(box[1], box[2]));
+    for (size_t i = 0; i < masses.size(); i++) {
+        if (!(std::isfinite(X[i][0]) && std::isfinite(X[i][1]) && std::isfinite(X[i][2])))
+            throw OpenMMException("MPCDIntegrator: particle " + std::to_string(i) + " has a position that is not finite " +
+                                  when);
+        if (!(std::abs(X[i][0]) <= far && std::abs(X[i][1]) <= far && std::abs(X[i][2]) <= far)) {
+            std::ostringstream m;
+            m << "MPCDIntegrator: particle " << i << " is at (" << X[i][0] << ", " << X[i][1] << ", " << X[i][2]
+              << ") nm, more than 10^5 box lengths from the box, " << when;
+            throw OpenMMException(m.str());
+        }
+        if (masses[i] > 0 && !(std::isfinite(V[i][0]) && std::isfinite(V[i][1]) && std::isfinite(V[i][2])))
+            throw OpenMMException("MPCDIntegrator: particle " + std::to_string(i) + " has a velocity that is not finite " +
+                                  when);
+    }
+}
+
 void MPCDStep::prepare(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) {
+    checkState("at the start of a step");
     dt = integrator.getStepSize();
     fluid.updateSettings(MPCDSettings::fromIntegrator(integrator));
     findMembranes(context, integrator.getIntegrationForceGroups());
@@ -221,9 +247,29 @@ void MPCDStep::advanceFast(OpenMM::ContextImpl& context, double tau, int depth) 
             return;
         }
     }
-    if (!failure.empty() && depth >= MAX_STEP_HALVINGS)
-        throw OpenMMException("MPCDIntegrator: a step of " + std::to_string(tau) + " ps, the step size halved " +
-                              std::to_string(depth) + " times, still crosses a tether wall. " + failure);
+    if (!failure.empty() && depth >= MAX_STEP_HALVINGS) {
+        std::ostringstream m;
+        m << "MPCDIntegrator: a step of " << tau << " ps, the step size halved " << depth
+          << " times, still crosses a tether wall. " << failure;
+        throw OpenMMException(m.str());
+    }
+    if (++subStepsThisStep > MAX_SUBSTEPS_PER_STEP) {
+        // Every half failed again: the step cannot make progress. Name the fastest vertex and the largest force.
+        int fastest = -1, pushed = -1;
+        double vmax = -1, fmax = -1;
+        for (int i : membraneVertices) {
+            const double s = std::sqrt(savedV[i].dot(savedV[i])), g = std::sqrt(savedF[i].dot(savedF[i]));
+            if (!(s <= vmax)) { vmax = s; fastest = i; }
+            if (!(g <= fmax)) { fmax = g; pushed = i; }
+        }
+        std::stringstream m;
+        m << "MPCDIntegrator: the step cannot make progress: " << MAX_SUBSTEPS_PER_STEP << " sub-steps (halved down to "
+          << tau << " ps) did not conserve the energy within the tolerance " << energyTolerance << " kJ/mol"
+          << (failure.empty() ? "" : " or stay inside the tether walls (" + failure + ")") << "; the fastest vertex is particle "
+          << fastest << " (speed " << vmax << " nm/ps), the largest fast force acts on particle " << pushed << " ("
+          << fmax << " kJ/mol/nm). Check the positions, velocities and masses.";
+        throw OpenMMException(m.str());
+    }
     // Undo the sub-step and do it in two halves.
     X = savedX;
     V = savedV;
@@ -239,6 +285,7 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
     kT = integrator.getKT();
     energyTolerance = integrator.getStepEnergyTolerance() > 0 ? integrator.getStepEnergyTolerance() : kT;
     findMembranes(context, groups);
+    subStepsThisStep = 0;
     std::vector<Vec3>& V = *v;
     if (!membranes.empty()) {
         // Bond flips before this step may have changed the triangles.
@@ -305,34 +352,14 @@ void MPCDStep::createCheckpoint(const OpenMM::ContextImpl& context, std::ostream
     coupling.writeCheckpoint(payload);
     MembraneForceImpl::writeAll(context, payload); // triangulations changed by bond flips
     payload << frictionRandom << ' ';
-    const std::string bytes = payload.str();
-    checkpoint::write(stream, CHECKPOINT_MAGIC);
-    checkpoint::write(stream, CHECKPOINT_FORMAT);
-    checkpoint::write(stream, (uint64_t) bytes.size());
-    checkpoint::write(stream, checkpoint::checksum(bytes.data(), bytes.size()));
-    stream.write(bytes.data(), bytes.size());
+    checkpoint::writeFramed(stream, CHECKPOINT_MAGIC, CHECKPOINT_FORMAT, payload.str());
 }
 
 void MPCDStep::loadCheckpoint(OpenMM::ContextImpl& context, std::istream& in) {
-    uint64_t magic, length, sum;
-    int64_t format;
-    checkpoint::read(in, magic);
-    if (magic != CHECKPOINT_MAGIC)
-        throw OpenMMException("MPCDIntegrator: not an MPCDIntegrator checkpoint, or the checkpoint is corrupted");
-    checkpoint::read(in, format);
-    if (format != CHECKPOINT_FORMAT)
-        throw OpenMMException("MPCDIntegrator: the checkpoint is corrupted or of another format version (" +
-                              std::to_string(format) + "; this build reads " + std::to_string(CHECKPOINT_FORMAT) + ")");
-    checkpoint::read(in, length);
-    checkpoint::read(in, sum);
-    if (length > (uint64_t(1) << 40))
-        throw OpenMMException("MPCDIntegrator: the checkpoint is corrupted (its length)");
-    std::string bytes(length, '\0');
-    in.read(&bytes[0], (std::streamsize) length);
-    if (!in)
-        throw OpenMMException("MPCDIntegrator: the checkpoint is truncated");
-    if (checkpoint::checksum(bytes.data(), bytes.size()) != sum)
-        throw OpenMMException("MPCDIntegrator: the checkpoint is corrupted (its checksum does not match)");
+    const std::string bytes = checkpoint::readFramed(in, CHECKPOINT_MAGIC, CHECKPOINT_FORMAT, "MPCDIntegrator");
+    // From here on the state is overwritten part by part: a failure leaves it incomplete, and stepping is refused
+    // until a load succeeds.
+    loadFailed = true;
     std::istringstream stream(bytes, std::ios::binary);
     int steps;
     checkpoint::read(stream, steps);
@@ -353,4 +380,5 @@ void MPCDStep::loadCheckpoint(OpenMM::ContextImpl& context, std::istream& in) {
         throw OpenMMException("MPCDIntegrator: the checkpoint is truncated");
     positionsReset = false;
     checkpointLoaded = true;
+    loadFailed = false;
 }

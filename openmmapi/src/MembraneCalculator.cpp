@@ -352,13 +352,21 @@ void MembraneCalculator::updateNeighborList(double reserve) {
         double size = range;
         const long long maxCells = 8LL * (v1 - v0) + 1000;
         CellGrid& g = grids[m];
+        for (int d = 0; d < 3; d++)
+            if (!std::isfinite(hi[d] - lo[d]))
+                throw OpenMMException("MembraneForce: membrane " + std::to_string(m) + " has a vertex position that is "
+                                      "not finite, or its extent along " + "xyz"[d] + " overflows");
         while (true) {
-            g.nx = (int) ((hi[0] - lo[0]) / size) + 1;
-            g.ny = (int) ((hi[1] - lo[1]) / size) + 1;
-            g.nz = (int) ((hi[2] - lo[2]) / size) + 1;
-            if ((long long) g.nx * g.ny * g.nz <= maxCells)
+            // Counted in doubles: a membrane spread over a huge extent (damaged positions) must not overflow an int.
+            const double cx = std::floor((hi[0] - lo[0]) / size) + 1, cy = std::floor((hi[1] - lo[1]) / size) + 1,
+                         cz = std::floor((hi[2] - lo[2]) / size) + 1;
+            if (cx * cy * cz <= (double) maxCells) {
+                g.nx = (int) cx;
+                g.ny = (int) cy;
+                g.nz = (int) cz;
                 break;
-            size *= 1.25;
+            }
+            size *= std::max(1.25, std::cbrt(cx * cy * cz / (double) maxCells));
         }
         g.origin = lo;
         g.inverseSize = 1.0 / size;

@@ -382,11 +382,25 @@ bool MembraneCoupling::Veto::forNearby(const Vec3& i, const Vec3& j, const Vec3&
             hi[d] = std::max(hi[d], x[d]);
         }
     const Vec3 centre = (i + j + k + l) * 0.25;
-    for (int z = (int) std::floor((lo[2] - reach) / a); z <= (int) std::floor((hi[2] + reach) / a); z++)
-        for (int y = (int) std::floor((lo[1] - reach) / a); y <= (int) std::floor((hi[1] + reach) / a); y++)
-            for (int x = (int) std::floor((lo[0] - reach) / a); x <= (int) std::floor((hi[0] + reach) / a); x++) {
-                const int cell = (((z % n[2]) + n[2]) % n[2] * n[1] + ((y % n[1]) + n[1]) % n[1]) * n[0] +
-                                 ((x % n[0]) + n[0]) % n[0];
+    // The cells the flip's box touches, each periodic cell at most once (a flip spread wider than the box, or at
+    // a far position, visits every cell once instead of overflowing or looping for ever).
+    long long first[3], last[3];
+    for (int d = 0; d < 3; d++) {
+        const double f = std::floor((lo[d] - reach) / a), g = std::floor((hi[d] + reach) / a);
+        if (g - f < n[d] && std::abs(f) < 1e15) {
+            first[d] = (long long) f;
+            last[d] = (long long) g;
+        }
+        else {
+            first[d] = 0;
+            last[d] = n[d] - 1;
+        }
+    }
+    auto wrap = [&](long long c, int d) { return (int) (((c % n[d]) + n[d]) % n[d]); };
+    for (long long z = first[2]; z <= last[2]; z++)
+        for (long long y = first[1]; y <= last[1]; y++)
+            for (long long x = first[0]; x <= last[0]; x++) {
+                const int cell = (wrap(z, 2) * n[1] + wrap(y, 1)) * n[0] + wrap(x, 0);
                 for (int s = cellStart[cell]; s < cellStart[cell + 1]; s++) {
                     const int q = cellParticles[s], particle = c.near[q];
                     Vec3 r(p.x[particle], p.y[particle], p.z[particle]);

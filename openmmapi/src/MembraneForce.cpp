@@ -192,5 +192,13 @@ std::vector<int> MembraneForce::getTrianglesInContext(OpenMM::Context& context) 
 }
 
 void MembraneForce::setTrianglesInContext(OpenMM::Context& context, const std::vector<int>& corners) {
-    dynamic_cast<MembraneForceImpl&>(getImplInContext(context)).setTriangles(corners);
+    dynamic_cast<MembraneForceImpl&>(getImplInContext(context)).setTriangles(getContextImpl(context), corners);
+}
+
+std::string MembraneForce::createCheckpoint(OpenMM::Context& context) {
+    return dynamic_cast<MembraneForceImpl&>(getImplInContext(context)).createCheckpoint();
+}
+
+void MembraneForce::loadCheckpoint(OpenMM::Context& context, const std::string& checkpointData) {
+    dynamic_cast<MembraneForceImpl&>(getImplInContext(context)).loadCheckpoint(getContextImpl(context), checkpointData);
 }

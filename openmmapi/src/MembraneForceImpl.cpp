@@ -1,8 +1,11 @@
 #include "internal/MembraneForceImpl.h"
+#include "internal/CheckpointIO.h"
+#include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <sstream>
 
 using namespace VesiclePlugin;
 using namespace OpenMM;
@@ -11,9 +14,43 @@ void MembraneForceImpl::initialize(ContextImpl& context) {
     kernel = context.getPlatform().createKernel(CalcMembraneForceKernel::Name(), context);
     // The kernel checks the triangulation (closed, oriented manifold; indices in range) and the parameters.
     kernel.getAs<CalcMembraneForceKernel>().initialize(context.getSystem(), owner);
+    // The Context reads getDefaultParameters() right after this: the parameter starts as the initial hash.
+    int k = 0;
+    const OpenMM::System& system = context.getSystem();
+    for (int i = 0; i < system.getNumForces() && &system.getForce(i) != &owner; i++)
+        if (dynamic_cast<const MembraneForce*>(&system.getForce(i)) != nullptr)
+            k++;
+    parameterName = "MembraneForce" + std::to_string(k) + ".triangulation";
+    hashTriangles();
+}
+
+void MembraneForceImpl::hashTriangles() {
+    const std::vector<int> t = getTriangles();
+    triangulationHash = checkpoint::checksum(reinterpret_cast<const char*>(t.data()), t.size() * sizeof(int));
+}
+
+void MembraneForceImpl::publishTriangulation(ContextImpl& context) {
+    hashTriangles();
+    context.setParameter(parameterName, hashValue());
+}
+
+void MembraneForceImpl::checkTriangulation(ContextImpl& context) const {
+    if (context.getParameter(parameterName) == hashValue())
+        return;
+    throw OpenMMException(
+        "MembraneForce: the Context's triangles are not those of the checkpoint or State that was loaded into it "
+        "(its parameter " + parameterName + " holds the hash of the triangulation it was saved "
+        "with). Bond flips change the triangles, and OpenMM's Context.createCheckpoint()/Simulation.saveCheckpoint() "
+        "and States keep them only under MPCDIntegrator. Save and restore a run with "
+        "openmmvesicle.io.save_checkpoint(simulation_or_context, path) and "
+        "openmmvesicle.io.load_checkpoint(simulation_or_context, path) (C++: VesiclePlugin::createContextCheckpoint() "
+        "and loadContextCheckpoint()), or restore each force's triangles with MembraneForce.loadCheckpoint(context, "
+        "MembraneForce.createCheckpoint(context) saved with it). To go on with the present triangles, call "
+        "force.setTrianglesInContext(context, force.getTrianglesInContext(context)).");
 }
 
 double MembraneForceImpl::calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) {
+    checkTriangulation(context);
     if ((groups & (1 << owner.getForceGroup())) != 0)
         return kernel.getAs<CalcMembraneForceKernel>().execute(context, includeForces, includeEnergy);
     return 0.0;
@@ -59,11 +96,13 @@ std::vector<int> MembraneForceImpl::getTriangles() const {
     return kernel.getAs<const CalcMembraneForceKernel>().getTriangles();
 }
 
-void MembraneForceImpl::setTriangles(const std::vector<int>& triangles) {
+void MembraneForceImpl::setTriangles(ContextImpl& context, const std::vector<int>& triangles) {
     kernel.getAs<CalcMembraneForceKernel>().setTriangles(triangles);
+    publishTriangulation(context);
 }
 
 void MembraneForceImpl::updateContextState(ContextImpl& context, bool& forcesInvalid) {
+    checkTriangulation(context);
     double kT, attemptsPerBond;
     int interval;
     owner.getBondFlips(kT, attemptsPerBond, interval);
@@ -71,12 +110,18 @@ void MembraneForceImpl::updateContextState(ContextImpl& context, bool& forcesInv
         return;
     // The number of bonds of a closed triangulation is 3/2 its number of triangles.
     const int attempts = (int) std::lround(attemptsPerBond * 1.5 * owner.getNumTriangles());
-    if (kernel.getAs<CalcMembraneForceKernel>().flipBonds(context, attempts) > 0)
+    if (kernel.getAs<CalcMembraneForceKernel>().flipBonds(context, attempts) > 0) {
         forcesInvalid = true;
+        publishTriangulation(context);
+    }
 }
 
 int MembraneForceImpl::flipBonds(ContextImpl& context, int attempts) {
-    return kernel.getAs<CalcMembraneForceKernel>().flipBonds(context, attempts);
+    checkTriangulation(context);
+    const int accepted = kernel.getAs<CalcMembraneForceKernel>().flipBonds(context, attempts);
+    if (accepted > 0)
+        publishTriangulation(context);
+    return accepted;
 }
 
 void MembraneForceImpl::getFlipStatistics(long long& attempted, long long& accepted) const {
@@ -87,8 +132,25 @@ void MembraneForceImpl::writeState(std::ostream& stream) const {
     kernel.getAs<const CalcMembraneForceKernel>().writeState(stream);
 }
 
-void MembraneForceImpl::readState(std::istream& stream) {
+void MembraneForceImpl::readState(ContextImpl& context, std::istream& stream) {
     kernel.getAs<CalcMembraneForceKernel>().readState(stream);
+    publishTriangulation(context);
+}
+
+std::string MembraneForceImpl::createCheckpoint() const {
+    std::ostringstream payload(std::ios::binary);
+    writeState(payload);
+    std::ostringstream out(std::ios::binary);
+    checkpoint::writeFramed(out, CHECKPOINT_MAGIC, CHECKPOINT_FORMAT, payload.str());
+    return out.str();
+}
+
+void MembraneForceImpl::loadCheckpoint(ContextImpl& context, const std::string& data) {
+    std::istringstream in(data, std::ios::binary);
+    std::istringstream payload(checkpoint::readFramed(in, CHECKPOINT_MAGIC, CHECKPOINT_FORMAT, "MembraneForce"), std::ios::binary);
+    readState(context, payload);
+    if (payload.peek() != std::char_traits<char>::eof())
+        throw OpenMMException("MembraneForce: the checkpoint is corrupted (bytes after its end)");
 }
 
 void MembraneForceImpl::writeAll(const ContextImpl& context, std::ostream& stream) {
@@ -100,7 +162,7 @@ void MembraneForceImpl::writeAll(const ContextImpl& context, std::ostream& strea
 void MembraneForceImpl::readAll(ContextImpl& context, std::istream& stream) {
     for (ForceImpl* impl : context.getForceImpls())
         if (MembraneForceImpl* membrane = dynamic_cast<MembraneForceImpl*>(impl))
-            membrane->readState(stream);
+            membrane->readState(context, stream);
 }
 
 void MembraneForceImpl::setFlipVeto(FlipVeto* veto) {

@@ -23,10 +23,12 @@ def _load_plugins():
 _load_plugins()
 
 from .vesicleplugin import MembraneForce, MembraneMeasurements, MPCDIntegrator  # noqa: E402
+from .vesicleplugin import createContextCheckpoint, loadContextCheckpoint  # noqa: E402
 from . import analysis, builders, flows, io, mesh  # noqa: E402
 
 PLUGIN_DIR = _PLUGIN_DIR
 """The folder holding this package's kernel plugins (for ``OPENMM_PLUGIN_DIR`` or loadPluginsFromDirectory)."""
 
-__all__ = ["MembraneForce", "MembraneMeasurements", "MPCDIntegrator", "analysis", "builders", "flows", "io", "mesh",
+__all__ = ["MembraneForce", "MembraneMeasurements", "MPCDIntegrator", "createContextCheckpoint",
+           "loadContextCheckpoint", "analysis", "builders", "flows", "io", "mesh",
            "PLUGIN_DIR"]

@@ -11,7 +11,8 @@ import numpy as np
 
 from .mesh import positions_nm
 
-__all__ = ["save_vesicle", "load_vesicle", "write_ply", "write_vtk", "write_atomic"]
+__all__ = ["save_vesicle", "load_vesicle", "write_ply", "write_vtk", "write_atomic", "save_checkpoint",
+           "load_checkpoint", "CheckpointReporter"]
 
 _FORMAT = "openmmvesicle-vesicle-1"
 
@@ -38,6 +39,68 @@ def write_atomic(path, data):
         except OSError:
             pass
         raise
+
+
+def _context(simulation_or_context, name):
+    context = getattr(simulation_or_context, "context", simulation_or_context)
+    if not hasattr(context, "createCheckpoint"):
+        raise TypeError("%s: expected an openmm.Context or an openmm.app.Simulation, got %r"
+                        % (name, type(simulation_or_context).__name__))
+    return context
+
+
+def save_checkpoint(simulation_or_context, path):
+    """Save a checkpoint of a Context (or of an ``openmm.app.Simulation``'s Context) to ``path``, atomically.
+
+    Unlike ``Context.createCheckpoint`` / ``Simulation.saveCheckpoint``, it holds the triangles of every
+    MembraneForce (which bond flips change) under every integrator (Verlet, Langevin, MPCDIntegrator), with the
+    flips' random state: :func:`load_checkpoint` continues the run bit for bit, in this process or another. The
+    file is OpenMM's checkpoint and each MembraneForce's state in one frame with a format version and a checksum
+    (``openmmvesicle.createContextCheckpoint``); it is written by :func:`write_atomic`, so a run killed while
+    saving keeps its previous checkpoint. Returns the number of bytes written.
+    """
+    from .vesicleplugin import createContextCheckpoint
+    data = createContextCheckpoint(_context(simulation_or_context, "save_checkpoint"))
+    write_atomic(path, data)
+    return len(data)
+
+
+def load_checkpoint(simulation_or_context, path):
+    """Restore a checkpoint of :func:`save_checkpoint` from ``path`` into a Context (or a Simulation's Context) of
+    the same System on the same platform: positions, velocities, parameters, the integrator's state (under
+    MPCDIntegrator the solvent) and every MembraneForce's triangles and flip state. A damaged or cut file raises
+    ``openmm.OpenMMException`` ("corrupted"/"truncated") before anything is loaded.
+    """
+    from .vesicleplugin import loadContextCheckpoint
+    context = _context(simulation_or_context, "load_checkpoint")
+    with open(path, "rb") as f:
+        data = f.read()
+    loadContextCheckpoint(context, data)
+
+
+class CheckpointReporter:
+    """An ``openmm.app`` reporter that saves :func:`save_checkpoint` files every ``reportInterval`` steps.
+
+    Unlike ``openmm.app.CheckpointReporter`` (which writes ``Context.createCheckpoint`` into an open file), each
+    checkpoint holds the triangulation under every integrator and is written atomically (temporary file and
+    ``os.replace``): a run killed at any moment leaves a complete checkpoint of its last report behind. Restore it
+    with :func:`load_checkpoint`.
+    """
+
+    def __init__(self, file, reportInterval):
+        self._path = os.fspath(file)
+        self._reportInterval = int(reportInterval)
+        if self._reportInterval < 1:
+            raise ValueError("CheckpointReporter: reportInterval must be at least 1, got %r" % reportInterval)
+
+    def describeNextReport(self, simulation):
+        """Steps to the next report; no positions, velocities, forces or energies needed (OpenMM's reporter API)."""
+        steps = self._reportInterval - simulation.currentStep % self._reportInterval
+        return (steps, False, False, False, False)
+
+    def report(self, simulation, state):
+        """Save the checkpoint (OpenMM's reporter API)."""
+        save_checkpoint(simulation, self._path)
 
 
 def _as_mesh(positions, triangles, name):

@@ -90,7 +90,14 @@ private:
     /** The membranes' triangles (all MembraneForces), and which forces are integrated. */
     void findMembranes(OpenMM::ContextImpl& context, int groups);
     bool sheared() const;
+    /**
+     * Raise an OpenMMException naming the first System particle whose position, or (for a particle with mass)
+     * velocity, is not finite, and refuse to step after a failed loadCheckpoint().
+     */
+    void checkState(const char* when) const;
     static constexpr int MAX_STEP_HALVINGS = 20;
+    /** The most fast sub-steps one MD step may take before it counts as making no progress (and raises). */
+    static constexpr long long MAX_SUBSTEPS_PER_STEP = 1 << 12;
 
     MPCDSolvent fluid;
     MembraneCoupling coupling;
@@ -123,6 +130,9 @@ private:
     // The System's positions before the step's drift; whether the near solvent has been chosen.
     std::vector<OpenMM::Vec3> stepStart;
     bool nearChosen = false, positionsReset = false, checkpointLoaded = false;
+    // A loadCheckpoint() that failed after its frame was accepted leaves a state that must not be stepped.
+    bool loadFailed = false;
+    long long subStepsThisStep = 0;
 };
 
 } // namespace VesiclePlugin

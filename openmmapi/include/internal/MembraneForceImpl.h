@@ -5,6 +5,7 @@
 #include "VesicleKernels.h"
 #include "openmm/Kernel.h"
 #include "openmm/internal/ForceImpl.h"
+#include <cstdint>
 #include <map>
 #include <string>
 #include <utility>
@@ -28,10 +29,33 @@ public:
      * checkpoint hook, so integrators that own checkpoints (MPCDIntegrator) call these for every MembraneForce.
      */
     void writeState(std::ostream& stream) const;
-    void readState(std::istream& stream);
+    void readState(OpenMM::ContextImpl& context, std::istream& stream);
     /** Write (read) the state of every MembraneForce of a Context, in force order. */
     static void writeAll(const OpenMM::ContextImpl& context, std::ostream& stream);
     static void readAll(OpenMM::ContextImpl& context, std::istream& stream);
+    /** The magic number ("MBRNstat") and format version of the frame of createCheckpoint(). */
+    static constexpr uint64_t CHECKPOINT_MAGIC = 0x746174734e52424dULL;
+    static constexpr int64_t CHECKPOINT_FORMAT = 1;
+    /** writeState() in a frame with a format version and a checksum (MembraneForce::createCheckpoint()). */
+    std::string createCheckpoint() const;
+    /** Read a frame of createCheckpoint(); a damaged one raises "MembraneForce: ... corrupted/truncated". */
+    void loadCheckpoint(OpenMM::ContextImpl& context, const std::string& data);
+    /**
+     * The Context parameter "MembraneForce<k>.triangulation" (k: this force's place among the System's
+     * MembraneForces, from 0) holds a hash of this force's triangles in the Context. OpenMM 7.7 gives a force no
+     * hook into Context::createCheckpoint(), but it saves and restores the Context's parameters (in checkpoints and
+     * in States): a checkpoint or State then carries the hash of the triangulation it was made with, and the first
+     * step or force evaluation after loading it finds out whether the triangles in the Context are still those
+     * (checkTriangulation()).
+     */
+    const std::string& triangulationParameter() const { return parameterName; }
+    /** Recompute this force's hash after its triangles changed and store the combined hash in the Context. */
+    void publishTriangulation(OpenMM::ContextImpl& context);
+    /**
+     * Raise an OpenMMException that says how to save and restore the triangulation if the Context's parameter is
+     * not the hash of the present triangles (a checkpoint or State of another triangulation was loaded).
+     */
+    void checkTriangulation(OpenMM::ContextImpl& context) const;
     /** The tether and excluded-volume terms alone (CalcMembraneForceKernel::computeTethers). */
     double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure);
     /** CalcMembraneForceKernel::selectSteepTethers and computeSteepTethers. */
@@ -40,17 +64,24 @@ public:
     /** All other terms (CalcMembraneForceKernel::computeSmooth). */
     double computeSmooth(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces);
     double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);
-    std::map<std::string, double> getDefaultParameters() { return {}; }
+    /** The triangulation's hash parameter (called by the Context after initialize()). */
+    std::map<std::string, double> getDefaultParameters() { return {{parameterName, hashValue()}}; }
     std::vector<std::string> getKernelNames() { return {CalcMembraneForceKernel::Name()}; }
     std::vector<std::pair<int, int>> getBondedParticles() const;
     void updateParametersInContext(OpenMM::ContextImpl& context);
     std::vector<MembraneMeasurements> getMeasurements(OpenMM::ContextImpl& context);
     std::vector<int> getTriangles() const;
-    void setTriangles(const std::vector<int>& triangles);
+    void setTriangles(OpenMM::ContextImpl& context, const std::vector<int>& triangles);
 
 private:
+    /** The hash of the present triangles as a double (52 bits: exact). */
+    double hashValue() const { return (double) (triangulationHash >> 12); }
+    /** Recompute triangulationHash from the kernel's triangles. */
+    void hashTriangles();
     const MembraneForce& owner;
     OpenMM::Kernel kernel;
+    uint64_t triangulationHash = 0;
+    std::string parameterName = "MembraneForce0.triangulation";
 };
 
 } // namespace VesiclePlugin

@@ -2,11 +2,13 @@
 #define VESICLE_REFERENCE_KERNELS_H_
 
 #include "VesicleKernels.h"
+#include "internal/CheckpointIO.h"
 #include "internal/MPCDStep.h"
 #include "internal/MembraneCalculator.h"
 #include "internal/MembraneForceImpl.h"
 #include "openmm/OpenMMException.h"
 #include <algorithm>
+#include <cmath>
 #include <istream>
 #include <ostream>
 #include "openmm/internal/ContextImpl.h"
@@ -37,9 +39,11 @@ public:
     }
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) override {
         auto& data = referenceData(context);
+        checkPositions(*data.positions);
         return calculator.compute(*data.positions, includeForces ? data.forces : nullptr, executor(context));
     }
     double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure) override {
+        checkPositions(*referenceData(context).positions);
         return calculator.computeTethers(*referenceData(context).positions, forces, executor(context), failure);
     }
     void selectSteepTethers(OpenMM::ContextImpl& context, double margin) override {
@@ -60,6 +64,7 @@ public:
     int flipBonds(OpenMM::ContextImpl& context, int attempts) override {
         if (!(flipKT > 0))
             throw OpenMM::OpenMMException("MembraneForce: set the bond flip kT with setBondFlips() first");
+        checkPositions(*referenceData(context).positions);
         const int accepted = calculator.flipBonds(*referenceData(context).positions, attempts, flipKT, flipRandom, flipVeto);
         flipsAttempted += attempts;
         flipsAccepted += accepted;
@@ -80,21 +85,33 @@ public:
         stream << flipRandom << ' ';
     }
     void readState(std::istream& stream) override {
+        // Read everything into locals and check it before anything changes (a failure leaves the kernel as it was).
         int64_t n;
-        stream.read(reinterpret_cast<char*>(&n), sizeof(n));
-        if (!stream || n != 3 * (int64_t) calculator.getMesh().numTriangles())
-            throw OpenMM::OpenMMException("MembraneForce: the checkpoint does not match this force's triangles");
+        checkpoint::read(stream, n, "MembraneForce");
+        if (n != 3 * (int64_t) calculator.getMesh().numTriangles())
+            throw OpenMM::OpenMMException("MembraneForce: the checkpoint does not match this force's triangles (" +
+                                          std::to_string(n) + " corners instead of " +
+                                          std::to_string(3 * calculator.getMesh().numTriangles()) + "), or it is corrupted");
         std::vector<int> triangles(n);
         stream.read(reinterpret_cast<char*>(triangles.data()), n * sizeof(int));
-        stream.read(reinterpret_cast<char*>(&flipsAttempted), sizeof(flipsAttempted));
-        stream.read(reinterpret_cast<char*>(&flipsAccepted), sizeof(flipsAccepted));
-        stream >> flipRandom;
+        long long attempted, accepted;
+        checkpoint::read(stream, attempted, "MembraneForce");
+        checkpoint::read(stream, accepted, "MembraneForce");
+        std::mt19937_64 random;
+        stream >> random;
         stream.get();
         if (!stream)
-            throw OpenMM::OpenMMException("MembraneForce: the checkpoint is truncated");
-        setTriangles(triangles);
+            throw OpenMM::OpenMMException("MembraneForce: the checkpoint is truncated or corrupted (the flips' random state)");
+        if (attempted < 0 || accepted < 0 || accepted > attempted)
+            throw OpenMM::OpenMMException("MembraneForce: the checkpoint is corrupted (flip counts " + std::to_string(accepted) +
+                                          " of " + std::to_string(attempted) + ")");
+        setTriangles(triangles); // checks the indices and that every membrane stays a closed, oriented surface
+        flipsAttempted = attempted;
+        flipsAccepted = accepted;
+        flipRandom = random;
     }
     std::vector<MembraneMeasurements> getMeasurements(OpenMM::ContextImpl& context) override {
+        checkPositions(*referenceData(context).positions);
         return calculator.measure(*referenceData(context).positions);
     }
     std::vector<int> getTriangles() const override {
@@ -114,6 +131,13 @@ protected:
     MembraneCalculator calculator;
 
 private:
+    /** Raise naming the first vertex whose position is not finite (the cell grids and flips index by position). */
+    void checkPositions(const std::vector<OpenMM::Vec3>& positions) const {
+        for (int p : calculator.getMesh().particles)
+            if (!(std::isfinite(positions[p][0]) && std::isfinite(positions[p][1]) && std::isfinite(positions[p][2])))
+                throw OpenMM::OpenMMException("MembraneForce: particle " + std::to_string(p) +
+                                              " (a membrane vertex) has a position that is not finite");
+    }
     void readFlipParameters(const MembraneForce& force) {
         double attemptsPerBond;
         int interval;
