@@ -155,6 +155,13 @@ def reframe(data, at, rng):
 
 def run_case(fix, target, seed):
     """Corrupt the good input of target with the seed, load it and step. Returns None or the exception's text."""
+    if target == "selftest":
+        # The harness's own check (tests/python/test_fuzz.py): seed 3 crashes (SIGSEGV), seed 5 hangs, others pass.
+        if seed == 3:
+            os.kill(os.getpid(), 11)
+        if seed == 5:
+            time.sleep(1e6)
+        return None
     rng = random.Random("%s-%d" % (target, seed))
     openmm, ov = fix.openmm, fix.ov
     try:
@@ -209,7 +216,7 @@ def run_case(fix, target, seed):
 def child(cases, platform):
     """Run the cases (a list of [target, seed]) one after another, printing 'start' and 'done' lines."""
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
-    fix = Fixture(platform)
+    fix = None if all(target == "selftest" for target, _ in cases) else Fixture(platform)
     print("ready", flush=True)
     for target, seed in cases:
         print("start %s %d" % (target, seed), flush=True)

@@ -93,21 +93,23 @@ MPCDSettings MPCDSettings::fromIntegrator(const MPCDIntegrator& integrator) {
     if (s.geometry != MPCDIntegrator::Periodic && s.shearRate != 0)
         fail("Lees-Edwards shear needs the periodic geometry (no walls)");
     // Finite but absurd values (read from a damaged file) would overflow the velocities within a few collisions:
-    // bound the dimensionless numbers of the collision interval (typical values are near 0.1 or far below).
+    // bound the dimensionless numbers of the collision interval (typical values are near 0.1 or far below). Without
+    // solvent (density 0, a Langevin run of the membrane alone) there is nothing to overflow.
+    const bool solvent = s.density > 0;
     const double path = s.h * std::sqrt(s.kT / s.mass);
-    if (!(path <= 100 * s.cellSize)) {
+    if (solvent && !(path <= 100 * s.cellSize)) {
         std::stringstream m;
         m << "the thermal path per collision h sqrt(kT/m) = " << path << " nm is more than 100 cell sizes ("
           << s.cellSize << " nm): kT, the collision time or the solvent mass is wrong";
         fail(m.str());
     }
-    if (!(std::abs(s.shearRate) * s.h <= 1)) {
+    if (solvent && !(std::abs(s.shearRate) * s.h <= 1)) {
         std::stringstream m;
         m << "the shear rate " << s.shearRate << " /ps times the collision time " << s.h << " ps is more than 1";
         fail(m.str());
     }
     for (double g : s.acceleration)
-        if (!(std::abs(g) * s.h * s.h <= 100 * s.cellSize)) {
+        if (solvent && !(std::abs(g) * s.h * s.h <= 100 * s.cellSize)) {
             std::stringstream m;
             m << "the body acceleration " << g << " nm/ps^2 moves a particle more than 100 cell sizes per collision "
                  "time";

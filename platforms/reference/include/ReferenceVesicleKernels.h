@@ -136,7 +136,7 @@ private:
         for (int p : calculator.getMesh().particles)
             if (!(std::isfinite(positions[p][0]) && std::isfinite(positions[p][1]) && std::isfinite(positions[p][2])))
                 throw OpenMM::OpenMMException("MembraneForce: particle " + std::to_string(p) +
-                                              " (a membrane vertex) has a position that is not finite");
+                                              " is not finite (the position of a membrane vertex)");
     }
     void readFlipParameters(const MembraneForce& force) {
         double attemptsPerBond;
