@@ -42,8 +42,9 @@ def write_atomic(path, data):
 
 
 def _context(simulation_or_context, name):
+    import openmm
     context = getattr(simulation_or_context, "context", simulation_or_context)
-    if not hasattr(context, "createCheckpoint"):
+    if not isinstance(context, openmm.Context):
         raise TypeError("%s: expected an openmm.Context or an openmm.app.Simulation, got %r"
                         % (name, type(simulation_or_context).__name__))
     return context
@@ -65,16 +66,26 @@ def save_checkpoint(simulation_or_context, path):
     return len(data)
 
 
-def load_checkpoint(simulation_or_context, path):
+_CONTEXT_CHECKPOINT_MAGIC = b"OVContxt"  # the first bytes of createContextCheckpoint's frame
+
+
+def load_checkpoint(simulation_or_context, path, legacy=False):
     """Restore a checkpoint of :func:`save_checkpoint` from ``path`` into a Context (or a Simulation's Context) of
     the same System on the same platform: positions, velocities, parameters, the integrator's state (under
     MPCDIntegrator the solvent) and every MembraneForce's triangles and flip state. A damaged or cut file raises
     ``openmm.OpenMMException`` ("corrupted"/"truncated") before anything is loaded.
+
+    With ``legacy=True`` a file that is not one of :func:`save_checkpoint` (no frame at its start) is loaded as
+    OpenMM's own ``Context.createCheckpoint`` bytes (files of ``Simulation.saveCheckpoint``, of older versions of
+    :meth:`openmmvesicle.runs.Run.advance`).
     """
     from .vesicleplugin import loadContextCheckpoint
     context = _context(simulation_or_context, "load_checkpoint")
     with open(path, "rb") as f:
         data = f.read()
+    if legacy and not data.startswith(_CONTEXT_CHECKPOINT_MAGIC):
+        context.loadCheckpoint(data)
+        return
     loadContextCheckpoint(context, data)
 
 

@@ -45,13 +45,14 @@ class Run(app.Simulation):
         sim = self
         if self.checkpoint:
             if os.path.exists(self.checkpoint):
-                sim.loadCheckpoint(self.checkpoint)
-            sim.reporters.append(app.CheckpointReporter(self.checkpoint, int(every or max(1, self.steps // 20))))
+                io.load_checkpoint(sim, self.checkpoint, legacy=True)
+            # Atomic files that hold the triangles (io.CheckpointReporter), not openmm.app.CheckpointReporter's.
+            sim.reporters.append(io.CheckpointReporter(self.checkpoint, int(every or max(1, self.steps // 20))))
         remaining = self.steps - sim.currentStep
         if remaining > 0:
             sim.step(remaining)
         if self.checkpoint:
-            sim.saveCheckpoint(self.checkpoint)
+            io.save_checkpoint(sim, self.checkpoint)
 
     def summary(self, fraction=0.5):
         """Motion, mean inclination and asphericity over the last ``fraction`` of the reporter's rows."""
