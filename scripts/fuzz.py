@@ -215,7 +215,8 @@ def run_case(fix, target, seed):
 
 def child(cases, platform):
     """Run the cases (a list of [target, seed]) one after another, printing 'start' and 'done' lines."""
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+    if "libasan" not in os.environ.get("LD_PRELOAD", ""):  # AddressSanitizer reserves terabytes of address space
+        resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
     fix = None if all(target == "selftest" for target, _ in cases) else Fixture(platform)
     print("ready", flush=True)
     for target, seed in cases:

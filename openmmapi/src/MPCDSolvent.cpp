@@ -83,6 +83,8 @@ MPCDSettings MPCDSettings::fromIntegrator(const MPCDIntegrator& integrator) {
         fail("the cell size must be positive");
     if (!(s.density >= 0 && std::isfinite(s.density)))
         fail("the solvent density must be >= 0");
+    if (s.density > 1e4)
+        fail("the solvent density " + std::to_string(s.density) + " per cell is more than 10^4 (MPCD uses 3 to 20)");
     if (!(s.mass > 0 && std::isfinite(s.mass)))
         fail("the solvent mass must be positive");
     for (double g : s.acceleration)
@@ -133,7 +135,12 @@ void MPCDSolvent::initialize(const MPCDSettings& newSettings, const Vec3& boxLen
         }
         if (std::round(boxLengths[d] / a) < 3)
             fail(std::string("the box is too small: at least 3 cells along ") + "xyz"[d] + " are needed");
+        if (!(boxLengths[d] / a <= 1 << 16))
+            fail(std::string("the box has more than 65536 cells along ") + "xyz"[d] + " (box " +
+                 std::to_string(boxLengths[d]) + " nm, cell size " + std::to_string(a) + " nm)");
     }
+    if (boxLengths[0] / a * (boxLengths[1] / a) * (boxLengths[2] / a) > double(1 << 30))
+        fail("the box has more than 2^30 cells");
     box = mpcd::Box(boxLengths[0], boxLengths[1], boxLengths[2]);
     const double cellVolume = a * a * a;
     double freeVolume = box.L[0] * box.L[1] * box.L[2];

@@ -20,9 +20,15 @@ void requireTarget(double stiffness, double target, const std::string& what) {
         throw OpenMMException("MembraneForce: " + what + " must be positive (got " + std::to_string(target) + ")");
 }
 
+/** The largest membrane index (a million membranes per force; a larger index is a mistake or damaged input). */
+const int MAX_MEMBRANE = 1 << 20;
+
 void requireMembrane(int membrane) {
     if (membrane < 0)
         throw OpenMMException("MembraneForce: membrane index " + std::to_string(membrane) + " is negative");
+    if (membrane > MAX_MEMBRANE)
+        throw OpenMMException("MembraneForce: membrane index " + std::to_string(membrane) + " is above " +
+                              std::to_string(MAX_MEMBRANE));
 }
 
 } // namespace

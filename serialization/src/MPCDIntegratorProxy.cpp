@@ -47,6 +47,9 @@ void* MPCDIntegratorProxy::deserialize(const SerializationNode& node) const {
     integrator->setThermostat(node.getBoolProperty("thermostat"));
     integrator->setBodyAcceleration(node.getDoubleProperty("ax"), node.getDoubleProperty("ay"), node.getDoubleProperty("az"));
     const int geometry = node.getIntProperty("geometry");
+    if (geometry != MPCDIntegrator::Periodic && geometry != MPCDIntegrator::Capillary && geometry != MPCDIntegrator::Slit)
+        throw OpenMMException("MPCDIntegrator: unknown geometry " + std::to_string(geometry) + " in the XML (0 periodic, "
+                              "1 capillary, 2 slit)");
     if (geometry == MPCDIntegrator::Capillary)
         integrator->setCapillary(node.getDoubleProperty("wallSize"));
     else if (geometry == MPCDIntegrator::Slit)

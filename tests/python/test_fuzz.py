@@ -15,7 +15,7 @@ def test_the_harness_names_a_crash_and_a_hang_and_goes_on():
     outcomes, failures = fuzz.fuzz([["selftest", s] for s in range(8)], batch=8, timeout=4)
     assert sorted(c[1] for c, _ in failures) == [3, 5]
     reasons = dict((c[1], why) for c, why in failures)
-    assert "signal 11" in reasons[3] and "hung" in reasons[5]
+    assert "killed by signal" in reasons[3] and "hung" in reasons[5]  # (SIGABRT under AddressSanitizer)
     assert sorted(k[1] for k in outcomes) == [0, 1, 2, 4, 6, 7]
 
 
