@@ -80,7 +80,7 @@ def test_a_step_that_cannot_make_progress_raises_naming_the_particle():
     (lambda i: i.setShearRate(100.0), "shear rate 100 /ps times the collision time"),
     (lambda i: i.setBodyAcceleration(0, 0, 1e12), "body acceleration"),
     (lambda i: i.setSolventDensity(1e5), "more than 10\\^4"),
-    (lambda i: (i.setKT(0.01), i.setCellSize(1e-4)), "more than 65536 cells along x"),
+    (lambda i: (i.setKT(0.005), i.setCellSize(1e-4)), "more than 65536 cells along x"),
 ])
 def test_absurd_but_finite_integrator_values_raise_when_the_context_is_made(change, message):
     # Values read from a damaged file that are finite but would overflow the solvent within a few collisions (or
