@@ -134,7 +134,8 @@ def test_a_run_killed_at_a_random_moment_restarts_from_its_last_checkpoint_bit_f
         p.send_signal(signal.SIGKILL)
         p.wait()
         assert p.returncode == -signal.SIGKILL
-        assert not out.exists()
+        if out.exists():
+            continue  # killed while the interpreter was exiting, after the run: try again
         child("mpcd", steps, out, "--resume", chk, "--reporter", chk, every)
         b = load(out)
         assert 0 < int(b["start"]) < steps and int(b["start"]) % every == 0
