@@ -316,12 +316,11 @@ def main():
         print("  %-30s %4d run, %4d refused, %4d loaded and stepped" % (target, len(mine), len(refused),
                                                                        len(mine) - len(refused)))
     kinds = {}
-    for v in outcomes.values():
+    for (target, _), v in outcomes.items():
         if v is not None:
-            key = re.sub(r"[-+]?[0-9][0-9.e+-]*", "#", v)[:110]
-            key = "%-28s %s" % ([k[0] for k, w in outcomes.items() if w == v][0], key)
+            key = "%-28s %s" % (target, re.sub(r"[-+]?[0-9][0-9.e+-]*", "#", v)[:110])
             kinds[key] = kinds.get(key, 0) + 1
-    print("most frequent refusals:")
+    print("most frequent refusals (target, message with numbers as #):")
     for key, count in sorted(kinds.items(), key=lambda kv: -kv[1])[:args.show]:
         print("  %5d  %s" % (count, key))
     for case, why in failures:
