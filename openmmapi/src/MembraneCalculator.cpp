@@ -366,7 +366,7 @@ void MembraneCalculator::updateNeighborList(double reserve) {
                 g.nz = (int) cz;
                 break;
             }
-            size *= std::max(1.25, std::cbrt(cx * cy * cz / (double) maxCells));
+            size *= 1.25; // (a finite extent of up to 1e308 nm takes at most ~3200 rounds)
         }
         g.origin = lo;
         g.inverseSize = 1.0 / size;
