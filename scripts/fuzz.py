@@ -5,6 +5,10 @@ and its frame then repaired, so that the checks behind the checksum are reached 
 VerletIntegrator with flips (OpenMM's own part: positions, velocities, box), and the plugin's checkpoints
 (MembraneForce.createCheckpoint and openmmvesicle's whole-Context checkpoint, raw and re-framed).
 
+XML is read with openmmvesicle.io.deserialize (which checks well-formedness before OpenMM's parser: OpenMM 7.7's
+irrXML reads past the end of a document cut inside a tag, a segmentation fault under AddressSanitizer); with
+--openmm-parser, with openmm.XmlSerializer.deserialize alone.
+
 Each corruption (random bytes changed, lines cut, numbers replaced by NaN/inf/huge/negative values, truncation) is
 loaded and stepped in a child process. The child must exit normally: a Python exception is fine (the reader
 refused the input), a signal, an abort or a hang (timeout) is a failure. Several corruptions run in one child; the
@@ -153,6 +157,11 @@ def reframe(data, at, rng):
     return data[:at] + FRAME.pack(magic, fmt, len(damaged), fnv1a(damaged)) + damaged + data[begin + length:]
 
 
+# How XML is read: openmmvesicle.io.deserialize (well-formedness checked first), or with --openmm-parser OpenMM's
+# XmlSerializer.deserialize alone, whose parser reads past the end of a cut document (AddressSanitizer: SEGV).
+DESERIALIZE = "ov"
+
+
 def run_case(fix, target, seed):
     """Corrupt the good input of target with the seed, load it and step. Returns None or the exception's text."""
     if target == "selftest":
@@ -164,19 +173,20 @@ def run_case(fix, target, seed):
         return None
     rng = random.Random("%s-%d" % (target, seed))
     openmm, ov = fix.openmm, fix.ov
+    deserialize = ov.io.deserialize if DESERIALIZE == "ov" else openmm.XmlSerializer.deserialize
     try:
         if target == "system_xml":
-            system = openmm.XmlSerializer.deserialize(corrupt_text(fix.system_xml, rng))
+            system = deserialize(corrupt_text(fix.system_xml, rng))
             context = fix.mpcd_context(system)
             context.setPositions(fix.x)
             context.getIntegrator().step(STEPS)
         elif target == "integrator_xml":
-            integrator = openmm.XmlSerializer.deserialize(corrupt_text(fix.integrator_xml, rng))
+            integrator = deserialize(corrupt_text(fix.integrator_xml, rng))
             context = openmm.Context(fix.system, integrator, fix.platform)
             context.setPositions(fix.x)
             context.getIntegrator().step(STEPS)
         elif target == "state_xml":
-            state = openmm.XmlSerializer.deserialize(corrupt_text(fix.state_xml, rng))
+            state = deserialize(corrupt_text(fix.state_xml, rng))
             context = fix.mpcd_context(fix.system)
             context.setPositions(fix.x)
             context.setState(state)
@@ -213,8 +223,10 @@ def run_case(fix, target, seed):
     return None
 
 
-def child(cases, platform):
+def child(cases, platform, parser="ov"):
     """Run the cases (a list of [target, seed]) one after another, printing 'start' and 'done' lines."""
+    global DESERIALIZE
+    DESERIALIZE = parser
     if "libasan" not in os.environ.get("LD_PRELOAD", ""):  # AddressSanitizer reserves terabytes of address space
         resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
     fix = None if all(target == "selftest" for target, _ in cases) else Fixture(platform)
@@ -225,10 +237,11 @@ def child(cases, platform):
         print("done %s %d %s" % (target, seed, json.dumps(outcome)), flush=True)
 
 
-def run_batch(cases, timeout, platform="CPU", env=None):
+def run_batch(cases, timeout, platform="CPU", env=None, parser="ov"):
     """Run cases in one child. Returns (outcomes: {(target, seed): text or None}, failures: [(case, why)])
     where a failure is the case the child was in when it died or hung."""
-    cmd = [sys.executable, os.path.abspath(__file__), "--child", json.dumps(cases), "--platform", platform]
+    cmd = [sys.executable, os.path.abspath(__file__), "--child", json.dumps(cases), "--platform", platform,
+           "--parser", parser]
     try:
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
         out, rc, why = p.stdout, p.returncode, None
@@ -256,7 +269,7 @@ def run_batch(cases, timeout, platform="CPU", env=None):
     return outcomes, failures
 
 
-def fuzz(cases, batch=25, timeout=120, platform="CPU", log=None):
+def fuzz(cases, batch=25, timeout=120, platform="CPU", log=None, parser="ov"):
     """Run every case in batches; a batch that dies is resumed after its culprit, which is re-run alone.
 
     Returns (outcomes, failures): outcomes maps (target, seed) to None (loaded and stepped) or the exception's
@@ -265,11 +278,11 @@ def fuzz(cases, batch=25, timeout=120, platform="CPU", log=None):
     todo = [list(c) for c in cases]
     while todo:
         chunk, todo = todo[:batch], todo[batch:]
-        got, died = run_batch(chunk, timeout, platform)
+        got, died = run_batch(chunk, timeout, platform, parser=parser)
         outcomes.update(got)
         if died:
             culprit, why = died[0]
-            _, alone = run_batch([list(culprit)], timeout, platform)
+            _, alone = run_batch([list(culprit)], timeout, platform, parser=parser)
             failures.append((tuple(culprit), why if alone else why + " (not alone: depends on earlier cases)"))
             if log:
                 print("FAILURE %s %d: %s" % (culprit[0], culprit[1], why), file=log, flush=True)
@@ -293,22 +306,26 @@ def main():
     parser.add_argument("--jobs", type=int, default=1, help="children at once")
     parser.add_argument("--platform", default="CPU")
     parser.add_argument("--show", type=int, default=25, help="most frequent refusals to print (default 25)")
+    parser.add_argument("--openmm-parser", action="store_true",
+                        help="read XML with openmm.XmlSerializer.deserialize alone (default: openmmvesicle.io.deserialize)")
+    parser.add_argument("--parser", default="ov", help=argparse.SUPPRESS)
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        child(json.loads(args.child), args.platform)
+        child(json.loads(args.child), args.platform, args.parser)
         return
     cases = make_cases(args.cases, args.seed, tuple(args.targets))
+    xml_parser = "openmm" if args.openmm_parser else "ov"
     start = time.time()
     if args.jobs > 1:
         from concurrent.futures import ThreadPoolExecutor
         parts = [cases[i::args.jobs] for i in range(args.jobs)]
         with ThreadPoolExecutor(args.jobs) as pool:
-            results = list(pool.map(lambda c: fuzz(c, args.batch, args.timeout, args.platform, sys.stdout), parts))
+            results = list(pool.map(lambda c: fuzz(c, args.batch, args.timeout, args.platform, sys.stdout, xml_parser), parts))
         outcomes = {k: v for r in results for k, v in r[0].items()}
         failures = [f for r in results for f in r[1]]
     else:
-        outcomes, failures = fuzz(cases, args.batch, args.timeout, args.platform, sys.stdout)
+        outcomes, failures = fuzz(cases, args.batch, args.timeout, args.platform, sys.stdout, xml_parser)
     print("%d corruptions in %.0f s: %d crashed or hung" % (len(cases), time.time() - start, len(failures)))
     for target in args.targets:
         mine = [v for k, v in outcomes.items() if k[0] == target]

@@ -12,7 +12,7 @@ import numpy as np
 from .mesh import positions_nm
 
 __all__ = ["save_vesicle", "load_vesicle", "write_ply", "write_vtk", "write_atomic", "save_checkpoint",
-           "load_checkpoint", "CheckpointReporter"]
+           "load_checkpoint", "CheckpointReporter", "deserialize"]
 
 _FORMAT = "openmmvesicle-vesicle-1"
 
@@ -39,6 +39,27 @@ def write_atomic(path, data):
         except OSError:
             pass
         raise
+
+
+def deserialize(text):
+    """``openmm.XmlSerializer.deserialize(text)`` after checking that ``text`` is well-formed XML.
+
+    OpenMM 7.7's XML reader (irrXML, inside libOpenMM) reads past the end of a document that stops inside a tag
+    (a file cut short): AddressSanitizer reports it as a segmentation fault, and without it the result depends on
+    what lies behind the buffer. Python's expat parser checks the text first, so a damaged file raises
+    ``ValueError`` naming the line and column instead. Accepts ``str`` or ``bytes``; returns what OpenMM returns
+    (a System, an Integrator, a State or a Force; cast a MembraneForce with ``MembraneForce.cast``).
+    """
+    import xml.parsers.expat
+    import openmm
+    if isinstance(text, bytes):
+        text = text.decode("utf-8")
+    parser = xml.parsers.expat.ParserCreate()
+    try:
+        parser.Parse(text, True)
+    except xml.parsers.expat.ExpatError as e:
+        raise ValueError("deserialize: the XML is damaged or cut short (%s)" % e) from None
+    return openmm.XmlSerializer.deserialize(text)
 
 
 def _context(simulation_or_context, name):

@@ -126,3 +126,11 @@ def test_a_checkpoint_that_fails_half_way_leaves_a_context_that_refuses_to_step(
         integrator.step(1)
     context.loadCheckpoint(good)
     integrator.step(5)
+
+
+def test_deserialize_refuses_a_cut_document_before_openmms_parser_reads_past_its_end():
+    integrator = ov.MPCDIntegrator(1.0, 0.1, math.radians(130), 0.005)
+    good = openmm.XmlSerializer.serialize(integrator)
+    assert isinstance(ov.io.deserialize(good), openmm.Integrator)
+    with pytest.raises(ValueError, match="damaged or cut short"):
+        ov.io.deserialize(good[:len(good) // 2])
