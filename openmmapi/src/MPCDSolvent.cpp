@@ -556,9 +556,13 @@ void MPCDSolvent::setVelocities(const std::vector<double>& v) {
     if (v.size() != 3 * (size_t) solvent.size())
         fail("solvent velocities must have 3 numbers for each of the " + std::to_string(solvent.size()) +
              " solvent particles, got " + std::to_string(v.size()) + " numbers");
+    const double limit = speedLimit();
     for (int i = 0; i < solvent.size(); i++) {
         if (!(std::isfinite(v[3 * i]) && std::isfinite(v[3 * i + 1]) && std::isfinite(v[3 * i + 2])))
             fail("solvent particle " + std::to_string(i) + " has a velocity that is not finite");
+        if (!(std::abs(v[3 * i]) <= limit && std::abs(v[3 * i + 1]) <= limit && std::abs(v[3 * i + 2]) <= limit))
+            fail("solvent particle " + std::to_string(i) + " has a velocity above " + std::to_string(limit) +
+                 " nm/ps (10^4 cells per collision time)");
         solvent.vx[i] = v[3 * ids[i]];
         solvent.vy[i] = v[3 * ids[i] + 1];
         solvent.vz[i] = v[3 * ids[i] + 2];
@@ -633,6 +637,7 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     if (collisions > (uint64_t(1) << 62) || !(time >= 0 && std::isfinite(time)) || !std::isfinite(le.shearRate) ||
         !std::isfinite(le.originOffset) || !std::isfinite(le.originTime))
         fail("the checkpoint is corrupt (time, collision count or shear)");
+    const double limit = speedLimit();
     for (size_t i = 0; i < n; i++) {
         const double r[3] = {s.x[i], s.y[i], s.z[i]};
         for (int d = 0; d < 3; d++)
@@ -640,8 +645,9 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
                 fail("the checkpoint is corrupt (solvent particle " + std::to_string(i) + " outside the box)");
         if (isOutside(r))
             fail("the checkpoint is corrupt (solvent particle " + std::to_string(i) + " outside the walls)");
-        if (!(std::isfinite(s.vx[i]) && std::isfinite(s.vy[i]) && std::isfinite(s.vz[i])))
-            fail("the checkpoint is corrupt (solvent particle " + std::to_string(i) + " has a velocity that is not finite)");
+        if (!(std::abs(s.vx[i]) <= limit && std::abs(s.vy[i]) <= limit && std::abs(s.vz[i]) <= limit))
+            fail("the checkpoint is corrupt (solvent particle " + std::to_string(i) + " has a velocity that is not "
+                 "finite or above " + std::to_string(limit) + " nm/ps)");
     }
     std::vector<char> seen(n, 0);
     for (int id : newIds) {

@@ -89,9 +89,10 @@ void MPCDStep::checkState(const char* when) const {
                               "load a good checkpoint before stepping");
     const std::vector<Vec3>& X = *x;
     const std::vector<Vec3>& V = *v;
-    // Positions are not wrapped (membranes are contiguous), but a particle 10^5 box lengths away is damaged input
+    // Positions are not wrapped (membranes are contiguous), but a particle 10^5 box lengths (10^8 cells) away is damaged input
     // (and its cell indices would overflow).
-    const double far = 1e5 * std::max(box[0], std::max(box[1], box[2]));
+    const double far = std::min(1e5 * std::max(box[0], std::max(box[1], box[2])), 1e8 * fluid.cellSize());
+    const double fastest = fluid.speedLimit();
     for (size_t i = 0; i < masses.size(); i++) {
         if (!(std::isfinite(X[i][0]) && std::isfinite(X[i][1]) && std::isfinite(X[i][2])))
             throw OpenMMException("MPCDIntegrator: particle " + std::to_string(i) + " has a position that is not finite " +
@@ -99,12 +100,18 @@ void MPCDStep::checkState(const char* when) const {
         if (!(std::abs(X[i][0]) <= far && std::abs(X[i][1]) <= far && std::abs(X[i][2]) <= far)) {
             std::ostringstream m;
             m << "MPCDIntegrator: particle " << i << " is at (" << X[i][0] << ", " << X[i][1] << ", " << X[i][2]
-              << ") nm, more than 10^5 box lengths from the box, " << when;
+              << ") nm, more than 10^5 box lengths (or 10^8 cells) from the box, " << when;
             throw OpenMMException(m.str());
         }
         if (masses[i] > 0 && !(std::isfinite(V[i][0]) && std::isfinite(V[i][1]) && std::isfinite(V[i][2])))
             throw OpenMMException("MPCDIntegrator: particle " + std::to_string(i) + " has a velocity that is not finite " +
                                   when);
+        if (masses[i] > 0 && !(std::abs(V[i][0]) <= fastest && std::abs(V[i][1]) <= fastest && std::abs(V[i][2]) <= fastest)) {
+            std::ostringstream m;
+            m << "MPCDIntegrator: particle " << i << " has a velocity (" << V[i][0] << ", " << V[i][1] << ", " << V[i][2]
+              << ") nm/ps above " << fastest << " nm/ps (10^4 cells per collision time), " << when;
+            throw OpenMMException(m.str());
+        }
     }
 }
 

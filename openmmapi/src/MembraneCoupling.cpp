@@ -327,6 +327,15 @@ void MembraneCoupling::readCheckpoint(std::istream& in, int numSystemParticles) 
     checkpoint::read(in, bounces);
     if (!(nearTime >= 0 && nearTime <= fluid->collisionTime()) || (!reference.empty() && (int) reference.size() != numSystemParticles))
         throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
+    const double limit = fluid->speedLimit();
+    for (size_t q = 0; q < near.size(); q++)
+        if (!(nearPathSpeed[q] >= 0 && nearPathSpeed[q] <= 2 * limit) || std::isnan(nearClearance[q]))
+            throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent speeds)");
+    if (!(displacement >= 0 && std::isfinite(displacement)) || !(flipHeight >= 0 && std::isfinite(flipHeight)))
+        throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent margins)");
+    for (const Vec3& r : reference)
+        if (!(std::isfinite(r[0]) && std::isfinite(r[1]) && std::isfinite(r[2])))
+            throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (vertex reference positions)");
     rebuildLists();
     generation++;
 }

@@ -34,6 +34,7 @@ def small(density=3, integrator=None, platform="CPU"):
     ("position", float("nan"), "particle 3 has a position that is not finite"),
     ("position", 1e30, "particle 3 is at .* more than 10\\^5 box lengths"),
     ("velocity", float("inf"), "particle 3 has a velocity that is not finite"),
+    ("velocity", 1e9, "particle 3 has a velocity .* above .* nm/ps"),
 ])
 def test_a_bad_position_or_velocity_raises_naming_the_particle(what, value, message):
     context, integrator, x, _ = small()
@@ -134,3 +135,11 @@ def test_deserialize_refuses_a_cut_document_before_openmms_parser_reads_past_its
     assert isinstance(ov.io.deserialize(good), openmm.Integrator)
     with pytest.raises(ValueError, match="damaged or cut short"):
         ov.io.deserialize(good[:len(good) // 2])
+
+
+def test_a_solvent_velocity_beyond_ten_thousand_cells_per_collision_raises():
+    context, integrator, _, _ = small()
+    v = integrator.getSolventVelocities()
+    v[11, 0] = 1e9
+    with pytest.raises(openmm.OpenMMException, match="solvent particle 11 has a velocity above"):
+        integrator.setSolventVelocities(v)

@@ -97,6 +97,14 @@ public:
     /** The solvent's time at the start of the current collision interval (ps). */
     double intervalStart() const { return time; }
     double collisionTime() const { return settings.h; }
+    /**
+     * The largest speed (nm/ps) a particle may have: one that crosses 10^4 cells plus two box edges in a collision
+     * time is damaged input (checkpoints, setVelocities, the System's particles), and its reach would overflow the
+     * cell indices.
+     */
+    double speedLimit() const {
+        return (1e4 * settings.cellSize + 2 * std::max(box.L[0], std::max(box.L[1], box.L[2]))) / settings.h;
+    }
     double particleMass() const { return settings.mass; }
     double cellSize() const { return settings.cellSize; }
     /** The body force per mass, or nullptr if there is none. */
