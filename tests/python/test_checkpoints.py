@@ -155,6 +155,9 @@ def test_write_atomic_leaves_the_old_file_when_interrupted(tmp_path, monkeypatch
         io.write_atomic(path, b"new contents, never complete")
     assert path.read_bytes() == b"old contents"
     assert os.listdir(tmp_path) == ["file.bin"]  # no temporary file left behind
+    umask = os.umask(0)
+    os.umask(umask)
+    assert os.stat(path).st_mode & 0o777 == 0o666 & ~umask  # as open() would make it
 
 
 def test_a_damaged_checkpoint_file_raises_before_anything_is_loaded(tmp_path):
