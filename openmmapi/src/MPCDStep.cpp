@@ -261,11 +261,12 @@ void MPCDStep::advanceFast(OpenMM::ContextImpl& context, double tau, int depth) 
         throw OpenMMException(m.str());
     }
     if (++subStepsThisStep > MAX_SUBSTEPS_PER_STEP) {
-        // Every half failed again: the step cannot make progress. Name the fastest vertex and the largest force.
+        // Every half failed again: the step cannot make progress. Name the fastest vertex and the largest force
+        // (after the failed sub-step; read from the Context's arrays, whatever the layout of the saved ones).
         int fastest = -1, pushed = -1;
         double vmax = -1, fmax = -1;
         for (int i : membraneVertices) {
-            const double s = std::sqrt(savedV[i].dot(savedV[i])), g = std::sqrt(savedF[i].dot(savedF[i]));
+            const double s = std::sqrt(V[i].dot(V[i])), g = std::sqrt(fastForces[i].dot(fastForces[i]));
             if (!(s <= vmax)) { vmax = s; fastest = i; }
             if (!(g <= fmax)) { fmax = g; pushed = i; }
         }
