@@ -83,6 +83,8 @@ MPCDSettings MPCDSettings::fromIntegrator(const MPCDIntegrator& integrator) {
         fail("the cell size must be positive");
     if (!(s.density >= 0 && std::isfinite(s.density)))
         fail("the solvent density must be >= 0");
+    if (s.density > 1e4)
+        fail("the solvent density " + std::to_string(s.density) + " per cell is more than 10^4 (MPCD uses 3 to 20)");
     if (!(s.mass > 0 && std::isfinite(s.mass)))
         fail("the solvent mass must be positive");
     for (double g : s.acceleration)
@@ -92,6 +94,29 @@ MPCDSettings MPCDSettings::fromIntegrator(const MPCDIntegrator& integrator) {
         fail("the shear rate must be finite");
     if (s.geometry != MPCDIntegrator::Periodic && s.shearRate != 0)
         fail("Lees-Edwards shear needs the periodic geometry (no walls)");
+    // Finite but absurd values (read from a damaged file) would overflow the velocities within a few collisions:
+    // bound the dimensionless numbers of the collision interval (typical values are near 0.1 or far below). Without
+    // solvent (density 0, a Langevin run of the membrane alone) there is nothing to overflow.
+    const bool solvent = s.density > 0;
+    const double path = s.h * std::sqrt(s.kT / s.mass);
+    if (solvent && !(path <= 100 * s.cellSize)) {
+        std::stringstream m;
+        m << "the thermal path per collision h sqrt(kT/m) = " << path << " nm is more than 100 cell sizes ("
+          << s.cellSize << " nm): kT, the collision time or the solvent mass is wrong";
+        fail(m.str());
+    }
+    if (solvent && !(std::abs(s.shearRate) * s.h <= 1)) {
+        std::stringstream m;
+        m << "the shear rate " << s.shearRate << " /ps times the collision time " << s.h << " ps is more than 1";
+        fail(m.str());
+    }
+    for (double g : s.acceleration)
+        if (solvent && !(std::abs(g) * s.h * s.h <= 100 * s.cellSize)) {
+            std::stringstream m;
+            m << "the body acceleration " << g << " nm/ps^2 moves a particle more than 100 cell sizes per collision "
+                 "time";
+            fail(m.str());
+        }
     if (s.geometry == MPCDIntegrator::Capillary && (s.acceleration[0] != 0 || s.acceleration[1] != 0))
         fail("in a capillary the body acceleration must be along its axis (z)");
     return s;
@@ -110,7 +135,12 @@ void MPCDSolvent::initialize(const MPCDSettings& newSettings, const Vec3& boxLen
         }
         if (std::round(boxLengths[d] / a) < 3)
             fail(std::string("the box is too small: at least 3 cells along ") + "xyz"[d] + " are needed");
+        if (!(boxLengths[d] / a <= 1 << 16))
+            fail(std::string("the box has more than 65536 cells along ") + "xyz"[d] + " (box " +
+                 std::to_string(boxLengths[d]) + " nm, cell size " + std::to_string(a) + " nm)");
     }
+    if (boxLengths[0] / a * (boxLengths[1] / a) * (boxLengths[2] / a) > double(1 << 30))
+        fail("the box has more than 2^30 cells");
     box = mpcd::Box(boxLengths[0], boxLengths[1], boxLengths[2]);
     const double cellVolume = a * a * a;
     double freeVolume = box.L[0] * box.L[1] * box.L[2];
@@ -526,9 +556,13 @@ void MPCDSolvent::setVelocities(const std::vector<double>& v) {
     if (v.size() != 3 * (size_t) solvent.size())
         fail("solvent velocities must have 3 numbers for each of the " + std::to_string(solvent.size()) +
              " solvent particles, got " + std::to_string(v.size()) + " numbers");
+    const double limit = speedLimit();
     for (int i = 0; i < solvent.size(); i++) {
         if (!(std::isfinite(v[3 * i]) && std::isfinite(v[3 * i + 1]) && std::isfinite(v[3 * i + 2])))
             fail("solvent particle " + std::to_string(i) + " has a velocity that is not finite");
+        if (!(std::abs(v[3 * i]) <= limit && std::abs(v[3 * i + 1]) <= limit && std::abs(v[3 * i + 2]) <= limit))
+            fail("solvent particle " + std::to_string(i) + " has a velocity above " + std::to_string(limit) +
+                 " nm/ps (10^4 cells per collision time)");
         solvent.vx[i] = v[3 * ids[i]];
         solvent.vy[i] = v[3 * ids[i] + 1];
         solvent.vz[i] = v[3 * ids[i] + 2];
@@ -597,6 +631,30 @@ void MPCDSolvent::readCheckpoint(std::istream& in) {
     read(in, newBulkTime);
     if (!(newBulkTime >= 0 && newBulkTime <= settings.h))
         fail("the checkpoint is corrupt");
+    // Every value is checked before it is used (the frame's checksum catches damage; these catch a checkpoint
+    // that is consistent but wrong): the counters, the shear, each particle inside the box and the free volume
+    // with a finite velocity, and the user order a permutation.
+    if (collisions > (uint64_t(1) << 62) || !(time >= 0 && std::isfinite(time)) || !std::isfinite(le.shearRate) ||
+        !std::isfinite(le.originOffset) || !std::isfinite(le.originTime))
+        fail("the checkpoint is corrupt (time, collision count or shear)");
+    const double limit = speedLimit();
+    for (size_t i = 0; i < n; i++) {
+        const double r[3] = {s.x[i], s.y[i], s.z[i]};
+        for (int d = 0; d < 3; d++)
+            if (!(r[d] >= 0 && r[d] <= box.L[d]))
+                fail("the checkpoint is corrupt (solvent particle " + std::to_string(i) + " outside the box)");
+        if (isOutside(r))
+            fail("the checkpoint is corrupt (solvent particle " + std::to_string(i) + " outside the walls)");
+        if (!(std::abs(s.vx[i]) <= limit && std::abs(s.vy[i]) <= limit && std::abs(s.vz[i]) <= limit))
+            fail("the checkpoint is corrupt (solvent particle " + std::to_string(i) + " has a velocity that is not "
+                 "finite or above " + std::to_string(limit) + " nm/ps)");
+    }
+    std::vector<char> seen(n, 0);
+    for (int id : newIds) {
+        if (id < 0 || id >= (int64_t) n || seen[id])
+            fail("the checkpoint is corrupt (the solvent's order)");
+        seen[id] = 1;
+    }
     bulkTime = newBulkTime;
     solvent = std::move(s);
     ids = std::move(newIds);

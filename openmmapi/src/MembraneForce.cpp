@@ -20,9 +20,15 @@ void requireTarget(double stiffness, double target, const std::string& what) {
         throw OpenMMException("MembraneForce: " + what + " must be positive (got " + std::to_string(target) + ")");
 }
 
+/** The largest membrane index (a million membranes per force; a larger index is a mistake or damaged input). */
+const int MAX_MEMBRANE = 1 << 20;
+
 void requireMembrane(int membrane) {
     if (membrane < 0)
         throw OpenMMException("MembraneForce: membrane index " + std::to_string(membrane) + " is negative");
+    if (membrane > MAX_MEMBRANE)
+        throw OpenMMException("MembraneForce: membrane index " + std::to_string(membrane) + " is above " +
+                              std::to_string(MAX_MEMBRANE));
 }
 
 } // namespace
@@ -192,5 +198,13 @@ std::vector<int> MembraneForce::getTrianglesInContext(OpenMM::Context& context) 
 }
 
 void MembraneForce::setTrianglesInContext(OpenMM::Context& context, const std::vector<int>& corners) {
-    dynamic_cast<MembraneForceImpl&>(getImplInContext(context)).setTriangles(corners);
+    dynamic_cast<MembraneForceImpl&>(getImplInContext(context)).setTriangles(getContextImpl(context), corners);
+}
+
+std::string MembraneForce::createCheckpoint(OpenMM::Context& context) {
+    return dynamic_cast<MembraneForceImpl&>(getImplInContext(context)).createCheckpoint();
+}
+
+void MembraneForce::loadCheckpoint(OpenMM::Context& context, const std::string& checkpointData) {
+    dynamic_cast<MembraneForceImpl&>(getImplInContext(context)).loadCheckpoint(getContextImpl(context), checkpointData);
 }

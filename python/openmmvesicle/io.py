@@ -4,14 +4,138 @@ Positions are (N, 3) float arrays in nm, triangles (M, 3) int arrays of vertex i
 from outside).
 """
 import json
+import os
+import tempfile
 
 import numpy as np
 
 from .mesh import positions_nm
 
-__all__ = ["save_vesicle", "load_vesicle", "write_ply", "write_vtk"]
+__all__ = ["save_vesicle", "load_vesicle", "write_ply", "write_vtk", "write_atomic", "save_checkpoint",
+           "load_checkpoint", "CheckpointReporter", "deserialize"]
 
 _FORMAT = "openmmvesicle-vesicle-1"
+
+
+def write_atomic(path, data):
+    """Write ``data`` (bytes) to ``path`` so that the file is either the old one or the new one, never a part.
+
+    The bytes go to a temporary file in the same folder, are flushed to the disk (fsync), and the temporary file
+    replaces ``path`` with ``os.replace`` (atomic on POSIX): a process killed at any moment leaves the previous
+    complete file behind (and at worst a stray temporary file).
+    """
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # the mode open() would give (mkstemp makes it private)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def deserialize(text):
+    """``openmm.XmlSerializer.deserialize(text)`` after checking that ``text`` is well-formed XML.
+
+    OpenMM 7.7's XML reader (irrXML, inside libOpenMM) reads past the end of a document that stops inside a tag
+    (a file cut short): AddressSanitizer reports it as a segmentation fault, and without it the result depends on
+    what lies behind the buffer. Python's expat parser checks the text first, so a damaged file raises
+    ``ValueError`` naming the line and column instead. Accepts ``str`` or ``bytes``; returns what OpenMM returns
+    (a System, an Integrator, a State or a Force; cast a MembraneForce with ``MembraneForce.cast``).
+    """
+    import xml.parsers.expat
+    import openmm
+    if isinstance(text, bytes):
+        text = text.decode("utf-8")
+    parser = xml.parsers.expat.ParserCreate()
+    try:
+        parser.Parse(text, True)
+    except xml.parsers.expat.ExpatError as e:
+        raise ValueError("deserialize: the XML is damaged or cut short (%s)" % e) from None
+    return openmm.XmlSerializer.deserialize(text)
+
+
+def _context(simulation_or_context, name):
+    import openmm
+    context = getattr(simulation_or_context, "context", simulation_or_context)
+    if not isinstance(context, openmm.Context):
+        raise TypeError("%s: expected an openmm.Context or an openmm.app.Simulation, got %r"
+                        % (name, type(simulation_or_context).__name__))
+    return context
+
+
+def save_checkpoint(simulation_or_context, path):
+    """Save a checkpoint of a Context (or of an ``openmm.app.Simulation``'s Context) to ``path``, atomically.
+
+    Unlike ``Context.createCheckpoint`` / ``Simulation.saveCheckpoint``, it holds the triangles of every
+    MembraneForce (which bond flips change) under every integrator (Verlet, Langevin, MPCDIntegrator), with the
+    flips' random state: :func:`load_checkpoint` continues the run bit for bit, in this process or another. The
+    file is OpenMM's checkpoint and each MembraneForce's state in one frame with a format version and a checksum
+    (``openmmvesicle.createContextCheckpoint``); it is written by :func:`write_atomic`, so a run killed while
+    saving keeps its previous checkpoint. Returns the number of bytes written.
+    """
+    from .vesicleplugin import createContextCheckpoint
+    data = createContextCheckpoint(_context(simulation_or_context, "save_checkpoint"))
+    write_atomic(path, data)
+    return len(data)
+
+
+_CONTEXT_CHECKPOINT_MAGIC = b"OVContxt"  # the first bytes of createContextCheckpoint's frame
+
+
+def load_checkpoint(simulation_or_context, path, legacy=False):
+    """Restore a checkpoint of :func:`save_checkpoint` from ``path`` into a Context (or a Simulation's Context) of
+    the same System on the same platform: positions, velocities, parameters, the integrator's state (under
+    MPCDIntegrator the solvent) and every MembraneForce's triangles and flip state. A damaged or cut file raises
+    ``openmm.OpenMMException`` ("corrupted"/"truncated") before anything is loaded.
+
+    With ``legacy=True`` a file that is not one of :func:`save_checkpoint` (no frame at its start) is loaded as
+    OpenMM's own ``Context.createCheckpoint`` bytes (files of ``Simulation.saveCheckpoint``, of older versions of
+    :meth:`openmmvesicle.runs.Run.advance`).
+    """
+    from .vesicleplugin import loadContextCheckpoint
+    context = _context(simulation_or_context, "load_checkpoint")
+    with open(path, "rb") as f:
+        data = f.read()
+    if legacy and not data.startswith(_CONTEXT_CHECKPOINT_MAGIC):
+        context.loadCheckpoint(data)
+        return
+    loadContextCheckpoint(context, data)
+
+
+class CheckpointReporter:
+    """An ``openmm.app`` reporter that saves :func:`save_checkpoint` files every ``reportInterval`` steps.
+
+    Unlike ``openmm.app.CheckpointReporter`` (which writes ``Context.createCheckpoint`` into an open file), each
+    checkpoint holds the triangulation under every integrator and is written atomically (temporary file and
+    ``os.replace``): a run killed at any moment leaves a complete checkpoint of its last report behind. Restore it
+    with :func:`load_checkpoint`.
+    """
+
+    def __init__(self, file, reportInterval):
+        self._path = os.fspath(file)
+        self._reportInterval = int(reportInterval)
+        if self._reportInterval < 1:
+            raise ValueError("CheckpointReporter: reportInterval must be at least 1, got %r" % reportInterval)
+
+    def describeNextReport(self, simulation):
+        """Steps to the next report; no positions, velocities, forces or energies needed (OpenMM's reporter API)."""
+        steps = self._reportInterval - simulation.currentStep % self._reportInterval
+        return (steps, False, False, False, False)
+
+    def report(self, simulation, state):
+        """Save the checkpoint (OpenMM's reporter API)."""
+        save_checkpoint(simulation, self._path)
 
 
 def _as_mesh(positions, triangles, name):
