@@ -13,8 +13,8 @@ restart. The summary is <directory>/summary.txt.
 
     PYTHONPATH=build/lib/python3/dist-packages /usr/bin/python3 scripts/soak.py --steps 1000000 --check 20000
 
-(162 vertices, box 16^3 nm (capillary: radius 6 nm, box 16 x 16 x 20 nm), n = 10, h = 0.1 ps, dt = h/20, flips
-every collision.)
+(162 vertices, box 16^3 nm (capillary: radius 6 nm, box 16 x 16 x 20 nm; shear: box 16 x 16 x 20 nm and a weak
+harmonic trap on the vesicle's centre along z), n = 10, h = 0.1 ps, dt = h/20, flips every collision.)
 """
 import argparse
 import math
@@ -34,13 +34,23 @@ CASES = ("rest", "shear", "capillary", "rbc_capillary")
 def build(case, seed):
     v, t = builders.sphere(162)
     capillary = case in ("capillary", "rbc_capillary")
-    box = (16.0, 16.0, 20.0) if capillary else (16.0, 16.0, 16.0)
+    box = (16.0, 16.0, 20.0) if capillary else (16.0, 16.0, 20.0) if case == "shear" else (16.0, 16.0, 16.0)
     extra = {"shear_modulus": 3.4 * KT} if case == "rbc_capillary" else {}
     if capillary:
         v = builders.align(v, longest=2)
     system, x, force = builders.vesicle_system(v, t, box, kT=KT, flips=(3.0, 20),
                                                capillary_radius=6.0 if capillary else None, **extra)
     force.setBondFlipSeed(seed)
+    if case == "shear":
+        # The vesicle diffuses (a few nm per ns) and would reach the Lees-Edwards boundary, which the integrator
+        # refuses (in a 16 nm box it did after 5.4e5 steps): a weak harmonic trap on its centre's z, k = 1
+        # kJ/mol/nm^2 (thermal amplitude sqrt(kT/k) = 1 nm, period 2 pi sqrt(M/k) = 80 ps for 162 amu).
+        trap = openmm.CustomCentroidBondForce(1, "0.5 * k * (z1 - zc)^2")
+        trap.addGlobalParameter("k", 1.0)
+        trap.addGlobalParameter("zc", box[2] / 2)
+        trap.addGroup(list(range(len(x))))
+        trap.addBond([0], [])
+        system.addForce(trap)
     integrator = ov.MPCDIntegrator(KT, 0.1, math.radians(130), 0.005)
     integrator.setSolventDensity(10)
     integrator.setRandomNumberSeed(seed)
