@@ -26,6 +26,7 @@ def run(n, tolerance, kT, mass, total_time, dt, seed, threads):
     integrator = ov.MPCDIntegrator(kT, 20 * dt, math.radians(130), dt)
     integrator.setSolventDensity(0)
     integrator.setStepEnergyTolerance(tolerance * kT)
+    integrator.setRandomNumberSeed(seed)  # the vertices collide among themselves every 20 steps (SRD)
     context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"), {"Threads": str(threads)})
     context.setPositions(x)
     context.setVelocitiesToTemperature(kT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(

@@ -572,7 +572,8 @@ void MembraneCalculator::buildSteepClusters() {
         unite(steepPairs[k], steepPairs[k + 1]);
     // Number the clusters by their smallest vertex, in vertex order.
     clusterIndex.assign(n, -1);
-    std::vector<char> used(n, 0);
+    std::vector<char>& used = clusterUsed;
+    used.assign(n, 0);
     for (int e : steepBonds)
         used[mesh.edges[2 * e]] = used[mesh.edges[2 * e + 1]] = 1;
     for (int i : steepPairs)
@@ -590,7 +591,8 @@ void MembraneCalculator::buildSteepClusters() {
         for (int c = 0; c < numClusters; c++)
             start[c + 1] += start[c];
         clusterScratch.resize(items.size());
-        std::vector<int> cursor(start.begin(), start.end() - 1);
+        std::vector<int>& cursor = clusterCursor;
+        cursor.assign(start.begin(), start.end() - 1);
         for (int k = 0; k < count; k++) {
             const int slot = cursor[clusterOf(&items[width * k])]++;
             for (int w = 0; w < width; w++)
@@ -600,7 +602,8 @@ void MembraneCalculator::buildSteepClusters() {
     };
     group(steepBonds, 1, [&](const int* e) { return clusterIndex[find(mesh.edges[2 * *e])]; }, clusterBondStart);
     group(steepPairs, 2, [&](const int* p) { return clusterIndex[find(p[0])]; }, clusterPairStart);
-    std::vector<int> vertices;
+    std::vector<int>& vertices = clusterVertices;
+    vertices.clear();
     for (int i = 0; i < n; i++)
         if (used[i])
             vertices.push_back(i);

@@ -56,6 +56,16 @@ struct Membrane {
         force->setAreaConstraint(50.0, 1.02 * meshArea(positions, triangles));
         force->setVolumeConstraint(30.0, 0.97 * meshVolume(positions, triangles));
     }
+    /** -dU/dx_i[d] by central differences of step h (the Context is left at positions with x_i[d] - h). */
+    double centralForce(int i, int d, double h) {
+        std::vector<Vec3> x = positions;
+        x[i][d] = positions[i][d] + h;
+        context->setPositions(x);
+        const double up = energy();
+        x[i][d] = positions[i][d] - h;
+        context->setPositions(x);
+        return -(up - energy()) / (2 * h);
+    }
     void perturb(double amplitude, unsigned seed) {
         std::mt19937 rng(seed);
         std::uniform_real_distribution<double> u(-amplitude, amplitude);
@@ -185,14 +195,7 @@ TEST(MembraneForce, ForcesAreTheGradientOfTheEnergy) {
     std::uniform_int_distribution<int> pick(0, (int) m.positions.size() - 1);
     for (int trial = 0; trial < 40; trial++) {
         const int i = pick(rng), d = trial % 3;
-        std::vector<Vec3> x = m.positions;
-        x[i][d] = m.positions[i][d] + h;
-        context.setPositions(x);
-        const double up = m.energy();
-        x[i][d] = m.positions[i][d] - h;
-        context.setPositions(x);
-        const double down = m.energy();
-        EXPECT_NEAR(forces[i][d], -(up - down) / (2 * h), 1e-6 * (1 + std::abs(forces[i][d])))
+        EXPECT_NEAR(forces[i][d], m.centralForce(i, d, h), 1e-6 * (1 + std::abs(forces[i][d])))
             << "particle " << i << " component " << d;
     }
 }
@@ -773,14 +776,7 @@ TEST(MembraneForce, ForcesAreTheGradientAtTheTetherAndRepulsionWalls) {
         if (!check[i])
             continue;
         for (int d = 0; d < 3; d++) {
-            std::vector<Vec3> x = m.positions;
-            x[i][d] = m.positions[i][d] + h;
-            context.setPositions(x);
-            const double up = m.energy();
-            x[i][d] = m.positions[i][d] - h;
-            context.setPositions(x);
-            const double down = m.energy();
-            EXPECT_NEAR(forces[i][d], -(up - down) / (2 * h), 1e-5 * (1 + std::abs(forces[i][d])))
+            EXPECT_NEAR(forces[i][d], m.centralForce((int) i, d, h), 1e-5 * (1 + std::abs(forces[i][d])))
                 << "particle " << i << " component " << d;
             checked++;
         }

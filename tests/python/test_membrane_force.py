@@ -292,15 +292,8 @@ def test_set_triangle_parameters_changes_the_mesh_a_new_context_sees(platform):
     volume = ov.mesh.volume(3.3 * v, t)
     force.setVolumeConstraint(40.0, 1.1 * volume, 1)   # membrane 1 only: U_V = k (V - V0)^2 / (2 V0)
     context, integ = context_for(system, x, platform)
-    single = openmm.System()
-    for _ in v:
-        single.addParticle(1.0)
-    alone = ov.MembraneForce()
-    for tri in t:
-        alone.addTriangle(*[int(i) for i in tri])
-    alone.setBendingRigidity(20.0)
-    single.addForce(alone)
-    one = energy(context_for(single, 3.3 * v, platform)[0])
+    single, _, y, _ = make_vesicle(subdivisions=2, radius=3.3, kappa=20.0, tether=False)
+    one = energy(context_for(single, y, platform)[0])
     assert one == pytest.approx(8 * math.pi * 20.0 * ov.mesh.area(v, t) / (4 * math.pi), rel=2e-4)
     expected = 2 * one + 40.0 * (0.1 * volume) ** 2 / (2 * 1.1 * volume)
     assert energy(context) == pytest.approx(expected, rel=1e-12)

@@ -182,7 +182,8 @@ private:
     // Both grouped by cluster: cluster k holds steepBonds[clusterBondStart[k] ..) and the pairs
     // steepPairs[2 clusterPairStart[k] ..), its System particles clusterParticles[clusterParticleStart[k] ..).
     std::vector<int> clusterBondStart = {0}, clusterPairStart = {0}, clusterParticleStart = {0}, clusterParticles;
-    std::vector<int> clusterRoot, clusterIndex, clusterScratch; // union-find and sorting scratch
+    std::vector<int> clusterRoot, clusterIndex, clusterScratch, clusterCursor, clusterVertices; // scratch
+    std::vector<char> clusterUsed;
     void buildSteepClusters();
 };
 
