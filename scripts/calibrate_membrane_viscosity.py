@@ -50,7 +50,8 @@ Each run starts with ``--equilibrate`` ps of Langevin dynamics at kT (friction 1
 from the built sphere (at its energy minimum) would settle near 0.8 kT. The step-energy tolerance is 0.1 kT:
 with the integrator's default (1 kT) NVE at dt = 0.005 ps heats this membrane (kinetic energy per vertex
 from 1.5 to 2.1 kT in 15 ps, measured). ``--series PREFIX`` saves the amplitude series per rate, and
-``--from-series PREFIX`` analyses saved series again without simulating.
+``--from-series PREFIX`` analyses saved series again without simulating. ``--pieces DIR`` makes the work
+resumable: each (rate, seed) run (a few minutes) is saved to DIR when it ends and loaded when it is there.
 
 Units: nm, ps, amu, kJ/mol; eta_mb in amu/ps (= kJ/mol ps/nm^2).
 
@@ -67,65 +68,9 @@ import numpy as np
 import openmm
 
 import openmmvesicle as ov
+from openmmvesicle.analysis import toroidal_amplitudes
 
 KB = openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(openmm.unit.kilojoule_per_mole / openmm.unit.kelvin)
-
-
-# ----------------------------------------------------------------------------------------------------------
-# Toroidal modes
-# ----------------------------------------------------------------------------------------------------------
-
-def _harmonic_gradients(r, l, radius):
-    """Gradients (K, N, 3) of the real solid harmonics of degree l (polynomials divided by radius^l).
-
-    l = 1: x, y, z; l = 2: xy, yz, xz, x^2 - y^2, 3z^2 - r^2. Positions r (N, 3) relative to the centre.
-    """
-    x, y, z = r[:, 0], r[:, 1], r[:, 2]
-    zero = np.zeros_like(x)
-    one = np.ones_like(x)
-    if l == 1:
-        g = [(one, zero, zero), (zero, one, zero), (zero, zero, one)]
-    elif l == 2:
-        g = [(y, x, zero),                      # xy
-             (zero, z, y),                      # yz
-             (z, zero, x),                      # xz
-             (2 * x, -2 * y, zero),             # x^2 - y^2
-             (-2 * x, -2 * y, 4 * z)]           # 3z^2 - r^2 = 2z^2 - x^2 - y^2
-    else:
-        raise ValueError("toroidal modes: only l = 1 and l = 2 are implemented, got %r" % (l,))
-    return np.array([np.column_stack(c) for c in g]) / radius ** l
-
-
-def toroidal_fields(positions, masses, l=2, radius=1.0):
-    """The toroidal fields T_i = n_i x grad Y(r_i) of the real degree-l harmonics at the vertices.
-
-    positions : (N, 3) vertex positions (nm); masses : (N,) (amu). Positions are taken relative to the
-    centre of mass; n_i = r_i / |r_i| is the radial unit vector, grad Y the gradient of the polynomial
-    (divided by radius^l). Returns a (K, N, 3) array, K = 2l + 1.
-    """
-    m = np.asarray(masses, dtype=float)
-    r = np.asarray(positions, dtype=float)
-    r = r - (m[:, None] * r).sum(axis=0) / m.sum()
-    n = r / np.linalg.norm(r, axis=1)[:, None]
-    return np.cross(n[None, :, :], _harmonic_gradients(r, l, radius))
-
-
-def toroidal_amplitudes(positions, velocities, masses, l=2, radius=1.0):
-    """Amplitudes a_k = sum_i m_i v_i . T_ki / sum_i m_i T_ki . T_ki of the degree-l toroidal modes.
-
-    The mass-weighted least-squares projection of the vertex velocities (N, 3) (nm/ps) on each toroidal
-    field of :func:`toroidal_fields` (one per real harmonic: l = 2 gives xy, yz, xz, x^2 - y^2, 3z^2 - r^2).
-    The velocities are taken relative to the centre-of-mass velocity. For a rigid rotation v = w x r on a
-    sphere |r_i| = radius, the l = 1 amplitudes are -w radius^2. Returns a (2l + 1,) array (its scale
-    depends on that of the fields; the ratio C(0) / int C does not).
-    """
-    m = np.asarray(masses, dtype=float)
-    v = np.asarray(velocities, dtype=float)
-    v = v - (m[:, None] * v).sum(axis=0) / m.sum()
-    T = toroidal_fields(positions, m, l, radius)
-    num = np.einsum("i,kij,ij->k", m, T, v)
-    den = np.einsum("i,kij,kij->k", m, T, T)
-    return num / den
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -297,7 +242,7 @@ def maxwell_fit(c, dt, rho_r2, tmax, q2=4.0):
 # Simulation
 # ----------------------------------------------------------------------------------------------------------
 
-def flip_schedule(rate, dt, min_attempts_per_sweep=0.01):
+def flip_schedule(rate, dt, min_attempts_per_sweep=0.01, interval=None):
     """(attempts_per_bond, interval_steps) for a flip rate (attempts per bond per ps) at step dt (ps).
 
     interval = max(1, ceil(min_attempts_per_sweep / (rate dt))) so that each sweep tries at least that fraction
@@ -305,7 +250,8 @@ def flip_schedule(rate, dt, min_attempts_per_sweep=0.01):
     """
     if rate <= 0:
         return 0.0, 1
-    interval = max(1, int(math.ceil(min_attempts_per_sweep / (rate * dt) - 1e-9)))
+    if interval is None:
+        interval = max(1, int(math.ceil(min_attempts_per_sweep / (rate * dt) - 1e-9)))
     return rate * dt * interval, interval
 
 
@@ -331,7 +277,7 @@ def simulate(rate, steps, seed, args, rotation=0.0, log=sys.stderr):
     x, t = ov.builders.sphere(args.vertices)
     area0, volume0 = ov.mesh.area(x, t), ov.mesh.volume(x, t)
     radius = math.sqrt(area0 / (4 * math.pi))
-    size = float(math.ceil(2 * np.ptp(x, axis=0).max() + 4))
+    size = float(math.ceil(2 * np.ptp(x, axis=0).max() + 4)) if args.medium == "none" else args.box
     x = x - x.mean(axis=0) + size / 2
     n = len(x)
     m = np.full(n, mass)
@@ -339,14 +285,23 @@ def simulate(rate, steps, seed, args, rotation=0.0, log=sys.stderr):
     system.setDefaultPeriodicBoxVectors(openmm.Vec3(size, 0, 0), openmm.Vec3(0, size, 0), openmm.Vec3(0, 0, size))
     for _ in range(n):
         system.addParticle(mass)
-    attempts, interval = flip_schedule(rate, dt)
+    attempts, interval = flip_schedule(rate, dt, interval=args.flip_interval)
     force = ov.builders.membrane_force(t, kT=kT, kappa=args.kappa, area=area0, volume=volume0,
                                        flips=(attempts, interval) if attempts > 0 else None)
     force.setBondFlipSeed(seed)
     system.addForce(force)
-    # no collisions unless --h is given: h = 10^8 dt is longer than any run
-    integrator = ov.MPCDIntegrator(kT, args.h if args.h > 0 else dt * 10 ** 8, math.radians(130), dt)
-    integrator.setSolventDensity(0)
+    # without --h, collisions that do nothing (rotation angle 1e-9 rad, no thermostat); a collision time beyond the run
+    # would put the integrator's speed limit (10^4 cells per collision time) below thermal speeds
+    if args.medium == "solvent":
+        integrator = ov.MPCDIntegrator(kT, 0.1, math.radians(130), dt)      # the paper's solvent, thermostat on
+        integrator.setSolventDensity(10)
+        integrator.setThermostat(True)
+    elif args.h > 0:
+        integrator = ov.MPCDIntegrator(kT, args.h, math.radians(130), dt)
+        integrator.setSolventDensity(0)
+    else:
+        integrator = ov.MPCDIntegrator(kT, 1.0, 1e-9, dt)
+        integrator.setSolventDensity(0)
     integrator.setStepEnergyTolerance(args.energy_tolerance * kT)
     integrator.setRandomNumberSeed(seed)
     platform = openmm.Platform.getPlatformByName(args.platform)
@@ -354,7 +309,10 @@ def simulate(rate, steps, seed, args, rotation=0.0, log=sys.stderr):
     context = openmm.Context(system, integrator, platform, props)
     context.setPositions(x)
     context.setVelocitiesToTemperature(kT / KB, seed)
-    if args.equilibrate > 0:
+    if args.equilibrate > 0 and args.medium == "solvent":
+        integrator.step(int(round(args.equilibrate / dt)))        # the solvent thermalizes the membrane
+        x = np.asarray(context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer))
+    elif args.equilibrate > 0:
         # Langevin equilibration at kT (the built sphere is at its energy minimum: NVE from it alone would
         # settle near 0.8 kT), with flips at the same rate; then NVE
         integrator.setFriction(1.0)
@@ -407,6 +365,22 @@ def simulate(rate, steps, seed, args, rotation=0.0, log=sys.stderr):
     return out
 
 
+def run_piece(rate, seed, args):
+    """One (rate, seed) run as a resumable piece: loaded from --pieces DIR if it is there, else simulated and saved
+    there (atomically), so a calibration that is stopped, or extended by rates or seeds, redoes nothing."""
+    import os
+    os.makedirs(args.pieces, exist_ok=True)
+    path = os.path.join(args.pieces, "%s_rate%g_seed%d_steps%d.npz" % (args.medium, rate, seed, args.steps))
+    if os.path.exists(path):
+        d = np.load(path)
+        return {k: (d[k] if d[k].ndim else d[k].item()) for k in d.files}
+    out = simulate(rate, args.steps, seed, args, rotation=args.rotation)
+    tmp = path + ".tmp.npz"
+    np.savez(tmp, **out)
+    os.replace(tmp, path)
+    return out
+
+
 def load_series(prefix, rate, args):
     """The runs of one rate saved with --series (for analysis without simulating)."""
     d = np.load("%s_rate%g.npz" % (prefix, rate))
@@ -438,6 +412,11 @@ def analyse(runs, args):
     rho = run0["n"] * args.mass / run0["area0"]
     rho_r2 = rho * run0["radius"] ** 2
     res = viscosity_from_blocks(np.array(blocks), dtr, rho_r2, args.window, args.noise_factor, rule=args.cutoff_rule)
+    if args.medium == "solvent":
+        # rho R^2 C(0) / (4 int C) is R^2 / 4 times the mode's whole friction per area, 4 eta_mb / R^2 + 5 eta0 / R
+        # (the Stokes tractions outside and inside, (l + 2) + (l - 1) for l = 2): subtract the solvent's share
+        for key in ("eta", "eta_shifted"):
+            res[key] -= 5 * args.eta0 * run0["radius"] / 4
     c = res["c"]
     res["tau_exp"], res["eta_exp"] = exponential_fit(c, dtr, rho_r2)
     res["tau_mx"], res["omega0_mx"], res["eta_mx"] = maxwell_fit(c, dtr, rho_r2, max(res["cutoff"], 5 * dtr))
@@ -465,6 +444,12 @@ def main(argv=None):
     p.add_argument("--output", default="membrane_viscosity.csv", help="the calibration table (CSV)")
     p.add_argument("--details", default=None, help="optional CSV with fits, cut-offs and run statistics")
     p.add_argument("--series", default=None, help="optional prefix: save the amplitude series per rate (.npz)")
+    p.add_argument("--pieces", default=None,
+                   help="directory of resumable pieces: each (rate, seed) run is saved there when done and loaded "
+                        "instead of simulated when it is there")
+    p.add_argument("--flip-interval", type=int, default=None,
+                   help="MD steps between flip passes (default: as few as give 0.01 attempts per bond per pass; "
+                        "openmmvesicle.runs uses one pass per collision time, 20 steps)")
     p.add_argument("--from-series", default=None,
                    help="analyse the series saved by --series PREFIX (same --rates, --seeds, --stride, --dt, --steps) "
                         "instead of simulating")
@@ -477,6 +462,11 @@ def main(argv=None):
     p.add_argument("--platform", default="CPU", choices=["CPU", "Reference"])
     p.add_argument("--threads", type=int, default=1, help="CPU platform threads (default 1)")
     p.add_argument("--dt", type=float, default=0.005, help="MD step (ps)")
+    p.add_argument("--medium", choices=["none", "solvent"], default="none",
+                   help="solvent: the membrane in the paper's MPCD solvent (n = 10, alpha = 130 deg, h = 0.1 ps, "
+                        "thermostat on, cubic box --box) and eta_mb = rho R^2 C(0) / (4 int C) - 5 eta0 R / 4 "
+                        "(the solvent's Stokes drag on the mode subtracted)")
+    p.add_argument("--box", type=float, default=20.0, help="medium solvent: the box edge (nm)")
     p.add_argument("--h", type=float, default=0.0,
                    help="MPCD collision time (ps); 0 (default): no collisions. The System's particles take part in "
                         "the SRD collisions even without solvent, which adds a collisional viscosity and breaks "
@@ -508,6 +498,8 @@ def main(argv=None):
     for rate in args.rates:
         if args.from_series:
             runs = load_series(args.from_series, rate, args)
+        elif args.pieces:
+            runs = [run_piece(rate, seed, args) for seed in args.seeds]
         else:
             runs = [simulate(rate, args.steps, seed, args, rotation=args.rotation) for seed in args.seeds]
         if args.rotation:
@@ -529,7 +521,7 @@ def main(argv=None):
               % (rate, res["eta"], res["eta_error"], res["eta"] * scale, res["eta_error"] * scale, res["cutoff"],
                  res["eta_shifted"], res["tau_exp"], res["eta_exp"], res["tau_mx"], res["omega0_mx"], res["eta_mx"],
                  res["acceptance"], res["c1_over_c2"], res["tkin"]), file=sys.stderr, flush=True)
-        attempts, interval = flip_schedule(rate, args.dt)
+        attempts, interval = flip_schedule(rate, args.dt, interval=args.flip_interval)
         # Resolved: distinguishable from a solid network, whose estimate (measured with --rates 0) is
         # --solid-eta +- --solid-eta-error: eta + 2 sigma below solid - 2 sigma_solid.
         resolved = args.solid_eta is None or \

@@ -6,7 +6,8 @@ import numpy as np
 from .mesh import positions_nm
 
 __all__ = ["reduced_volume", "equivalent_radius", "gyration_tensor", "asphericity", "principal_axes",
-           "inclination_angle", "classify_motion", "inside", "rotation_rate"]
+           "inclination_angle", "classify_motion", "inside", "rotation_rate", "toroidal_fields",
+           "toroidal_amplitudes"]
 
 
 def equivalent_radius(area):
@@ -201,3 +202,59 @@ def inside(points, vertices, triangles, box=None, chunk=2000):
             np.einsum("ijk,ijk->ij", a, c) * lb + np.einsum("ijk,ijk->ij", b, c) * la
         result[which] = 2 * np.arctan2(numerator, denominator).sum(axis=1) > 2 * math.pi
     return result
+
+
+# Toroidal (divergence-free tangential) modes of a nearly spherical membrane: the membrane-viscosity calibration
+# (scripts/calibrate_membrane_viscosity*.py) measures and drives them.
+
+def _harmonic_gradients(r, l, radius):
+    """Gradients (K, N, 3) of the real solid harmonics of degree l (polynomials divided by radius^l).
+
+    l = 1: x, y, z; l = 2: xy, yz, xz, x^2 - y^2, 3z^2 - r^2. Positions r (N, 3) relative to the centre.
+    """
+    x, y, z = r[:, 0], r[:, 1], r[:, 2]
+    zero = np.zeros_like(x)
+    one = np.ones_like(x)
+    if l == 1:
+        g = [(one, zero, zero), (zero, one, zero), (zero, zero, one)]
+    elif l == 2:
+        g = [(y, x, zero),                      # xy
+             (zero, z, y),                      # yz
+             (z, zero, x),                      # xz
+             (2 * x, -2 * y, zero),             # x^2 - y^2
+             (-2 * x, -2 * y, 4 * z)]           # 3z^2 - r^2 = 2z^2 - x^2 - y^2
+    else:
+        raise ValueError("toroidal modes: only l = 1 and l = 2 are implemented, got %r" % (l,))
+    return np.array([np.column_stack(c) for c in g]) / radius ** l
+
+
+def toroidal_fields(positions, masses, l=2, radius=1.0):
+    """The toroidal fields T_i = n_i x grad Y(r_i) of the real degree-l harmonics at the vertices.
+
+    positions : (N, 3) vertex positions (nm); masses : (N,) (amu). Positions are taken relative to the
+    centre of mass; n_i = r_i / |r_i| is the radial unit vector, grad Y the gradient of the polynomial
+    (divided by radius^l). Returns a (K, N, 3) array, K = 2l + 1.
+    """
+    m = np.asarray(masses, dtype=float)
+    r = np.asarray(positions, dtype=float)
+    r = r - (m[:, None] * r).sum(axis=0) / m.sum()
+    n = r / np.linalg.norm(r, axis=1)[:, None]
+    return np.cross(n[None, :, :], _harmonic_gradients(r, l, radius))
+
+
+def toroidal_amplitudes(positions, velocities, masses, l=2, radius=1.0):
+    """Amplitudes a_k = sum_i m_i v_i . T_ki / sum_i m_i T_ki . T_ki of the degree-l toroidal modes.
+
+    The mass-weighted least-squares projection of the vertex velocities (N, 3) (nm/ps) on each toroidal
+    field of :func:`toroidal_fields` (one per real harmonic: l = 2 gives xy, yz, xz, x^2 - y^2, 3z^2 - r^2).
+    The velocities are taken relative to the centre-of-mass velocity. For a rigid rotation v = w x r on a
+    sphere |r_i| = radius, the l = 1 amplitudes are -w radius^2. Returns a (2l + 1,) array (its scale
+    depends on that of the fields; the ratio C(0) / int C does not).
+    """
+    m = np.asarray(masses, dtype=float)
+    v = np.asarray(velocities, dtype=float)
+    v = v - (m[:, None] * v).sum(axis=0) / m.sum()
+    T = toroidal_fields(positions, m, l, radius)
+    num = np.einsum("i,kij,ij->k", m, T, v)
+    den = np.einsum("i,kij,kij->k", m, T, T)
+    return num / den

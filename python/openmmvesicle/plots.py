@@ -2,13 +2,14 @@
 
 - :func:`shape_and_angle`: asphericity alpha(t) and inclination theta(t) of a run, from a VesicleReporter CSV;
 - :func:`phase_diagram`: motion (tank-treading / tumbling) and final shape over two parameters, from sweep rows;
-- :func:`velocity_profile`: a measured flow profile against its theory.
+- :func:`velocity_profile`: a measured flow profile against its theory;
+- :func:`membrane_viscosity`: the membrane-viscosity calibration, eta*_mb against the flip rate, per method.
 """
 import csv
 
 import numpy as np
 
-__all__ = ["shape_and_angle", "phase_diagram", "velocity_profile"]
+__all__ = ["shape_and_angle", "phase_diagram", "velocity_profile", "membrane_viscosity"]
 
 
 def _pyplot():
@@ -100,3 +101,44 @@ def velocity_profile(coordinate, velocity, png_path, theory=None, error=None, xl
     fig.tight_layout()
     fig.savefig(png_path, dpi=120)
     plt.close(fig)
+
+
+def membrane_viscosity(png_path, table=None, eta0=8.70, radius=None):
+    """eta*_mb = eta_mb / (eta0 R0) against the flip rate (log-log) for every (method, medium) of the calibration
+    table (default: the package's, openmmvesicle.calibration), with error bars; rows not used by the calibration
+    (resolved = 0) as open markers. R0 defaults to the calibration sphere's (eta_star column as stored).
+    Returns the table plotted (as calibration.membrane_viscosity_table gives it)."""
+    from . import calibration
+
+    data, _ = calibration.membrane_viscosity_table(table)
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    styles = {("forced", "solvent"): ("o", "tab:blue", "forced, in the solvent"),
+              ("forced", "none"): ("s", "tab:green", "forced, no solvent"),
+              ("relaxation", "none"): ("^", "tab:red", "relaxation, no solvent")}
+    methods = data.get("method", np.array(["relaxation"] * len(data["eta_mb"])))
+    media = data.get("medium", np.array(["none"] * len(data["eta_mb"])))
+    for (method, medium), (marker, colour, label) in styles.items():
+        sel = (methods == method) & (media == medium) & (data["flip_rate_per_ps"] > 0)
+        if not sel.any():
+            continue
+        rate = data["flip_rate_per_ps"][sel]
+        if radius is None:
+            star, err = data["eta_star"][sel], data["eta_star_error"][sel]
+        else:
+            star, err = data["eta_mb"][sel] / (eta0 * radius), data["eta_mb_error"][sel] / (eta0 * radius)
+        used = data["resolved"][sel] > 0
+        ax.errorbar(rate[used], star[used], yerr=err[used], fmt=marker, color=colour, label=label, capsize=2)
+        if (~used).any():
+            ax.errorbar(rate[~used], star[~used], yerr=err[~used], fmt=marker, color=colour, mfc="none", capsize=2,
+                        label=label + " (not used)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"flip rate $\Gamma$ (attempts per bond per ps)")
+    ax.set_ylabel(r"$\eta^*_{mb} = \eta_{mb} / (\eta_0 R_0)$")
+    ax.axhspan(0.5, 3.0, color="0.92", zorder=0)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+    return data
