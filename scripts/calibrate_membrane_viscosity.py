@@ -47,9 +47,10 @@ given in the details file for comparison. eta*_mb = eta_mb / (eta0 R0), R0 = sqr
 amu/(nm ps) (SRD at n = 10, alpha = 130 deg, h = 0.1).
 
 Each run starts with ``--equilibrate`` ps of Langevin dynamics at kT (friction 1/ps, flips on), because NVE
-from the built sphere (at its energy minimum) would settle near 0.8 kT. The step-energy tolerance is 0.1 kT:
-with the integrator's default (1 kT) NVE at dt = 0.005 ps heats this membrane (kinetic energy per vertex
-from 1.5 to 2.1 kT in 15 ps, measured). ``--series PREFIX`` saves the amplitude series per rate, and
+from the built sphere (at its energy minimum) would settle near 0.8 kT. The step-energy tolerance is the
+integrator's default, 0.01 kT: with 0.1 kT this membrane loses about 13 kJ/mol per 10 ps in NVE (kinetic
+temperature 0.97 -> 0.87 kT in 50 ps, no flips, measured with this release; an older integrator, with 1 kT,
+heated it instead), with 0.01 kT the total energy stays within 3 kJ/mol over 50 ps. ``--series PREFIX`` saves the amplitude series per rate, and
 ``--from-series PREFIX`` analyses saved series again without simulating. ``--pieces DIR`` makes the work
 resumable: each (rate, seed) run (a few minutes) is saved to DIR when it ends and loaded when it is there.
 
@@ -471,9 +472,9 @@ def main(argv=None):
                    help="MPCD collision time (ps); 0 (default): no collisions. The System's particles take part in "
                         "the SRD collisions even without solvent, which adds a collisional viscosity and breaks "
                         "angular-momentum conservation, so the calibration runs without them")
-    p.add_argument("--energy-tolerance", type=float, default=0.1,
-                   help="largest energy change of one MD step before it is halved, in kT (default 0.1; "
-                        "the integrator's default 1 kT heats this membrane)")
+    p.add_argument("--energy-tolerance", type=float, default=0.01,
+                   help="largest energy change of one MD step before it is halved, in kT (default 0.01, the "
+                        "integrator's; 0.1 lets NVE lose energy)")
     p.add_argument("--equilibrate", type=float, default=10.0,
                    help="Langevin equilibration (friction 1/ps, with flips) before each NVE run (ps)")
     p.add_argument("--stride", type=int, default=4, help="steps between recorded amplitudes")

@@ -118,13 +118,19 @@ def flip_rate(eta_star, solvent_viscosity, radius, method="forced", medium="solv
     8.70 at the paper's n = 10, alpha = 130 deg, h = 0.1 ps) and a vesicle of radius R0 (nm, e.g.
     analysis.equivalent_radius(area); the paper: 5.7). Inverts the calibration of ``method`` in ``medium``
     (default: forced, in the solvent) in log-log; ValueError outside the measured range of eta_mb, which is
-    reported."""
+    reported. Its lower end is the floor: faster flips do not make the membrane less viscous."""
     _check_method(method, medium, "flip_rate")
     if not (solvent_viscosity > 0 and radius > 0):
         raise ValueError("flip_rate: solvent_viscosity and radius must be > 0")
     r, e = _fluid_rows(method, medium)
-    if np.any(np.diff(e) >= 0):
-        raise ValueError("flip_rate: the calibration table is not monotonic in the flip rate")
+    # Past the floor (eta_mb no longer falls with more flips: the vertices' own motion limits it) the inversion
+    # uses the rows up to the first that is not below the one before.
+    stop = 1
+    while stop < len(e) and e[stop] < e[stop - 1]:
+        stop += 1
+    r, e = r[:stop], e[:stop]
+    if len(e) < 2:
+        raise ValueError("flip_rate: the calibration table does not fall with the flip rate")
     eta = float(eta_star) * solvent_viscosity * radius
     if e[-1] * (1 - 1e-12) <= eta <= e[0] * (1 + 1e-12):
         eta = min(max(eta, e[-1]), e[0])   # the ends themselves, up to round-off

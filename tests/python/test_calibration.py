@@ -71,16 +71,21 @@ def test_flip_rate_inverts_membrane_viscosity():
     eta0, r0 = 8.70, 5.7
     for method, medium in calibration.METHODS:
         table, ok = _usable(method, medium)
-        rates = table["flip_rate_per_ps"][ok]
-        for rate in np.geomspace(rates[0], rates[-1], 7):
+        rates, eta = table["flip_rate_per_ps"][ok], table["eta_mb"][ok]
+        stop = 1                                   # up to the floor, where eta_mb stops falling
+        while stop < len(eta) and eta[stop] < eta[stop - 1]:
+            stop += 1
+        for rate in np.geomspace(rates[0], rates[stop - 1], 7):
             eta_star = calibration.membrane_viscosity(rate, eta0, r0, method, medium)
             assert calibration.flip_rate(eta_star, eta0, r0, method, medium) == pytest.approx(rate, rel=1e-9)
         # At a measured point the interpolation returns the measurement.
-        k = len(rates) // 2
+        k = stop // 2
         assert calibration.membrane_viscosity(rates[k], method=method, medium=medium) == pytest.approx(
             table["eta_mb"][ok][k], rel=1e-12)
     table, ok = _usable("forced", "solvent")
     rate = table["flip_rate_per_ps"][ok][1]
+    with pytest.raises(ValueError, match="outside the calibrated range"):      # below the floor
+        calibration.flip_rate(0.5 * table["eta_mb"][ok].min() / (eta0 * r0), eta0, r0)
     attempts, interval = calibration.bond_flips(calibration.membrane_viscosity(rate, eta0, r0), eta0, r0, 0.005, 10)
     assert interval == 10 and attempts / (10 * 0.005) == pytest.approx(rate, rel=1e-9)
 

@@ -66,9 +66,10 @@ def test_amplitudes_of_a_rigid_rotation_and_of_the_driven_mode():
 
 
 def test_forced_method_measures_the_calibrated_viscosity_and_resumes(tmp_path):
-    """A membrane without solvent at 10 flips per bond per ps, driven for 3 x 25 ps (after 25 ps left out) at two
+    """A membrane without solvent at 10 flips per bond per ps, driven for 6 x 12.5 ps (after 25 ps left out) at two
     Langevin frictions (0.3/ps and 1.5/ps: the method subtracts it exactly), gives the shipped forced/none eta_mb
-    within 4 sigma of the pieces' scatter (about 6 % each); an unfinished run resumes from its pieces."""
+    within 4 sigma (sigma: the standard error of the mean over the 6 pieces, about 6 %, and the table's error);
+    an unfinished run resumes from its pieces."""
     forced = _script("calibrate_membrane_viscosity_forced")
     table, _ = calibration.membrane_viscosity_table(method="forced", medium="none")
     k = np.nonzero(table["flip_rate_per_ps"] == 10)[0][0]
@@ -76,21 +77,20 @@ def test_forced_method_measures_the_calibrated_viscosity_and_resumes(tmp_path):
     results = []
     for friction in (0.3, 1.5):
         directory = str(tmp_path / ("f%g" % friction))
-        common = ["--medium", "none", "--rates", "10", "--directory", directory, "--piece-ps", "25",
+        common = ["--medium", "none", "--rates", "10", "--directory", directory, "--piece-ps", "12.5",
                   "--equilibrate", "10", "--friction", str(friction)]
-        forced.main(common + ["--pieces", "2"])
+        forced.main(common + ["--pieces", "4"])
         run = os.path.join(directory, "none", "rate10_seed1")
-        assert json.load(open(os.path.join(run, "run.json")))["pieces"] == 2
-        first = os.path.getmtime(os.path.join(run, "piece_1.npz"))
-        forced.main(common + ["--pieces", "4"])                        # extends: pieces 2 and 3 only
         assert json.load(open(os.path.join(run, "run.json")))["pieces"] == 4
-        assert os.path.getmtime(os.path.join(run, "piece_1.npz")) == first
-        assert sorted(os.listdir(run)) == ["checkpoint.chk", "piece_0.npz", "piece_1.npz", "piece_2.npz",
-                                           "piece_3.npz", "run.json"]
-        args = forced.argparse.Namespace(
-            directory=directory, medium="none", seeds=[1], skip=1)
+        first = os.path.getmtime(os.path.join(run, "piece_3.npz"))
+        forced.main(common + ["--pieces", "8"])                        # extends: pieces 4 to 7 only
+        assert json.load(open(os.path.join(run, "run.json")))["pieces"] == 8
+        assert os.path.getmtime(os.path.join(run, "piece_3.npz")) == first
+        assert sorted(os.listdir(run)) == sorted(["checkpoint.chk", "run.json"] +
+                                                 ["piece_%d.npz" % k for k in range(8)])
+        args = forced.argparse.Namespace(directory=directory, medium="none", seeds=[1], skip=2)
         result = forced.analyse_rate(args, 10.0)
-        assert result["blocks"] == 3 and 0.97 < result["tkin"] < 1.05
+        assert result["blocks"] == 6 and 0.97 < result["tkin"] < 1.05
         results.append(result)
         sigma = math.hypot(result["eta_error"], reference_error)
         assert abs(result["eta"] - reference) < 4 * sigma, (friction, result["eta"], result["eta_error"], reference)
