@@ -459,6 +459,8 @@ def main(argv=None):
                    help="eta_mb this estimator gives for a solid network (--rates 0); rows not 2 sigma below it "
                         "are marked resolved = 0")
     p.add_argument("--solid-eta-error", type=float, default=0.0, help="its error")
+    p.add_argument("--max-error", type=float, default=0.15,
+                   help="rows with a larger relative error are marked resolved = 0 (default 0.15)")
     p.add_argument("--correlations", default=None, help="optional .npz with the pooled C(t) per rate")
     p.add_argument("--platform", default="CPU", choices=["CPU", "Reference"])
     p.add_argument("--threads", type=int, default=1, help="CPU platform threads (default 1)")
@@ -527,6 +529,12 @@ def main(argv=None):
         # --solid-eta +- --solid-eta-error: eta + 2 sigma below solid - 2 sigma_solid.
         resolved = args.solid_eta is None or \
             res["eta"] + 2 * res["eta_error"] < args.solid_eta - 2 * args.solid_eta_error
+        # The integral must reach past the flips' own time: between flips the film is an elastic network, and
+        # the stress it stores relaxes only as its bonds flip, after 1 / (rate x acceptance) per bond on average.
+        # A Green-Kubo window [t_c, 2 t_c] shorter than that misses the slow part (this estimator then gives
+        # half the forced method's value at 0.3 per ps, measured).
+        flip_time = 1.0 / (rate * res["acceptance"]) if rate > 0 and res["acceptance"] > 0 else float("inf")
+        resolved = resolved and 2 * res["cutoff"] >= flip_time and res["eta_error"] <= args.max_error * res["eta"]
         rows.append((rate, attempts, interval, args.dt, res["eta"], res["eta_error"], res["eta"] * scale,
                      res["eta_error"] * scale, res["acceptance"], int(resolved)))
         details.append(dict(flip_rate_per_ps=rate, effective_rate_per_ps=res["rate_effective"], eta_mb=res["eta"],
@@ -544,11 +552,15 @@ def main(argv=None):
     r0 = res["radius"]
     with open(args.output, "w") as f:
         f.write("# membrane shear viscosity against the bond-flip rate, transverse-current (l = 2 toroidal mode) method,\n")
-        f.write("# scripts/calibrate_membrane_viscosity.py: NVE MD without solvent of a nearly spherical vesicle "
-                "(reduced volume 1)\n")
+        f.write("# scripts/calibrate_membrane_viscosity.py: %s of a nearly spherical vesicle (reduced volume 1)\n"
+                % ("NVE MD without solvent" if args.medium == "none" else
+                   "MD in the paper's MPCD solvent (n = 10, alpha = 130 deg, h = 0.1 ps, thermostat, box %g nm), "
+                   "eta_mb = rho R^2 C(0) / (4 int C) - 5 eta0 R / 4" % args.box))
         f.write("# N = %d vertices (builders.sphere), kappa = %g kT, kT = %g kJ/mol, vertex mass = %g amu, "
                 "R0 = %.4f nm, A0 = %.3f nm^2, rho = %.5f amu/nm^2\n" % (runs[0]["n"], args.kappa,
                                                                           args.kT, args.mass, r0, runs[0]["area0"], res["rho"]))
+        f.write("# resolved = 1: told apart from a solid (--solid-eta), the integral window 2 t_c at least the time "
+                "between flips of a bond, 1 / (rate acceptance), and relative error <= %g\n" % args.max_error)
         f.write("# eta_mb in amu/ps (kJ/mol ps/nm^2); eta_star = eta_mb/(eta0 R0), eta0 = %g amu/(nm ps); "
                 "dt = %g ps, %d steps per run, seeds %s, %d blocks per seed, energy tolerance %g kT\n"
                 % (args.eta0, args.dt, args.steps, " ".join(map(str, args.seeds)), args.blocks, args.energy_tolerance))

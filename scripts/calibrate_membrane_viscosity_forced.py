@@ -78,7 +78,7 @@ def run_directory(args, rate, seed):
 def setup(args, rate, seed):
     """The System, integrator and Context of one run (the membrane at the box centre), and its constants."""
     x, t = ov.builders.sphere(args.vertices)
-    area0, volume0 = ov.mesh.area(x, t), ov.mesh.volume(x, t)
+    area0 = ov.mesh.area(x, t)
     radius = math.sqrt(area0 / (4 * math.pi))
     n = len(x)
     if args.medium == "none":
@@ -266,6 +266,44 @@ def analyse_rate(args, rate):
                 first_half_velocity=v[:half].mean(), second_half_velocity=v[half:].mean())
 
 
+def zero_amplitude(results):
+    """The linear-response eta_mb from runs of one rate at several forcing amplitudes: a weighted straight-line
+    fit of eta against V^2 (V the driven velocity; the steady viscosity is even in the strain rate, so its first
+    correction goes as V^2), extrapolated to V = 0 (at slow flips the forced membrane thickens with the strain
+    rate). results: analyse_rate dicts. Returns (eta0, its error, d eta / d V^2, chi2 per dof): with one run its
+    eta and error."""
+    v = np.array([r["velocity"] for r in results])
+    e = np.array([r["eta"] for r in results])
+    s = np.array([r["eta_error"] for r in results])
+    if len(results) == 1:
+        return e[0], s[0], 0.0, float("nan")
+    w = 1 / s ** 2
+    m = np.column_stack([np.ones_like(v), v * v])
+    cov = np.linalg.inv(m.T @ (w[:, None] * m))
+    coef = cov @ (m.T @ (w * e))
+    chi2 = float((w * (e - m @ coef) ** 2).sum() / max(1, len(v) - 2)) if len(v) > 2 else float("nan")
+    return coef[0], math.sqrt(cov[0, 0]), coef[1], chi2
+
+
+def two_sizes(small, large):
+    """Separate the membrane's drag from the solvent's with two vesicle sizes at one rate (medium solvent).
+
+    The measured friction of the mode per area, rho A / V = 4 eta_mb / R^2 + c eta0 / R, is solved for eta_mb and
+    the solvent coefficient c (5 for Lamb's continuum) from the two radii; errors propagated from those of V.
+    small, large: results of analyse_rate. Returns (eta_mb, its error, c, its error)."""
+    rows = []
+    for r in (small, large):
+        f = r["rho"] * r["amplitude"] / r["velocity"]
+        fe = f * r["velocity_error"] / r["velocity"]
+        rows.append((r["radius"], f, fe, r["eta0"]))
+    (r1, f1, e1, eta0), (r2, f2, e2, _) = rows
+    m = np.array([[4 / r1 ** 2, eta0 / r1], [4 / r2 ** 2, eta0 / r2]])
+    inv = np.linalg.inv(m)
+    eta, c = inv @ np.array([f1, f2])
+    cov = inv @ np.diag([e1 ** 2, e2 ** 2]) @ inv.T
+    return eta, math.sqrt(cov[0, 0]), c, math.sqrt(cov[1, 1])
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
@@ -278,6 +316,14 @@ def main(argv=None):
     p.add_argument("--equilibrate", type=float, default=20.0, help="equilibration before the forcing (ps)")
     p.add_argument("--skip", type=int, default=1, help="pieces left out of the analysis at the start (default 1)")
     p.add_argument("--analyse", action="store_true", help="analyse the pieces there are instead of running")
+    p.add_argument("--amplitudes", nargs="+", default=None, metavar="DIRECTORY",
+                   help="with --analyse: directories of the same runs at other --amplitude-factor; eta_mb is then "
+                        "the weighted linear fit of eta against V^2 extrapolated to V = 0 (column eta; eta_single is "
+                        "this directory's own)")
+    p.add_argument("--two-sizes", default=None, metavar="DIRECTORY2",
+                   help="with --analyse and --medium solvent: a directory of the same runs with a larger vesicle "
+                        "(--vertices 1000 --box 28 there); prints eta_mb and the solvent's drag coefficient c "
+                        "(rho A / V = 4 eta_mb / R^2 + c eta0 / R) from the two sizes")
     p.add_argument("--output", default=None, help="with --analyse: CSV of the results (eta_mb per rate)")
     p.add_argument("--velocity", type=float, default=0.15, help="target peak driven surface velocity (nm/ps)")
     p.add_argument("--amplitude-factor", type=float, default=1.0, help="scale the forcing (linearity check)")
@@ -308,6 +354,30 @@ def main(argv=None):
                   % (args.medium, r["rate"], r["eta"], r["eta_error"], r["eta"] / (r["eta0"] * r["radius"]),
                      r["eta_error"] / (r["eta0"] * r["radius"]), r["eta0"], r["radius"], r["velocity"],
                      r["velocity_error"], r["blocks"], r["tkin"], r["acceptance"], r["wall"]))
+        if args.amplitudes:
+            # runs at other forcing amplitudes (--amplitude-factor) in other directories: the V -> 0 limit
+            for r in rows:
+                same = [r] + [q for q in (analyse_rate(argparse.Namespace(**dict(vars(args), directory=d)), r["rate"])
+                                          for d in args.amplitudes) if q is not None]
+                eta, err, slope, chi2 = zero_amplitude(same)
+                r["eta_single"], r["eta_single_error"] = r["eta"], r["eta_error"]
+                r["eta"], r["eta_error"], r["eta_slope"], r["amplitudes"] = eta, err, slope, len(same)
+                r["chi2"] = chi2
+                print("%s rate %g, %d amplitudes (V = %s): eta_mb(V -> 0) = %.3f +- %.3f amu/ps (eta* = %.4f +- %.4f), "
+                      "d eta / d V^2 = %.0f, chi2/dof %.2f; at the largest V: %.3f +- %.3f"
+                      % (args.medium, r["rate"], len(same), " ".join("%.3f" % q["velocity"] for q in same), eta, err,
+                         eta / (r["eta0"] * r["radius"]), err / (r["eta0"] * r["radius"]), slope, chi2,
+                         r["eta_single"], r["eta_single_error"]))
+        if args.two_sizes:
+            other = argparse.Namespace(**dict(vars(args), directory=args.two_sizes))
+            for r in rows:
+                big = analyse_rate(other, r["rate"])
+                if big is None:
+                    continue
+                eta, eta_err, c, c_err = two_sizes(r, big)
+                print("two sizes, rate %g: R = %.3f and %.3f nm: eta_mb = %.2f +- %.2f amu/ps, solvent drag "
+                      "coefficient c = %.3f +- %.3f (Lamb: 5)" % (r["rate"], r["radius"], big["radius"], eta, eta_err,
+                                                                c, c_err))
         if args.output and rows:
             keys = list(rows[0].keys())
             with open(args.output, "w") as f:

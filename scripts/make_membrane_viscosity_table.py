@@ -3,14 +3,17 @@
 calibration runs of both methods, one row per (method, medium, flip rate), with a ``method`` and a ``medium``
 column (openmmvesicle.calibration reads it):
 
-- ``--relaxation FILE``: the table written by ``scripts/calibrate_membrane_viscosity.py --output FILE``
-  (method relaxation, medium none; its comment lines are carried over);
+- ``--relaxation FILE ...``: the tables written by ``scripts/calibrate_membrane_viscosity.py --output FILE``
+  (method relaxation; medium from each file's name: ``*solvent*`` or else none; their comment lines are carried
+  over, their resolved column kept);
 - ``--forced FILE ...``: the tables written by ``scripts/calibrate_membrane_viscosity_forced.py --analyse
   --output FILE`` (method forced; medium from each file's name: ``*solvent*`` or else none).
 
 A forced row is resolved (used by openmmvesicle.calibration) when its relative error is at most
-``--max-error`` (0.15) and the steady-state check passed (the mean driven velocity of the first and the
-second half of the pieces agree within 3 combined sigma: the column steady of the analysis).
+``--max-error`` (0.15), the steady-state check passed (the mean driven velocity of the first and the
+second half of the pieces agree within 3 combined sigma: the column steady of the analysis) and it is a
+linear-response value: extrapolated to zero forcing from at least two amplitudes (``--analyse --amplitudes``;
+column forcing_amplitudes).
 
 Example:
     /usr/bin/python3 scripts/make_membrane_viscosity_table.py --relaxation relaxation.csv \\
@@ -22,45 +25,48 @@ import os
 import sys
 
 COLUMNS = ["method", "medium", "flip_rate_per_ps", "attempts_per_bond", "interval_steps", "dt_ps", "eta_mb",
-           "eta_mb_error", "eta_star", "eta_star_error", "acceptance", "resolved"]
+           "eta_mb_error", "eta_star", "eta_star_error", "acceptance", "forcing_amplitudes", "resolved"]
 
 
-def read(path):
-    notes, lines = [], []
-    with open(path) as f:
-        for line in f:
-            (notes if line.startswith("#") else lines).append(line.rstrip("\n"))
-    return [n.lstrip("# ") for n in notes], list(csv.DictReader(lines))
+def read(paths, label):
+    """The rows of each table, each with its medium (from the file's name), and the tables' notes prefixed by
+    label and the medium."""
+    notes, rows = [], []
+    for path in paths:
+        medium = "solvent" if "solvent" in os.path.basename(path) else "none"
+        comments, lines = [], []
+        with open(path) as f:
+            for line in f:
+                (comments if line.startswith("#") else lines).append(line.rstrip("\n"))
+        notes += ["%s, %s: %s" % (label, medium, n.lstrip("# ")) for n in comments]
+        rows += [dict(r, medium=medium) for r in csv.DictReader(lines)]
+    return notes, rows
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    p.add_argument("--relaxation", required=True)
+    p.add_argument("--relaxation", nargs="+", required=True)
     p.add_argument("--forced", nargs="+", required=True)
     p.add_argument("--output", required=True)
     p.add_argument("--eta0", type=float, default=8.70, help="solvent viscosity of eta_star (amu/(nm ps))")
     p.add_argument("--max-error", type=float, default=0.15, help="largest relative error of a resolved row")
     p.add_argument("--comment", action="append", default=[], help="an extra '#' line (repeatable)")
     args = p.parse_args(argv)
-    rows = []
-    rnotes, relax = read(args.relaxation)
-    for r in relax:
-        rows.append(dict(r, method="relaxation", medium="none"))
-    fnotes = []
-    for path in args.forced:
-        medium = "solvent" if "solvent" in os.path.basename(path) else "none"
-        notes, forced = read(path)
-        fnotes += ["forced, %s: %s" % (medium, n) for n in notes]
-        for r in forced:
-            eta, err, radius = float(r["eta"]), float(r["eta_error"]), float(r["radius"])
-            scale = 1.0 / (args.eta0 * radius)
-            ok = eta > 0 and err <= args.max_error * eta and float(r["steady"]) > 0
-            rows.append(dict(method="forced", medium=medium, flip_rate_per_ps=r["rate"],
-                             attempts_per_bond=r["attempts"], interval_steps="%d" % float(r["interval"]),
-                             dt_ps=r["dt"], eta_mb="%.5g" % eta, eta_mb_error="%.3g" % err,
-                             eta_star="%.5g" % (eta * scale), eta_star_error="%.3g" % (err * scale),
-                             acceptance="%.5f" % float(r["acceptance"]), resolved="%d" % ok))
+    rnotes, relax = read(args.relaxation, "relaxation")
+    rows = [dict(r, method="relaxation", forcing_amplitudes="0") for r in relax]
+    fnotes, forced = read(args.forced, "forced")
+    for r in forced:
+        eta, err, radius = float(r["eta"]), float(r["eta_error"]), float(r["radius"])
+        scale = 1.0 / (args.eta0 * radius)
+        amplitudes = int(float(r.get("amplitudes", 1)))
+        ok = eta > 0 and err <= args.max_error * eta and float(r["steady"]) > 0 and amplitudes >= 2
+        rows.append(dict(method="forced", medium=r["medium"], flip_rate_per_ps=r["rate"],
+                         attempts_per_bond=r["attempts"], interval_steps="%d" % float(r["interval"]),
+                         dt_ps=r["dt"], eta_mb="%.5g" % eta, eta_mb_error="%.3g" % err,
+                         eta_star="%.5g" % (eta * scale), eta_star_error="%.3g" % (err * scale),
+                         acceptance="%.5f" % float(r["acceptance"]), forcing_amplitudes="%d" % amplitudes,
+                         resolved="%d" % ok))
     with open(args.output, "w") as f:
         f.write("# membrane shear viscosity eta_mb against the bond-flip rate, two methods (openmmvesicle.calibration)\n")
         f.write("# eta_mb in amu/ps (kJ/mol ps/nm^2); eta_star = eta_mb/(eta0 R0), eta0 = %g amu/(nm ps), R0 the "
@@ -68,13 +74,14 @@ def main(argv=None):
         f.write("# built by: scripts/make_membrane_viscosity_table.py %s\n" % " ".join(argv if argv is not None
                                                                                      else sys.argv[1:]))
         f.write("# forced: scripts/calibrate_membrane_viscosity_forced.py (steady l = 2 toroidal forcing); "
-                "resolved = relative error <= %g and steady\n" % args.max_error)
+                "resolved = relative error <= %g, steady, and extrapolated to zero forcing from >= 2 amplitudes\n"
+                % args.max_error)
         for n in fnotes:
             f.write("# %s\n" % n)
         f.write("# relaxation: scripts/calibrate_membrane_viscosity.py (equilibrium l = 2 toroidal-mode decay), "
-                "its table's notes:\n")
+                "its tables' notes:\n")
         for n in rnotes:
-            f.write("# relaxation: %s\n" % n)
+            f.write("# %s\n" % n)
         for line in args.comment:
             f.write("# %s\n" % line)
         f.write(",".join(COLUMNS) + "\n")

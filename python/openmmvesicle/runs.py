@@ -107,7 +107,7 @@ def _finish(system, x, force, integrator, tau, taus, output, platform, threads, 
     simulation.context.setVelocitiesToTemperature(KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
         openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), seed)
     steps = int(round(taus * tau / DT))
-    every = max(1, int(round(0.05 * tau / DT)))
+    every = max(1, min(int(round(0.05 * tau / DT)), steps))   # at least one report, even in a short run
     csv = output + ".csv"
     resume = checkpoint is not None and os.path.exists(checkpoint)
     # The solvent inside is counted once per tau (20 reports): the count is a pass over all of it.
@@ -132,7 +132,7 @@ def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=
     """A V* = 0.59 vesicle in Lees-Edwards simple shear at reduced rate gamma* = gamma tau (flow x, gradient z).
 
     eta_mb_star (the calibrated membrane viscosity) or flip_rate (bond-flip attempts per bond per ps; default 30:
-    the least viscous calibrated membrane) sets the membrane viscosity; ``vesicle`` a prepared npz file
+    near the floor of the calibration, eta*_mb = 0.35 in the solvent) sets the membrane viscosity; ``vesicle`` a prepared npz file
     (default: made and cached by :func:`prepared_vesicle`); ``output`` the prefix of the reporters' files
     (default ``shear_<gamma*>``); ``mesh_every`` writes VTK frames every that many steps (None: none);
     ``checkpoint`` a file that :meth:`Run.advance` resumes from and saves to (the reporters then append).
