@@ -271,7 +271,7 @@ def zero_amplitude(results):
     fit of eta against V^2 (V the driven velocity; the steady viscosity is even in the strain rate, so its first
     correction goes as V^2), extrapolated to V = 0 (at slow flips the forced membrane thickens with the strain
     rate). results: analyse_rate dicts. Returns (eta0, its error, d eta / d V^2, chi2 per dof): with one run its
-    eta and error."""
+    eta and error. The error is the fit's and half the extrapolation from the smallest V, in quadrature."""
     v = np.array([r["velocity"] for r in results])
     e = np.array([r["eta"] for r in results])
     s = np.array([r["eta_error"] for r in results])
@@ -282,7 +282,10 @@ def zero_amplitude(results):
     cov = np.linalg.inv(m.T @ (w[:, None] * m))
     coef = cov @ (m.T @ (w * e))
     chi2 = float((w * (e - m @ coef) ** 2).sum() / max(1, len(v) - 2)) if len(v) > 2 else float("nan")
-    return coef[0], math.sqrt(cov[0, 0]), coef[1], chi2
+    # The form is a leading-order one: half the step from the smallest-amplitude run to the extrapolation is
+    # added (in quadrature) to the statistical error as the uncertainty of the form.
+    form = abs(e[np.argmin(v)] - coef[0]) / 2
+    return coef[0], math.hypot(math.sqrt(cov[0, 0]), form), coef[1], chi2
 
 
 def two_sizes(small, large):

@@ -13,7 +13,7 @@ A forced row is resolved (used by openmmvesicle.calibration) when its relative e
 ``--max-error`` (0.15), the steady-state check passed (the mean driven velocity of the first and the
 second half of the pieces agree within 3 combined sigma: the column steady of the analysis) and it is a
 linear-response value: extrapolated to zero forcing from at least two amplitudes (``--analyse --amplitudes``;
-column forcing_amplitudes).
+column forcing_amplitudes) by a form that fits them (chi2 per degree of freedom below 6.6 with three or more).
 
 Example:
     /usr/bin/python3 scripts/make_membrane_viscosity_table.py --relaxation relaxation.csv \\
@@ -60,7 +60,10 @@ def main(argv=None):
         eta, err, radius = float(r["eta"]), float(r["eta_error"]), float(r["radius"])
         scale = 1.0 / (args.eta0 * radius)
         amplitudes = int(float(r.get("amplitudes", 1)))
-        ok = eta > 0 and err <= args.max_error * eta and float(r["steady"]) > 0 and amplitudes >= 2
+        chi2 = float(r.get("chi2", "nan"))
+        # with three or more amplitudes the V^2 form must fit them (chi2 per degree of freedom below 6.6: p > 0.01)
+        ok = (eta > 0 and err <= args.max_error * eta and float(r["steady"]) > 0 and amplitudes >= 2
+              and not chi2 > 6.6)
         rows.append(dict(method="forced", medium=r["medium"], flip_rate_per_ps=r["rate"],
                          attempts_per_bond=r["attempts"], interval_steps="%d" % float(r["interval"]),
                          dt_ps=r["dt"], eta_mb="%.5g" % eta, eta_mb_error="%.3g" % err,
@@ -74,7 +77,8 @@ def main(argv=None):
         f.write("# built by: scripts/make_membrane_viscosity_table.py %s\n" % " ".join(argv if argv is not None
                                                                                      else sys.argv[1:]))
         f.write("# forced: scripts/calibrate_membrane_viscosity_forced.py (steady l = 2 toroidal forcing); "
-                "resolved = relative error <= %g, steady, and extrapolated to zero forcing from >= 2 amplitudes\n"
+                "resolved = relative error <= %g, steady, and extrapolated to zero forcing from >= 2 amplitudes "
+                "(chi2/dof < 6.6 with 3)\n"
                 % args.max_error)
         for n in fnotes:
             f.write("# %s\n" % n)

@@ -115,7 +115,8 @@ def membrane_viscosity(png_path, table=None, eta0=8.70, radius=None):
     fig, ax = plt.subplots(figsize=(6, 4.5))
     styles = {("forced", "solvent"): ("o", "tab:blue", "forced, in the solvent"),
               ("forced", "none"): ("s", "tab:green", "forced, no solvent"),
-              ("relaxation", "none"): ("^", "tab:red", "relaxation, no solvent")}
+              ("relaxation", "none"): ("^", "tab:red", "relaxation, no solvent"),
+              ("relaxation", "solvent"): ("v", "tab:purple", "relaxation, in the solvent")}
     methods = data.get("method", np.array(["relaxation"] * len(data["eta_mb"])))
     media = data.get("medium", np.array(["none"] * len(data["eta_mb"])))
     for (method, medium), (marker, colour, label) in styles.items():

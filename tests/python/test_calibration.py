@@ -22,7 +22,7 @@ def test_table_is_complete_and_fewer_flips_are_more_viscous():
         assert column in table
     assert any("calibrate_membrane_viscosity.py" in line for line in notes)          # how each was made
     assert any("calibrate_membrane_viscosity_forced.py" in line for line in notes)
-    assert set(zip(table["method"], table["medium"])) == set(calibration.METHODS)
+    assert set(zip(table["method"], table["medium"])) >= set(calibration.METHODS)
     np.testing.assert_allclose(table["eta_star"], table["eta_mb"] / (8.70 * R_SPHERE), rtol=2e-3)
     # The rate is what the flip parameters give: attempts per bond per pass / (interval * dt).
     np.testing.assert_allclose(table["flip_rate_per_ps"],

@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from openmmvesicle import analysis, builders, calibration
+from openmmvesicle import analysis, calibration
 
 SCRIPTS = os.path.join(os.path.dirname(__file__), "..", "..", "scripts")
 
