@@ -129,7 +129,8 @@ def membrane_viscosity(png_path, table=None, eta0=8.70, radius=None):
         else:
             star, err = data["eta_mb"][sel] / (eta0 * radius), data["eta_mb_error"][sel] / (eta0 * radius)
         used = data["resolved"][sel] > 0
-        ax.errorbar(rate[used], star[used], yerr=err[used], fmt=marker, color=colour, label=label, capsize=2)
+        if used.any():
+            ax.errorbar(rate[used], star[used], yerr=err[used], fmt=marker, color=colour, label=label, capsize=2)
         if (~used).any():
             ax.errorbar(rate[~used], star[~used], yerr=err[~used], fmt=marker, color=colour, mfc="none", capsize=2,
                         label=label + " (not used)")
