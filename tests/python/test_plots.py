@@ -38,3 +38,10 @@ def test_phase_diagram_and_velocity_profile(tmp_path):
     plots.velocity_profile(z, 10 * 0.01 * (16 - z ** 2) / (2 * eta), str(tmp_path / "profile.png"),
                            theory=lambda c: 10 * 0.01 * (16 - c ** 2) / (2 * eta))
     assert is_png(tmp_path / "profile.png")
+
+
+def test_membrane_viscosity_plot(tmp_path):
+    """The calibration figure of the README: every method of the shipped table drawn, the table returned."""
+    table = plots.membrane_viscosity(str(tmp_path / "eta.png"))
+    assert is_png(tmp_path / "eta.png")
+    assert {"forced", "relaxation"} <= set(table["method"]) and {"none", "solvent"} <= set(table["medium"])
