@@ -291,19 +291,16 @@ def zero_amplitude(results):
 def two_sizes(small, large):
     """Separate the membrane's drag from the solvent's with two vesicle sizes at one rate (medium solvent).
 
-    The measured friction of the mode per area, rho A / V = 4 eta_mb / R^2 + c eta0 / R, is solved for eta_mb and
-    the solvent coefficient c (5 for Lamb's continuum) from the two radii; errors propagated from those of V.
-    small, large: results of analyse_rate. Returns (eta_mb, its error, c, its error)."""
-    rows = []
-    for r in (small, large):
-        f = r["rho"] * r["amplitude"] / r["velocity"]
-        fe = f * r["velocity_error"] / r["velocity"]
-        rows.append((r["radius"], f, fe, r["eta0"]))
-    (r1, f1, e1, eta0), (r2, f2, e2, _) = rows
+    small, large: (R, eta_mb, its error, eta0) of each size, eta_mb as this script gives it (Lamb's 5 eta0 / R
+    subtracted; from one amplitude or extrapolated to zero forcing). The friction of the mode per area,
+    f = 4 eta_mb / R^2 + 5 eta0 / R, is then solved as f = 4 eta / R^2 + c eta0 / R for the membrane's eta and
+    the solvent's coefficient c (5 for Lamb's continuum). Returns (eta, its error, c, its error)."""
+    (r1, eta1, e1, eta0), (r2, eta2, e2, _) = small, large
+    f = np.array([4 * eta1 / r1 ** 2 + 5 * eta0 / r1, 4 * eta2 / r2 ** 2 + 5 * eta0 / r2])
     m = np.array([[4 / r1 ** 2, eta0 / r1], [4 / r2 ** 2, eta0 / r2]])
     inv = np.linalg.inv(m)
-    eta, c = inv @ np.array([f1, f2])
-    cov = inv @ np.diag([e1 ** 2, e2 ** 2]) @ inv.T
+    eta, c = inv @ f
+    cov = inv @ np.diag([(4 * e1 / r1 ** 2) ** 2, (4 * e2 / r2 ** 2) ** 2]) @ inv.T
     return eta, math.sqrt(cov[0, 0]), c, math.sqrt(cov[1, 1])
 
 
@@ -319,6 +316,9 @@ def main(argv=None):
     p.add_argument("--equilibrate", type=float, default=20.0, help="equilibration before the forcing (ps)")
     p.add_argument("--skip", type=int, default=1, help="pieces left out of the analysis at the start (default 1)")
     p.add_argument("--analyse", action="store_true", help="analyse the pieces there are instead of running")
+    p.add_argument("--two-sizes-amplitudes", nargs="+", default=None, metavar="DIRECTORY",
+                   help="with --two-sizes: the larger vesicle's runs at other amplitudes (its zero-forcing limit is "
+                        "then used, as --amplitudes does for this directory's)")
     p.add_argument("--amplitudes", nargs="+", default=None, metavar="DIRECTORY",
                    help="with --analyse: directories of the same runs at other --amplitude-factor; eta_mb is then "
                         "the weighted linear fit of eta against V^2 extrapolated to V = 0 (column eta; eta_single is "
@@ -377,7 +377,13 @@ def main(argv=None):
                 big = analyse_rate(other, r["rate"])
                 if big is None:
                     continue
-                eta, eta_err, c, c_err = two_sizes(r, big)
+                if args.two_sizes_amplitudes:
+                    same = [big] + [q for q in (analyse_rate(argparse.Namespace(**dict(vars(args), directory=d)),
+                                                             r["rate"]) for d in args.two_sizes_amplitudes)
+                                    if q is not None]
+                    big["eta"], big["eta_error"] = zero_amplitude(same)[:2]
+                eta, eta_err, c, c_err = two_sizes((r["radius"], r["eta"], r["eta_error"], r["eta0"]),
+                                                   (big["radius"], big["eta"], big["eta_error"], big["eta0"]))
                 print("two sizes, rate %g: R = %.3f and %.3f nm: eta_mb = %.2f +- %.2f amu/ps, solvent drag "
                       "coefficient c = %.3f +- %.3f (Lamb: 5)" % (r["rate"], r["radius"], big["radius"], eta, eta_err,
                                                                 c, c_err))

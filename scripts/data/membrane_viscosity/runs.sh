@@ -23,6 +23,8 @@ $PY $F --medium solvent --velocity 0.3 --rates 1 --pieces 5 --piece-ps 100 --amp
 $PY $F --medium solvent --velocity 0.3 --rates 0.2 0.3 1 3 10 30 --pieces 7 --piece-ps 100 --amplitude-factor 0.25 --directory $DIR/quarter
 # the second size (membrane and solvent drag apart) and the floor's vertex-mass dependence
 $PY $F --medium solvent --velocity 0.3 --vertices 1000 --box 28 --rates 10 1 --pieces 5 --piece-ps 100 --directory $DIR/big
+$PY $F --medium solvent --velocity 0.3 --vertices 1000 --box 28 --rates 10 --pieces 5 --piece-ps 100 --amplitude-factor 0.25 \
+    --directory $DIR/bigquarter
 $PY $F --medium none --mass 0.25 --rates 100 --pieces 5 --piece-ps 50 --directory $DIR/mass
 # relaxation (Green-Kubo), without and with solvent
 $PY $R --rates 0.3 1 3 10 30 100 --steps 80000 --seeds 1 2 3 --equilibrate 10 --max-lag 20 --blocks 3 --flip-interval 20 \
@@ -35,6 +37,8 @@ $PY $F --medium none --rates 0.1 0.2 0.3 0.5 1 3 10 30 100 300 --directory $DIR/
 $PY $F --medium solvent --rates 0.2 0.3 1 3 10 30 100 --directory $DIR/forced --analyse \
     --amplitudes $DIR/linear $DIR/quarter --output $OUT/forced_solvent.csv
 $PY $F --medium solvent --rates 1 10 --directory $DIR/forced --analyse --two-sizes $DIR/big
+$PY $F --medium solvent --rates 10 --directory $DIR/forced --analyse --amplitudes $DIR/quarter --two-sizes $DIR/big \
+    --two-sizes-amplitudes $DIR/bigquarter
 $PY $F --medium none --mass 0.25 --rates 100 --directory $DIR/mass --analyse
 $PY scripts/make_membrane_viscosity_table.py --relaxation $OUT/relaxation_none.csv $OUT/relaxation_solvent.csv \
     --forced $OUT/forced_none.csv $OUT/forced_solvent.csv --output python/openmmvesicle/data/membrane_viscosity.csv
