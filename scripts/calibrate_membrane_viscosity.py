@@ -62,6 +62,7 @@ Example:
 """
 import argparse
 import math
+import os
 import sys
 import time
 
@@ -369,7 +370,6 @@ def simulate(rate, steps, seed, args, rotation=0.0, log=sys.stderr):
 def run_piece(rate, seed, args):
     """One (rate, seed) run as a resumable piece: loaded from --pieces DIR if it is there, else simulated and saved
     there (atomically), so a calibration that is stopped, or extended by rates or seeds, redoes nothing."""
-    import os
     os.makedirs(args.pieces, exist_ok=True)
     path = os.path.join(args.pieces, "%s_rate%g_seed%d_steps%d.npz" % (args.medium, rate, seed, args.steps))
     if os.path.exists(path):
@@ -416,8 +416,10 @@ def analyse(runs, args):
     if args.medium == "solvent":
         # rho R^2 C(0) / (4 int C) is R^2 / 4 times the mode's whole friction per area, 4 eta_mb / R^2 + 5 eta0 / R
         # (the Stokes tractions outside and inside, (l + 2) + (l - 1) for l = 2): subtract the solvent's share
+        solvent_share = ov.flows.toroidal_mode_friction(2, run0["radius"], 0.0, args.eta0) \
+            / ov.flows.toroidal_mode_friction(2, run0["radius"], 1.0)
         for key in ("eta", "eta_shifted"):
-            res[key] -= 5 * args.eta0 * run0["radius"] / 4
+            res[key] -= solvent_share
     c = res["c"]
     res["tau_exp"], res["eta_exp"] = exponential_fit(c, dtr, rho_r2)
     res["tau_mx"], res["omega0_mx"], res["eta_mx"] = maxwell_fit(c, dtr, rho_r2, max(res["cutoff"], 5 * dtr))

@@ -66,6 +66,18 @@ MODE = 4          # index of 3z^2 - r^2 among toroidal_fields' l = 2 harmonics
 H, ALPHA, DENSITY = 0.1, 130.0, 10.0
 
 
+def solvent_viscosity(kT):
+    """eta0 (amu/(nm ps)) of the paper's solvent (n = 10, alpha = 130 deg, h = 0.1 ps, mass 1 amu) at kT."""
+    return ov.flows.srd_viscosity(DENSITY, kT, 1.0, H, math.radians(ALPHA))[2]
+
+
+def membrane_eta(friction_per_area, radius, eta0):
+    """eta_mb from the measured friction per area of the l = 2 mode, the solvent's drag (eta0 > 0) subtracted:
+    the inverse of flows.toroidal_mode_friction."""
+    return (friction_per_area - ov.flows.toroidal_mode_friction(2, radius, 0.0, eta0)) \
+        / ov.flows.toroidal_mode_friction(2, radius, 1.0)
+
+
 def guess_viscosity(rate):
     """A rough eta_mb(Gamma) (amu/ps) to size the forcing: the relaxation calibration's trend, 1/Gamma at small rates."""
     return 8.0 + 30.0 / max(rate, 1e-3) ** 0.7
@@ -119,18 +131,17 @@ def friction(args, rate, consts):
     temperature the same at every rate (about 1 % at the defaults)."""
     if args.friction is not None:
         return args.friction
-    return args.friction_share * 4 * guess_viscosity(rate) / (consts["rho"] * consts["radius"] ** 2)
+    return args.friction_share * ov.flows.toroidal_mode_friction(2, consts["radius"], guess_viscosity(rate)) \
+        / consts["rho"]
 
 
 def forcing_amplitude(args, rate, consts):
     """A (nm/ps^2) such that the driven peak surface velocity is about --velocity (times --amplitude-factor)."""
-    eta = guess_viscosity(rate)
     rho, r = consts["rho"], consts["radius"]
-    drag = 4 * eta / (rho * r * r)                        # 1/ps
+    eta0 = solvent_viscosity(args.kT) if args.medium == "solvent" else 0.0
+    drag = ov.flows.toroidal_mode_friction(2, r, guess_viscosity(rate), eta0) / rho      # 1/ps
     if args.medium == "none":
         drag += friction(args, rate, consts)
-    else:
-        drag += 5 * ov.flows.srd_viscosity(DENSITY, args.kT, 1.0, H, math.radians(ALPHA))[2] / (rho * r)
     peak = 3.0 / r                                        # max |T| on the sphere (6 sin cos / R)
     return args.amplitude_factor * args.velocity / peak * drag
 
@@ -151,7 +162,7 @@ def drive(context, integrator, m, consts, amplitude, steps, args):
     for i in range(nrec):
         integrator.step(stride)
         x, v = state_arrays(context)
-        T = toroidal_fields(x, m, 2, consts["radius"])[MODE]
+        T = toroidal_fields(x, m, 2, consts["radius"], harmonics=[MODE])[0]
         norm = np.einsum("i,ij,ij->", m, T, T)
         a = np.einsum("i,ij,ij->", m, T, v) / norm
         v = v + amplitude * kick_dt * T
@@ -249,13 +260,12 @@ def analyse_rate(args, rate):
     steady = len(v) >= 4 and abs(v[:half].mean() - v[half:].mean()) <= 3 * math.hypot(
         v[:half].std(ddof=1) / math.sqrt(half), v[half:].std(ddof=1) / math.sqrt(len(v) - half))
     A, rho, r = info["amplitude"], info["rho"], info["radius"]
-    eta0 = ov.flows.srd_viscosity(DENSITY, info["kT"], 1.0, H, math.radians(ALPHA))[2]   # solvent mass 1 amu
-    if args.medium == "none":
-        def eta_of(vel):
-            return rho * r * r * (A / vel - info["friction"]) / 4
-    else:
-        def eta_of(vel):
-            return r * r * (rho * A / vel - 5 * eta0 / r) / 4
+    eta0 = solvent_viscosity(info["kT"])
+
+    def eta_of(vel):      # the Langevin friction (medium none) or the solvent's drag (solvent) taken off
+        if args.medium == "none":
+            return membrane_eta(rho * (A / vel - info["friction"]), r, 0.0)
+        return membrane_eta(rho * A / vel, r, eta0)
     eta = eta_of(vm)
     err = abs(eta_of(vm - ve) - eta_of(vm + ve)) / 2
     return dict(rate=rate, eta=eta, eta_error=err, velocity=vm, velocity_error=ve, blocks=len(v),
@@ -296,11 +306,12 @@ def two_sizes(small, large):
     f = 4 eta_mb / R^2 + 5 eta0 / R, is then solved as f = 4 eta / R^2 + c eta0 / R for the membrane's eta and
     the solvent's coefficient c (5 for Lamb's continuum). Returns (eta, its error, c, its error)."""
     (r1, eta1, e1, eta0), (r2, eta2, e2, _) = small, large
-    f = np.array([4 * eta1 / r1 ** 2 + 5 * eta0 / r1, 4 * eta2 / r2 ** 2 + 5 * eta0 / r2])
-    m = np.array([[4 / r1 ** 2, eta0 / r1], [4 / r2 ** 2, eta0 / r2]])
+    friction = ov.flows.toroidal_mode_friction
+    f = np.array([friction(2, r1, eta1, eta0), friction(2, r2, eta2, eta0)])
+    m = np.array([[friction(2, r1, 1.0), eta0 / r1], [friction(2, r2, 1.0), eta0 / r2]])
     inv = np.linalg.inv(m)
     eta, c = inv @ f
-    cov = inv @ np.diag([(4 * e1 / r1 ** 2) ** 2, (4 * e2 / r2 ** 2) ** 2]) @ inv.T
+    cov = inv @ np.diag([friction(2, r1, e1) ** 2, friction(2, r2, e2) ** 2]) @ inv.T
     return eta, math.sqrt(cov[0, 0]), c, math.sqrt(cov[1, 1])
 
 

@@ -207,10 +207,11 @@ def inside(points, vertices, triangles, box=None, chunk=2000):
 # Toroidal (divergence-free tangential) modes of a nearly spherical membrane: the membrane-viscosity calibration
 # (scripts/calibrate_membrane_viscosity*.py) measures and drives them.
 
-def _harmonic_gradients(r, l, radius):
+def _harmonic_gradients(r, l, radius, harmonics=None):
     """Gradients (K, N, 3) of the real solid harmonics of degree l (polynomials divided by radius^l).
 
     l = 1: x, y, z; l = 2: xy, yz, xz, x^2 - y^2, 3z^2 - r^2. Positions r (N, 3) relative to the centre.
+    harmonics: None (all) or the indices of those wanted, in that order.
     """
     x, y, z = r[:, 0], r[:, 1], r[:, 2]
     zero = np.zeros_like(x)
@@ -225,21 +226,24 @@ def _harmonic_gradients(r, l, radius):
              (-2 * x, -2 * y, 4 * z)]           # 3z^2 - r^2 = 2z^2 - x^2 - y^2
     else:
         raise ValueError("toroidal modes: only l = 1 and l = 2 are implemented, got %r" % (l,))
+    if harmonics is not None:
+        g = [g[k] for k in harmonics]
     return np.array([np.column_stack(c) for c in g]) / radius ** l
 
 
-def toroidal_fields(positions, masses, l=2, radius=1.0):
+def toroidal_fields(positions, masses, l=2, radius=1.0, harmonics=None):
     """The toroidal fields T_i = n_i x grad Y(r_i) of the real degree-l harmonics at the vertices.
 
     positions : (N, 3) vertex positions (nm); masses : (N,) (amu). Positions are taken relative to the
     centre of mass; n_i = r_i / |r_i| is the radial unit vector, grad Y the gradient of the polynomial
-    (divided by radius^l). Returns a (K, N, 3) array, K = 2l + 1.
+    (divided by radius^l). Returns a (K, N, 3) array, K = 2l + 1, or with ``harmonics`` (indices into
+    that order, e.g. [4] for 3z^2 - r^2) only those fields.
     """
     m = np.asarray(masses, dtype=float)
     r = np.asarray(positions, dtype=float)
     r = r - (m[:, None] * r).sum(axis=0) / m.sum()
     n = r / np.linalg.norm(r, axis=1)[:, None]
-    return np.cross(n[None, :, :], _harmonic_gradients(r, l, radius))
+    return np.cross(n[None, :, :], _harmonic_gradients(r, l, radius, harmonics))
 
 
 def toroidal_amplitudes(positions, velocities, masses, l=2, radius=1.0):

@@ -6,8 +6,20 @@ import math
 
 import numpy as np
 
-__all__ = ["srd_viscosity", "srd_self_diffusion", "poiseuille_velocity", "velocity_profile", "radial_profile",
+__all__ = ["toroidal_mode_friction", "srd_viscosity", "srd_self_diffusion", "poiseuille_velocity", "velocity_profile", "radial_profile",
            "temperature"]
+
+
+def toroidal_mode_friction(l, radius, membrane_viscosity=0.0, solvent_viscosity=0.0):
+    """The friction per area (1/ps times mass per area: amu/(nm^2 ps)) that damps a degree-l toroidal (divergence-free,
+    tangential) velocity field of a fluid membrane on a sphere of ``radius`` (nm): (l(l+1) - 2) eta_mb / R^2 from
+    the membrane's 2D viscosity eta_mb (amu/ps; surface Stokes equations, Henle and Levine, PRE 81, 011905
+    (2010)) plus (2l + 1) eta0 / R from a solvent of viscosity eta0 (amu/(nm ps)) inside and outside, Lamb's
+    tractions (l + 2) eta0 / R outside and (l - 1) eta0 / R inside. l = 2: 4 eta_mb / R^2 + 5 eta0 / R; the
+    membrane-viscosity calibration (scripts/calibrate_membrane_viscosity*.py) inverts it."""
+    if l < 1 or not radius > 0:
+        raise ValueError("toroidal_mode_friction: l must be >= 1 and radius > 0")
+    return (l * (l + 1) - 2) * membrane_viscosity / radius ** 2 + (2 * l + 1) * solvent_viscosity / radius
 
 
 def srd_viscosity(density, kT, mass, collision_time, rotation_angle, cell_size=1.0):

@@ -96,3 +96,21 @@ def test_forced_method_measures_the_calibrated_viscosity_and_resumes(tmp_path):
         assert abs(result["eta"] - reference) < 4 * sigma, (friction, result["eta"], result["eta_error"], reference)
     a, b = results
     assert abs(a["eta"] - b["eta"]) < 4 * math.hypot(a["eta_error"], b["eta_error"])
+
+
+def test_toroidal_mode_friction_and_selected_fields():
+    """l = 1 is a rigid rotation: the membrane does not damp it, and the solvent's friction 3 eta0 / R per area is
+    Stokes' torque 8 pi eta0 R^3 Omega (torque = friction x integral of (R sin theta)^2 dA = friction 8 pi R^4 / 3).
+    l = 2: 4 eta_mb / R^2 + 5 eta0 / R. A selected field is the same as the one of the full set."""
+    from openmmvesicle import flows
+    eta0, radius, omega = 2.3, 4.1, 0.7
+    assert flows.toroidal_mode_friction(1, radius, membrane_viscosity=50.0) == 0.0
+    torque = flows.toroidal_mode_friction(1, radius, solvent_viscosity=eta0) * omega * 8 * math.pi * radius ** 4 / 3
+    assert torque == pytest.approx(8 * math.pi * eta0 * radius ** 3 * omega, rel=1e-12)
+    assert flows.toroidal_mode_friction(2, radius, 3.0, eta0) == pytest.approx(4 * 3.0 / radius ** 2 + 5 * eta0 / radius)
+    with pytest.raises(ValueError):
+        flows.toroidal_mode_friction(0, radius)
+    x = _sphere_points(200, radius, seed=3)
+    m = np.ones(len(x))
+    np.testing.assert_array_equal(analysis.toroidal_fields(x, m, 2, radius, harmonics=[4])[0],
+                                  analysis.toroidal_fields(x, m, 2, radius)[4])
