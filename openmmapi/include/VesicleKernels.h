@@ -37,10 +37,12 @@ public:
     virtual double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
                                   std::string* failure) = 0;
     /**
-     * Choose the tether interactions that can act while no vertex moves farther than margin/2 (nm), and append
-     * the System particles they involve to particles.
+     * Choose the tether interactions that can act while no vertex moves farther than half its margin (nm), and
+     * append the System particles they involve to particles. margins holds a margin per System particle (its
+     * own speed's); on return each vertex of this force holds the largest margin of itself and its bonded
+     * neighbours, which the choice assumed.
      */
-    virtual void selectSteepTethers(OpenMM::ContextImpl& context, double margin, std::vector<int>& particles) = 0;
+    virtual void selectSteepTethers(OpenMM::ContextImpl& context, std::vector<double>& margins, std::vector<int>& particles) = 0;
     /** computeTethers() over those alone: all, or (cluster >= 0) one cluster's (see getSteepCluster()). */
     virtual double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
                                        std::string* failure, int cluster = -1) = 0;

@@ -314,10 +314,12 @@ void MPCDSolvent::streamFree(double tEnd, const std::vector<int>& done, Executor
     bulkTime = tEnd;
 }
 
-void MPCDSolvent::streamParticle(int i, double t) {
+void MPCDSolvent::streamParticle(int i, double from, double t) {
     mpcd::ParticleArrays p = solvent.view();
     const double* g = acceleration();
-    const double dt = t - bulkTime;
+    const double dt = t - from;
+    if (!(dt > 0))
+        return;
     if (settings.geometry == MPCDIntegrator::Periodic && g == nullptr) {
         // A straight line in the periodic (possibly sheared) box: what mpcd::stream does, for one particle.
         p.x[i] += p.vx[i] * dt;

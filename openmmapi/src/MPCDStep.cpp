@@ -173,14 +173,18 @@ double MPCDStep::computeFast(OpenMM::ContextImpl& context, std::string* failure,
 
 void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
     // The fast forces act only on the bonds and pairs near a wall: choose those that can be reached in this
-    // step (no vertex moves farther than its speed allows, with room for what the walls do to it: checked
-    // below), and evaluate only them in the sub-steps.
+    // step (no vertex moves farther than its speed, or a bonded neighbour's, allows, with room for what the
+    // walls do to it: checked below), and evaluate only them in the sub-steps.
     std::vector<Vec3>& X = *x;
     std::vector<Vec3>& V = *v;
     double vmax2 = 0;
+    stepMargins.assign(masses.size(), INFINITY);
     for (int i : membraneVertices)
-        if (masses[i] > 0)
-            vmax2 = std::max(vmax2, V[i].dot(V[i]));
+        if (masses[i] > 0) {
+            const double v2 = V[i].dot(V[i]);
+            vmax2 = std::max(vmax2, v2);
+            stepMargins[i] = 2 * (1.5 * std::sqrt(v2) * dt + 1e-4);
+        }
     steepMargin = 2 * (1.5 * std::sqrt(vmax2) * dt + 1e-4);
     if (steepMargin < 0.25 && !fastMembranes.empty()) {
         stepX = X;
@@ -189,7 +193,7 @@ void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
         const double stepEnergy = fastEnergy;
         steepParticles.clear();
         for (MembraneForceImpl* membrane : fastMembranes)
-            membrane->selectSteepTethers(context, steepMargin, steepParticles);
+            membrane->selectSteepTethers(context, stepMargins, steepParticles);
         std::sort(steepParticles.begin(), steepParticles.end());
         steepParticles.erase(std::unique(steepParticles.begin(), steepParticles.end()), steepParticles.end());
         // No fast force reaches the others in this step: they drift (held by the walls) in one go, and the
@@ -208,7 +212,8 @@ void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
         // The chosen interactions fall into clusters that share no vertex: each is integrated on its own, so
         // that a sub-step halved near one wall redoes only that cluster.
         steepOnly = true;
-        largestMove2 = 0;
+        movedTooFar = false;
+        double clusterEnergy = 0;
         for (MembraneForceImpl* membrane : fastMembranes) {
             const int numClusters = membrane->getNumSteepClusters(context);
             for (int k = 0; k < numClusters; k++) {
@@ -220,21 +225,23 @@ void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
                 cluster = k;
                 std::string failure;
                 fastEnergy = computeFast(context, &failure, true); // the cluster's forces where it starts
-                if (failure.empty())
+                if (failure.empty()) {
                     advanceFast(context, dt, 0);
+                    clusterEnergy += fastEnergy; // where it ends
+                }
                 else
-                    largestMove2 = INFINITY; // cannot be: the whole step is redone below
+                    movedTooFar = true; // cannot be: the whole step is redone below
             }
         }
         steepOnly = false;
-        for (int i : freeParticles) {
-            const Vec3 d = X[i] - stepX[i];
-            largestMove2 = std::max(largestMove2, d.dot(d));
-        }
-        std::string failure;
-        fastEnergy = computeFast(context, &failure, false);
-        if (failure.empty() && largestMove2 <= 0.25 * steepMargin * steepMargin)
+        for (int i : freeParticles)
+            checkMove(i);
+        if (!movedTooFar) {
+            // No vertex went farther than the choice allowed: every other interaction stayed out of reach of its
+            // wall, so the fast forces and energy are those of the clusters (the others' are zero).
+            fastEnergy = clusterEnergy;
             return;
+        }
         // A vertex went farther than the choice allowed (or a wall was crossed after all): redo the step with
         // every interaction.
         X = stepX;
@@ -307,10 +314,8 @@ void MPCDStep::advanceFast(OpenMM::ContextImpl& context, double tau, int depth) 
         if (std::abs(change) <= energyTolerance || depth >= MAX_STEP_HALVINGS) {
             fastEnergy = energy;
             if (steepOnly)
-                for (int i : active) {
-                    const Vec3 d = X[i] - stepX[i];
-                    largestMove2 = std::max(largestMove2, d.dot(d));
-                }
+                for (int i : active)
+                    checkMove(i);
             return;
         }
     }
@@ -411,7 +416,7 @@ namespace {
 // The integrator's checkpoint: this magic number, the format version, the payload's length and checksum, then the
 // payload, so that a damaged or truncated file is refused before anything is read from it.
 const uint64_t CHECKPOINT_MAGIC = 0x7065747344435050ULL; // "PPCDstep"
-const int64_t CHECKPOINT_FORMAT = 1;
+const int64_t CHECKPOINT_FORMAT = 2; // 2: the near solvent waits per particle (vertex snapshots)
 } // namespace
 
 void MPCDStep::createCheckpoint(const OpenMM::ContextImpl& context, std::ostream& stream) const {

@@ -163,8 +163,7 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
     // Each triangle goes into the cells its swept bounding box touches (two passes: count, then fill).
     quick.resize(numTriangles);
 
-    centroid.resize(numTriangles);
-    radius.resize(numTriangles);
+    bound.resize(numTriangles);
     count.assign(numCells + 1, 0);
     for (int t = 0; t < numTriangles; t++) {
         const int* c = &corners[3 * t];
@@ -182,15 +181,19 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
         quick[t].normal = length > 0 ? n / length : Vec3();
         quick[t].offset = quick[t].normal.dot(start[c[0]]);
         quick[t].speed = std::sqrt(std::max({da[c[0]].dot(da[c[0]]), da[c[1]].dot(da[c[1]]), da[c[2]].dot(da[c[2]])}));
-        if (dilation <= 0)
-            continue; // only the selection of near particles needs clearance()
-        centroid[t] = (start[c[0]] + start[c[1]] + start[c[2]]) / 3.0;
+        // For clearance(): the triangle at the step's end, its plane and bounding sphere.
+        Bound& b = bound[t];
+        b.centroid = (end[c[0]] + end[c[1]] + end[c[2]]) / 3.0;
         double r2 = 0;
         for (int k = 0; k < 3; k++) {
-            const Vec3 d = start[c[k]] - centroid[t];
+            const Vec3 d = end[c[k]] - b.centroid;
             r2 = std::max(r2, d.dot(d));
         }
-        radius[t] = std::sqrt(r2);
+        b.radius = std::sqrt(r2);
+        const Vec3 m = (end[c[1]] - end[c[0]]).cross(end[c[2]] - end[c[0]]);
+        const double mLength = std::sqrt(m.dot(m));
+        b.normal = mLength > 0 ? m / mLength : Vec3();
+        b.offset = b.normal.dot(end[c[0]]);
     }
     auto forCells = [&](int t, auto&& fn) {
         const Vec3 tlo = quick[t].lo, thi = quick[t].hi;
@@ -272,11 +275,12 @@ double MembraneBounce::clearance(const double* p0, double cap, Scratch& scratch)
                         continue;
                     scratch.stamp[t] = scratch.query;
                     // The bound is the larger of the two distances: a plane distance of best or more cannot lower it.
-                    const double plane = std::abs(quick[t].normal.dot(x) - quick[t].offset);
+                    const Bound& b = bound[t];
+                    const double plane = std::abs(b.normal.dot(x) - b.offset);
                     if (plane >= best)
                         continue;
-                    const Vec3 d = x - centroid[t];
-                    best = std::min(best, std::max(plane, std::sqrt(d.dot(d)) - radius[t]));
+                    const Vec3 d = x - b.centroid;
+                    best = std::min(best, std::max(plane, std::sqrt(d.dot(d)) - b.radius));
                 }
     return std::max(0.0, best);
 }

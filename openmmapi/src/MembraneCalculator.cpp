@@ -514,6 +514,12 @@ double MembraneCalculator::computeTethers(const std::vector<Vec3>& positions, st
 }
 
 void MembraneCalculator::selectSteep(const std::vector<Vec3>& positions, double margin, std::vector<int>* particles) {
+    std::vector<double> margins(positions.size(), margin);
+    selectSteep(positions, margins, particles);
+}
+
+void MembraneCalculator::selectSteep(const std::vector<Vec3>& positions, std::vector<double>& margins,
+                                     std::vector<int>* particles) {
     steepBonds.clear();
     steepPairs.clear();
     clusterBondStart.assign(1, 0);
@@ -522,24 +528,44 @@ void MembraneCalculator::selectSteep(const std::vector<Vec3>& positions, double 
     clusterParticles.clear();
     if (params.tetherEnergy == 0)
         return;
-    if (!(margin >= 0 && margin < NEIGHBOR_SKIN))
-        throw OpenMMException("MembraneForce: internal error (steep-pair margin " + std::to_string(margin) + " nm)");
+    // Each vertex's margin: the largest of its own and its bonded neighbours' (a wall can pass a neighbour's
+    // speed on to it within the step).
+    const int nv = mesh.numVertices();
+    vertexMargin.resize(nv);
+    for (int v = 0; v < nv; v++)
+        vertexMargin[v] = margins[mesh.particles[v]];
+    ringMargin = vertexMargin;
+    for (int e = 0; e < mesh.numEdges(); e++) {
+        const int a = mesh.edges[2 * e], b = mesh.edges[2 * e + 1];
+        ringMargin[a] = std::max(ringMargin[a], vertexMargin[b]);
+        ringMargin[b] = std::max(ringMargin[b], vertexMargin[a]);
+    }
+    double margin = 0;
+    for (int v = 0; v < nv; v++) {
+        if (!(ringMargin[v] >= 0 && ringMargin[v] < NEIGHBOR_SKIN))
+            throw OpenMMException("MembraneForce: internal error (steep-pair margin " + std::to_string(ringMargin[v]) + " nm)");
+        margin = std::max(margin, ringMargin[v]);
+        margins[mesh.particles[v]] = ringMargin[v];
+    }
     gatherPositions(positions);
     // Every pair that can come within l_c1 while the vertices move margin/2 more must be in the list.
     updateNeighborList(margin);
-    const double bondLimit = std::max(0.0, params.lmax - fastZone(true) - margin);
-    const double pairLimit = params.lmin + fastZone(false) + margin;
+    const double bondStart = params.lmax - fastZone(true), pairEnd = params.lmin + fastZone(false);
     for (int e = 0; e < mesh.numEdges(); e++) {
-        const Vec3 d = pos[mesh.edges[2 * e]] - pos[mesh.edges[2 * e + 1]];
-        if (d.dot(d) > bondLimit * bondLimit)
+        const int a = mesh.edges[2 * e], b = mesh.edges[2 * e + 1];
+        const double limit = std::max(0.0, bondStart - 0.5 * (ringMargin[a] + ringMargin[b]));
+        const Vec3 d = pos[a] - pos[b];
+        if (d.dot(d) > limit * limit)
             steepBonds.push_back(e);
     }
-    for (int i = 0; i < mesh.numVertices(); i++)
+    for (int i = 0; i < nv; i++)
         for (int k = neighborStart[i]; k < neighborStart[i + 1]; k++) {
-            const Vec3 d = pos[i] - pos[neighbors[k]];
-            if (d.dot(d) < pairLimit * pairLimit) {
+            const int j = neighbors[k];
+            const double limit = pairEnd + 0.5 * (ringMargin[i] + ringMargin[j]);
+            const Vec3 d = pos[i] - pos[j];
+            if (d.dot(d) < limit * limit) {
                 steepPairs.push_back(i);
-                steepPairs.push_back(neighbors[k]);
+                steepPairs.push_back(j);
             }
         }
     buildSteepClusters();

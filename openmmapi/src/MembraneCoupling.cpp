@@ -26,8 +26,11 @@ constexpr int SELECTION_DILATION = 3;
 // The largest clearance computed (nm): a particle that far from the surface waits until its path plus the
 // membrane's motion could cover it (most do for the whole interval); looking farther costs more than it saves.
 constexpr double CLEARANCE_CAP = 0.5;
-// Below this many near particles a step streams them on one thread: handing work to the thread pool costs more.
-constexpr size_t MIN_NEAR_FOR_THREADS = 1000000;
+// The largest clearance measured again after a particle's step: it then waits for a few steps at most, and a
+// smaller look-up is cheaper.
+constexpr double STEP_CLEARANCE_CAP = 0.15;
+// Below this many near particles a step looks at them on one thread: handing work to the thread pool costs more.
+constexpr size_t MIN_NEAR_FOR_THREADS = 4096;
 
 } // namespace
 
@@ -37,51 +40,75 @@ void MembraneCoupling::beginInterval(MPCDSolvent& solvent, const std::vector<int
     // Without solvent there is nothing to bounce (and the membrane may then span the whole box).
     corners = solvent.numParticles() > 0 ? newCorners : std::vector<int>();
     sheared = isSheared;
+    vertices = corners;
+    std::sort(vertices.begin(), vertices.end());
+    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
     near.clear();
-    nearActive.clear();
+    nearSnapshot.clear();
     nearClearance.clear();
     nearPathSpeed.clear();
-    numLazy = 0;
-    nearTime = solvent.streamedTime();
-    select(solvent, positions, nearTime, executor);
+    select(solvent, positions, solvent.streamedTime(), executor);
+}
+
+void MembraneCoupling::addSnapshot(const std::vector<Vec3>& positions, double t) {
+    const size_t nv = vertices.size(), k = snapshotTime.size();
+    snapshotTime.push_back(t);
+    snapshotX.resize((k + 1) * nv);
+    Vec3* x = &snapshotX[k * nv];
+    for (size_t q = 0; q < nv; q++)
+        x[q] = positions[vertices[q]];
+    // The farthest any vertex is now from where it was at each earlier snapshot (between snapshots it moved on a
+    // straight line, so no farther than at one of them).
+    for (size_t j = 0; j < k; j++) {
+        const Vec3* y = &snapshotX[j * nv];
+        double largest = 0;
+        for (size_t q = 0; q < nv; q++) {
+            const Vec3 d = x[q] - y[q];
+            largest = std::max(largest, d.dot(d));
+        }
+        reach[j] = std::max(reach[j], std::sqrt(largest));
+    }
+    reach.push_back(0.0);
+    nearTime = t;
+    generation++; // the near particles that wait are now behind the present
 }
 
 void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& positions, double elapsed,
                               Executor& executor) {
     generation++;
     flipHeight = 0;
-    reference = positions;
-    displacement = 0;
-    // Keep the particles that stream with the MD steps already; all others are chosen again.
+    // Bring the particles that have their own times to the present (freely: none of them can have met the
+    // membrane since its last step), then the bulk: everything is at the present and the near particles are
+    // chosen afresh.
     std::vector<int> kept;
-    std::vector<char> isActive(solvent.numParticles(), 0);
     for (size_t n = 0; n < near.size(); n++)
-        if (nearActive[n]) {
-            isActive[near[n]] = 1;
+        if (nearSnapshot[n] > 0) {
+            solvent.streamParticle(near[n], snapshotTime[nearSnapshot[n]], elapsed);
             kept.push_back(near[n]);
         }
-    // Bring the others to the present: they stream freely (the membrane was out of their reach so far).
     if (elapsed > solvent.streamedTime())
         solvent.streamFree(elapsed, kept, executor);
-    near = kept;
-    nearActive.assign(near.size(), 1);
-    nearClearance.assign(near.size(), 0);
-    nearPathSpeed.assign(near.size(), 0);
-    numLazy = 0;
-    nearTime = elapsed;
+    near.clear();
+    nearSnapshot.clear();
+    nearClearance.clear();
+    nearPathSpeed.clear();
+    snapshotTime.clear();
+    snapshotX.clear();
+    reach.clear();
+    addSnapshot(positions, elapsed);
     const mpcd::Box& box = solvent.getBox();
     // The grid of the triangles where they are now; paths up to SELECTION_DILATION cells long (the margin for the
     // membrane's motion plus the particle's own path) are tested in one look-up.
     surface.setSurface(corners, positions, positions, 1.0, Vec3(box.L[0], box.L[1], box.L[2]), GRID * solvent.cellSize(),
                        sheared, SELECTION_DILATION);
-    if (corners.empty()) {
-        rebuildLists();
+    if (corners.empty())
         return;
-    }
     const double* acceleration = solvent.acceleration();
     const double g = acceleration == nullptr ? 0.0 : std::sqrt(acceleration[0] * acceleration[0] +
                                                                acceleration[1] * acceleration[1] +
                                                                acceleration[2] * acceleration[2]);
+    // A particle that crosses the Lees-Edwards boundary changes its velocity by the jump.
+    const double jump = std::abs(solvent.leesEdwards().velocityJump(box));
     const double remaining = solvent.collisionTime() - elapsed;
     mpcd::ParticleArrays p = solvent.particles();
     // Each thread takes a range of the particles; their lists are joined in the particles' order.
@@ -96,17 +123,15 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
         int begin, end;
         Executor::splitRange(p.count, numThreads, k, begin, end);
         for (int i = begin; i < end; i++) {
-            if (isActive[i])
-                continue;
             const double r[3] = {p.x[i], p.y[i], p.z[i]};
             const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
             // Walls and bounces only turn a particle around: its path over the rest of the interval is at most
             // (|v| + g t) t long; the membrane may move by the margin before they are chosen again.
-            const double pathSpeed = speed + g * remaining;
+            const double pathSpeed = speed + g * remaining + jump;
             if (!surface.mayHit(r, pathSpeed * remaining + MARGIN))
                 continue;
-            // It waits with the others (lazy) for as long as its path plus the membrane's motion cannot reach
-            // across the clearance it has now.
+            // It waits with the others for as long as its path plus the membrane's motion cannot reach across the
+            // clearance it has now.
             w.candidates.push_back(i);
             w.clearances.push_back(surface.clearance(r, CLEARANCE_CAP, w.scratch));
             w.speeds.push_back(pathSpeed);
@@ -117,36 +142,34 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
         near.insert(near.end(), w.candidates.begin(), w.candidates.end());
         nearClearance.insert(nearClearance.end(), w.clearances.begin(), w.clearances.end());
         nearPathSpeed.insert(nearPathSpeed.end(), w.speeds.begin(), w.speeds.end());
-        numLazy += (long long) w.candidates.size();
     }
-    nearActive.resize(near.size(), 0);
-    rebuildLists();
+    nearSnapshot.assign(near.size(), 0);
 }
 
-void MembraneCoupling::activate(MPCDSolvent& solvent, size_t n, double t) {
-    if (nearActive[n])
+void MembraneCoupling::bringUp(MPCDSolvent& solvent, size_t n) {
+    const int latest = (int) snapshotTime.size() - 1, s = nearSnapshot[n];
+    if (s == latest)
         return;
-    if (t > solvent.streamedTime())
-        solvent.streamParticle(near[n], t);
-    nearActive[n] = 1;
-    numLazy--;
-    listsStale = true;
-}
-
-void MembraneCoupling::rebuildLists() {
-    activeNear.clear();
-    lazyList.clear();
-    for (size_t n = 0; n < near.size(); n++)
-        (nearActive[n] ? activeNear : lazyList).push_back((int) n);
-    numLazy = (long long) lazyList.size();
-    listsStale = false;
+    // Its clearance at the present: less its path and the membrane's motion since.
+    const double from = s == 0 ? solvent.streamedTime() : snapshotTime[s];
+    nearClearance[n] = std::max(0.0, nearClearance[n] - nearPathSpeed[n] * (nearTime - from) - reach[s]);
+    solvent.streamParticle(near[n], from, nearTime);
+    nearSnapshot[n] = latest;
 }
 
 const std::vector<int>& MembraneCoupling::streamed() {
     activeList.clear();
+    if (fluid == nullptr)
+        return activeList;
+    bool moved = false;
     for (size_t n = 0; n < near.size(); n++)
-        if (nearActive[n])
+        if (nearSnapshot[n] > 0) {
+            moved = moved || nearSnapshot[n] + 1 != (int) snapshotTime.size();
+            bringUp(*fluid, n);
             activeList.push_back(near[n]);
+        }
+    if (moved)
+        generation++;
     return activeList;
 }
 
@@ -156,71 +179,58 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
     if (corners.empty() || solvent.numParticles() == 0)
         return;
     fluid = &solvent;
+    const double tStart = tEnd - dt;
     // Every particle that can meet the membrane in this step is near while no vertex has moved farther than the
-    // margin (less the flips' tetrahedron heights) since they were chosen; over the step the vertices move on
-    // straight lines, so no farther than at its start or its end.
-    double largest = 0;
-    for (int p : corners) {
-        const Vec3 d = end[p] - reference[p];
-        largest = std::max(largest, d.dot(d));
-    }
-    displacement = std::max(displacement, std::sqrt(largest));
-    if (displacement + flipHeight >= MARGIN) {
-        select(solvent, start, tEnd - dt, executor);
-        largest = 0;
-        for (int p : corners) {
-            const Vec3 d = end[p] - start[p];
-            largest = std::max(largest, d.dot(d));
-        }
-        displacement = std::sqrt(largest);
+    // margin (less the flips' tetrahedron heights) since they were chosen.
+    addSnapshot(end, tEnd);
+    if (reach[0] + flipHeight >= MARGIN) {
+        select(solvent, start, tStart, executor);
+        addSnapshot(end, tEnd);
     }
     const mpcd::Box& box = solvent.getBox();
     surface.setSurface(corners, start, end, dt, Vec3(box.L[0], box.L[1], box.L[2]), GRID * solvent.cellSize(), sheared, 0);
-    generation++;
     mpcd::ParticleArrays p = solvent.particles();
     const double* g = solvent.acceleration();
-    const double tStart = tEnd - dt, bulkTime = solvent.streamedTime(), motion = displacement;
-    // 1. The waiting particles whose path plus the membrane's motion could now cover their clearance join: they
-    //    stream freely to the step's start. The active ones are kept in the particles' order.
-    if (listsStale)
-        rebuildLists();
-    const double reachTime = tEnd - bulkTime;
-    size_t kept = 0;
-    joined.clear();
-    for (int n : lazyList) {
-        if (nearPathSpeed[n] * reachTime + motion < nearClearance[n]) {
-            lazyList[kept++] = n;
-            continue;
-        }
-        if (tStart > bulkTime)
-            solvent.streamParticle(near[n], tStart);
-        nearActive[n] = 1;
-        joined.push_back(n);
-    }
-    lazyList.resize(kept);
-    numLazy = (long long) kept;
-    if (!joined.empty()) {
-        merged.resize(activeNear.size() + joined.size());
-        std::merge(activeNear.begin(), activeNear.end(), joined.begin(), joined.end(), merged.begin());
-        activeNear.swap(merged);
-    }
+    const double gNorm = g == nullptr ? 0.0 : std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    const double jump = std::abs(solvent.leesEdwards().velocityJump(box));
+    const double remaining = solvent.collisionTime() - tEnd, bulkTime = solvent.streamedTime();
+    const int latest = (int) snapshotTime.size() - 1;
+    // Per snapshot: the time of the positions of the near particles that wait there (0: with the bulk), and the
+    // farthest any vertex has moved since.
+    from.resize(snapshotTime.size());
+    for (size_t k = 0; k < snapshotTime.size(); k++)
+        from[k] = k == 0 ? bulkTime : snapshotTime[k];
     Executor serial;
-    Executor& run = activeNear.size() >= MIN_NEAR_FOR_THREADS ? executor : serial;
+    Executor& run = near.size() >= MIN_NEAR_FOR_THREADS ? executor : serial;
     const int numThreads = run.numThreads();
     if ((int) work.size() < numThreads)
         work.resize(numThreads);
-    // 2. The paths, each thread a range of the active particles: reflected at the triangles and the walls, the
-    //    contacts recorded in the particles' order. Velocities stay those before the step (with the kick).
+    // 1. Each thread a range of the near particles: those that could meet the membrane in this step (their path
+    //    since their stored time plus the farthest any vertex has moved since then reaches across their
+    //    clearance) stream freely to the step's start, then through the step, reflected at the triangles and the
+    //    walls; the contacts are recorded in the particles' order. Velocities stay those before the step (with
+    //    the kick).
     solvent.withGeometry([&](const auto& geometry) {
         using G = std::decay_t<decltype(geometry)>;
         run.run([&](int k) {
             Work& w = work[k];
             w.contacts.clear();
             w.contactParticle.clear();
+            w.due.clear();
             int begin, stop;
-            Executor::splitRange((int) activeNear.size(), numThreads, k, begin, stop);
-            for (int a = begin; a < stop; a++) {
-                const int i = near[activeNear[a]];
+            Executor::splitRange((int) near.size(), numThreads, k, begin, stop);
+            const int* snapshotOf = nearSnapshot.data();
+            const double* speed = nearPathSpeed.data();
+            const double* clearance = nearClearance.data();
+            const double* start = from.data();
+            const double* moved = reach.data();
+            for (int n = begin; n < stop; n++) {
+                const int s = snapshotOf[n];
+                if (speed[n] * (tEnd - start[s]) + moved[s] < clearance[n])
+                    continue;
+                w.due.push_back(n);
+                const int i = near[n];
+                solvent.streamParticle(i, start[s], tStart);
                 double r[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]};
                 // The body force as a kick at the step's start: the path within the step is then straight, as the
                 // contact test with the moving triangles assumes.
@@ -245,7 +255,12 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
             }
         });
     });
-    // 3. The collisions, one after another in the particles' order, with the vertices' present velocities.
+    bool any = false;
+    for (int k = 0; k < numThreads; k++)
+        any = any || !work[k].due.empty();
+    if (any)
+        generation++; // (their positions change)
+    // 2. The collisions, one after another in the particles' order, with the vertices' present velocities.
     const double mass = solvent.particleMass();
     for (int k = 0; k < numThreads; k++) {
         const Work& w = work[k];
@@ -277,67 +292,89 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
             p.vx[i] = u[0], p.vy[i] = u[1], p.vz[i] = u[2];
         }
     }
-    // 4. Into the box (Lees–Edwards at tEnd).
+    // 3. Into the box (Lees–Edwards at tEnd); their clearance from the triangles at the step's end, to wait for
+    //    as long as it lasts.
     const mpcd::LeesEdwards& le = solvent.leesEdwards();
-    const double offset = le.offset(box, solvent.intervalStart() + tEnd), jump = le.velocityJump(box);
-    for (int n : activeNear) {
-        const int i = near[n];
-        mpcd::wrapParticle(box, offset, jump, p.x[i], p.y[i], p.z[i], p.vx[i]);
-    }
-    nearTime = tEnd;
+    const double offset = le.offset(box, solvent.intervalStart() + tEnd), leJump = le.velocityJump(box);
+    run.run([&](int k) {
+        Work& w = work[k];
+        for (int n : w.due) {
+            const int i = near[n];
+            mpcd::wrapParticle(box, offset, leJump, p.x[i], p.y[i], p.z[i], p.vx[i]);
+            const double r[3] = {p.x[i], p.y[i], p.z[i]};
+            nearClearance[n] = surface.clearance(r, STEP_CLEARANCE_CAP, w.scratch);
+            nearPathSpeed[n] = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) + gNorm * remaining + jump;
+            nearSnapshot[n] = latest;
+        }
+    });
 }
 
 void MembraneCoupling::writeCheckpoint(std::ostream& out) const {
     checkpoint::writeVector(out, corners);
     checkpoint::write(out, (char) sheared);
     checkpoint::writeVector(out, near);
-    checkpoint::writeVector(out, nearActive);
+    checkpoint::writeVector(out, nearSnapshot);
     checkpoint::writeVector(out, nearClearance);
     checkpoint::writeVector(out, nearPathSpeed);
-    checkpoint::write(out, nearTime);
-    checkpoint::writeVector(out, reference);
-    checkpoint::write(out, displacement);
+    checkpoint::writeVector(out, vertices);
+    checkpoint::writeVector(out, snapshotTime);
+    checkpoint::writeVector(out, reach);
+    checkpoint::writeVector(out, snapshotX);
     checkpoint::write(out, flipHeight);
     checkpoint::write(out, bounces);
 }
 
 void MembraneCoupling::readCheckpoint(std::istream& in, int numSystemParticles) {
+    using OpenMM::OpenMMException;
     if (fluid == nullptr)
-        throw OpenMM::OpenMMException("MPCDIntegrator: internal error (coupling without solvent)");
+        throw OpenMMException("MPCDIntegrator: internal error (coupling without solvent)");
     const int64_t numSolvent = fluid->numParticles();
     checkpoint::readVector(in, corners, 3 * (int64_t) numSystemParticles * 3);
     for (int c : corners)
         if (c < 0 || c >= numSystemParticles)
-            throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (triangle corners)");
+            throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (triangle corners)");
     char s;
     checkpoint::read(in, s);
     sheared = s != 0;
     checkpoint::readVector(in, near, numSolvent);
     for (int i : near)
         if (i < 0 || i >= numSolvent)
-            throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
-    checkpoint::readVector(in, nearActive, numSolvent);
+            throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
+    checkpoint::readVector(in, nearSnapshot, numSolvent);
     checkpoint::readVector(in, nearClearance, numSolvent);
     checkpoint::readVector(in, nearPathSpeed, numSolvent);
-    if (nearActive.size() != near.size() || nearClearance.size() != near.size() || nearPathSpeed.size() != near.size())
-        throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
-    checkpoint::read(in, nearTime);
-    checkpoint::readVector(in, reference, numSystemParticles);
-    checkpoint::read(in, displacement);
+    if (nearSnapshot.size() != near.size() || nearClearance.size() != near.size() || nearPathSpeed.size() != near.size())
+        throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
+    checkpoint::readVector(in, vertices, numSystemParticles);
+    for (int v : vertices)
+        if (v < 0 || v >= numSystemParticles)
+            throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (membrane vertices)");
+    // At most one snapshot per MD step of an interval; an interval of more than 2^20 steps is refused by the
+    // integrator's settings long before.
+    checkpoint::readVector(in, snapshotTime, 1 << 20);
+    checkpoint::readVector(in, reach, 1 << 20);
+    checkpoint::readVector(in, snapshotX, (int64_t) snapshotTime.size() * (int64_t) vertices.size());
     checkpoint::read(in, flipHeight);
     checkpoint::read(in, bounces);
-    if (!(nearTime >= 0 && nearTime <= fluid->collisionTime()) || (!reference.empty() && (int) reference.size() != numSystemParticles))
-        throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
+    if (reach.size() != snapshotTime.size() || snapshotX.size() != snapshotTime.size() * vertices.size() ||
+        (snapshotTime.empty() && !near.empty()))
+        throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (vertex snapshots)");
+    const double h = fluid->collisionTime();
+    for (size_t k = 0; k < snapshotTime.size(); k++)
+        if (!(snapshotTime[k] >= 0 && snapshotTime[k] <= h * (1 + 1e-12)) || (k > 0 && !(snapshotTime[k] > snapshotTime[k - 1])) ||
+            !(reach[k] >= 0 && std::isfinite(reach[k])))
+            throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (vertex snapshots)");
+    nearTime = snapshotTime.empty() ? fluid->streamedTime() : snapshotTime.back();
     const double limit = fluid->speedLimit();
     for (size_t q = 0; q < near.size(); q++)
-        if (!(nearPathSpeed[q] >= 0 && nearPathSpeed[q] <= 2 * limit) || std::isnan(nearClearance[q]))
-            throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent speeds)");
-    if (!(displacement >= 0 && std::isfinite(displacement)) || !(flipHeight >= 0 && std::isfinite(flipHeight)))
-        throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent margins)");
-    for (const Vec3& r : reference)
+        if (!(nearPathSpeed[q] >= 0 && nearPathSpeed[q] <= 3 * limit) || std::isnan(nearClearance[q]) ||
+            nearSnapshot[q] < 0 || nearSnapshot[q] >= (int) snapshotTime.size())
+            throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
+    if (!(flipHeight >= 0 && std::isfinite(flipHeight)))
+        throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent margins)");
+    for (const Vec3& r : snapshotX)
         if (!(std::isfinite(r[0]) && std::isfinite(r[1]) && std::isfinite(r[2])))
-            throw OpenMM::OpenMMException("MPCDIntegrator: the checkpoint is corrupt (vertex reference positions)");
-    rebuildLists();
+            throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (vertex snapshots)");
     generation++;
 }
 
@@ -345,6 +382,7 @@ FlipVeto& MembraneCoupling::flipVeto(MPCDSolvent& solvent) {
     fluid = &solvent;
     veto.coupling = this;
     veto.binnedGeneration = -1;
+    veto.upToDate = -1;
     return veto;
 }
 
@@ -427,11 +465,18 @@ bool MembraneCoupling::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k
     MembraneCoupling& c = *coupling;
     if (c.fluid == nullptr || c.near.empty())
         return false;
-    // The waiting particles are where they were at the solvent's streamed time: bring them to the present.
-    if (c.numLazy > 0 && c.nearTime > c.fluid->streamedTime()) {
+    // The waiting particles are where they were at their own times: bring them all to the present.
+    if (upToDate != c.generation) {
+        const int latest = (int) c.snapshotTime.size() - 1;
+        bool moved = false;
         for (size_t n = 0; n < c.near.size(); n++)
-            c.activate(*c.fluid, n, c.nearTime);
-        c.generation++;
+            if (c.nearSnapshot[n] != latest && (c.nearSnapshot[n] > 0 || c.nearTime > c.fluid->streamedTime())) {
+                c.bringUp(*c.fluid, n);
+                moved = true;
+            }
+        if (moved)
+            c.generation++;
+        upToDate = c.generation;
     }
     auto orient = [](const Vec3& a, const Vec3& b, const Vec3& e, const Vec3& d) { return (b - a).cross(e - a).dot(d - a); };
     const double volume = orient(i, j, k, l);
@@ -444,7 +489,7 @@ bool MembraneCoupling::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k
         return true;
     // Allowed. The new triangles lie in the tetrahedron: a waiting particle is now at least as far from the
     // surface as from the tetrahedron's bounding box.
-    if (c.numLazy > 0) {
+    {
         Vec3 lo = i, hi = i;
         for (const Vec3& x : {j, k, l})
             for (int d = 0; d < 3; d++) {
@@ -452,14 +497,12 @@ bool MembraneCoupling::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k
                 hi[d] = std::max(hi[d], x[d]);
             }
         forNearby(i, j, k, l, MARGIN, [&](int q, const Vec3& r) {
-            if (!c.nearActive[q]) {
-                double d2 = 0;
-                for (int d = 0; d < 3; d++) {
-                    const double out = std::max({lo[d] - r[d], r[d] - hi[d], 0.0});
-                    d2 += out * out;
-                }
-                c.nearClearance[q] = std::min(c.nearClearance[q], std::sqrt(d2));
+            double d2 = 0;
+            for (int d = 0; d < 3; d++) {
+                const double out = std::max({lo[d] - r[d], r[d] - hi[d], 0.0});
+                d2 += out * out;
             }
+            c.nearClearance[q] = std::min(c.nearClearance[q], std::sqrt(d2));
             return false;
         });
     }

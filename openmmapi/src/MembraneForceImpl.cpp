@@ -60,8 +60,8 @@ double MembraneForceImpl::computeTethers(ContextImpl& context, std::vector<Vec3>
     return kernel.getAs<CalcMembraneForceKernel>().computeTethers(context, forces, failure);
 }
 
-void MembraneForceImpl::selectSteepTethers(ContextImpl& context, double margin, std::vector<int>& particles) {
-    kernel.getAs<CalcMembraneForceKernel>().selectSteepTethers(context, margin, particles);
+void MembraneForceImpl::selectSteepTethers(ContextImpl& context, std::vector<double>& margins, std::vector<int>& particles) {
+    kernel.getAs<CalcMembraneForceKernel>().selectSteepTethers(context, margins, particles);
 }
 
 double MembraneForceImpl::computeSteepTethers(ContextImpl& context, std::vector<Vec3>& forces, std::string* failure,

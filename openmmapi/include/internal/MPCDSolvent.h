@@ -89,7 +89,12 @@ public:
      * near a membrane that waited with the bulk so far. Touches nothing else (threads may call it for different
      * particles at once).
      */
-    void streamParticle(int i, double t);
+    void streamParticle(int i, double t) { streamParticle(i, bulkTime, t); }
+    /**
+     * Stream stored particle i alone freely from time `from` (where the membrane coupling left it) to t (both ps
+     * since the interval's start, from <= t).
+     */
+    void streamParticle(int i, double from, double t);
 
     // ---- for the membrane coupling, which streams the particles near a membrane itself ----
     mpcd::ParticleArrays particles() { return solvent.view(); }

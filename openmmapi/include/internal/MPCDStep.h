@@ -123,9 +123,17 @@ private:
     // Forces: fast (tethers of the integrated membranes) and slow (all the others), and the fast energy.
     std::vector<OpenMM::Vec3> fastForces, slowForces;
     double fastEnergy = 0;
-    // The MD step's start (for the fallback), its choice of steep interactions and how far vertices have moved.
+    // The MD step's start (for the fallback), its choice of steep interactions (the margin of each System
+    // particle: it may move half of it) and whether a vertex has moved farther than its margin allowed.
     std::vector<OpenMM::Vec3> stepX, stepV, stepF;
-    double steepMargin = 0, largestMove2 = 0;
+    std::vector<double> stepMargins;
+    double steepMargin = 0;
+    bool movedTooFar = false;
+    void checkMove(int i) {
+        const OpenMM::Vec3 d = (*x)[i] - stepX[i];
+        if (d.dot(d) > 0.25 * stepMargins[i] * stepMargins[i])
+            movedTooFar = true;
+    }
     bool steepOnly = false;
     // The particles the fast sub-steps move: all of positive mass, or those of the chosen steep interactions
     // (the others then drift in one go: freeParticles).

@@ -55,7 +55,7 @@ public:
                     bool shearedZ = false, int dilation = 1);
     /**
      * A lower bound on the distance (nm) from a particle at p0 (wrapped into the box) to every triangle at the
-     * step's start, at most cap (the triangles farther away are not looked at): for each triangle, the larger
+     * step's end, at most cap (the triangles farther away are not looked at): for each triangle, the larger
      * of the distance to its plane and to its bounding sphere. Thread-safe with its own scratch.
      */
     double clearance(const double* p0, double cap, Scratch& scratch) const;
@@ -125,9 +125,14 @@ private:
         double offset, speed;
     };
     std::vector<Quick> quick;
-    // For clearance(): the triangles' bounding spheres at the step's start.
-    std::vector<OpenMM::Vec3> centroid;
-    std::vector<double> radius;
+    // For clearance(): each triangle's plane and bounding sphere at the step's end (one record, read together).
+    struct Bound {
+        OpenMM::Vec3 normal;
+        double offset;
+        OpenMM::Vec3 centroid;
+        double radius;
+    };
+    std::vector<Bound> bound;
     std::vector<int> count; // scratch of setSurface
     int reachDilation = 0;
 };

@@ -92,11 +92,17 @@ public:
     double computeTethers(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& forces,
                           Executor& executor, std::string* failure = nullptr);
     /**
-     * Choose the bonds and pairs whose fast share can act while no vertex moves farther than margin/2 (nm) from
-     * the given positions (bonds longer than l_max - fastZone - margin, pairs closer than l_min + fastZone +
-     * margin): computeSteepTethers() then evaluates those alone. MPCDIntegrator's sub-steps within one MD step
-     * need no more. The System particles of the chosen interactions are appended to particles (if given).
+     * Choose the bonds and pairs whose fast share can act while no vertex moves farther than half its margin
+     * (nm) from the given positions. margins (per System particle) holds each particle's own margin on entry;
+     * each vertex's margin M is then raised to the largest of its own and its bonded neighbours' (which it
+     * holds on return), and a bond or pair ij is chosen if it is longer than l_max - fastZone - (M_i + M_j)/2
+     * (pairs: closer than l_min + fastZone + (M_i + M_j)/2): computeSteepTethers() then evaluates those alone.
+     * MPCDIntegrator's sub-steps within one MD step need no more. The System particles of the chosen
+     * interactions are appended to particles (if given).
      */
+    void selectSteep(const std::vector<OpenMM::Vec3>& positions, std::vector<double>& margins,
+                     std::vector<int>* particles = nullptr);
+    /** The same with one margin for every vertex. */
     void selectSteep(const std::vector<OpenMM::Vec3>& positions, double margin, std::vector<int>* particles = nullptr);
     /**
      * computeTethers() over the interactions chosen by selectSteep() (serial): all of them, or (cluster >= 0)
@@ -179,6 +185,7 @@ private:
     bool neighborListValid = false;
     std::vector<std::vector<OpenMM::Vec3>> threadForces;
     std::vector<int> steepBonds, steepPairs; // selectSteep(): edge indices, and local vertex pairs
+    std::vector<double> vertexMargin, ringMargin; // selectSteep(): each vertex's margin, and its ring's largest
     // Both grouped by cluster: cluster k holds steepBonds[clusterBondStart[k] ..) and the pairs
     // steepPairs[2 clusterPairStart[k] ..), its System particles clusterParticles[clusterParticleStart[k] ..).
     std::vector<int> clusterBondStart = {0}, clusterPairStart = {0}, clusterParticleStart = {0}, clusterParticles;

@@ -20,9 +20,15 @@ namespace VesiclePlugin {
  * Near particles. At the start of a collision interval the particles whose path can reach a membrane before
  * the next collision (within |v| h of a cell of the membrane's grid, whose cells hold the triangles widened by a
  * margin for the membrane's own motion) are chosen; all others stream freely with the bulk at the collision
- * (MPCDSolvent). A near particle waits with the bulk while its path plus the vertices' displacement cannot cover
- * its clearance (a lower bound on its distance to the surface); once it can, it streams with the MD steps. If a
- * vertex moves farther than the margin, the others are brought to the present and chosen again.
+ * (MPCDSolvent). Each near particle keeps a clearance, a lower bound on its distance to the surface at the time
+ * its position was last brought up to date, and waits (its position left where it was) while its path since then
+ * plus the farthest any vertex has moved since then cannot cover that clearance. In an MD step only the near
+ * particles that could meet the membrane are streamed (from where they waited to the step's start, then
+ * through the step against the moving triangles), and their clearance is measured again at the step's end: the
+ * particles streamed in a step are those within a few hundredths of a nm of the surface, not the whole layer
+ * near it. The vertices' positions at every step since the particles were chosen are kept, so that "the
+ * farthest any vertex has moved since then" is exact. If a vertex moves farther than the margin, the near
+ * particles are chosen again.
  *
  * Bounces. Over an MD step the vertices move linearly from their positions before the step to those after its
  * drift; a near particle's straight path is tested against those moving triangles (every crossing is found,
@@ -68,40 +74,42 @@ public:
 private:
     /** Choose the near particles anew, elapsed (ps) into the interval (the others are brought to it). */
     void select(MPCDSolvent& solvent, const std::vector<OpenMM::Vec3>& positions, double elapsed, Executor& executor);
-    /** Near particle n, waiting at the solvent's streamedTime(), joins the MD steps at time t. */
-    void activate(MPCDSolvent& solvent, size_t n, double t);
-    /** activeNear and lazyList from nearActive. */
-    void rebuildLists();
+    /** Bring near entry n to the latest snapshot's time (freely: it cannot have met the membrane). */
+    void bringUp(MPCDSolvent& solvent, size_t n);
+    /** Append the vertices' positions (a System-indexed array) at time t as a snapshot; update reach. */
+    void addSnapshot(const std::vector<OpenMM::Vec3>& positions, double t);
     MembraneBounce surface;
     std::vector<int> corners;
     bool sheared = false;
     MPCDSolvent* fluid = nullptr;
-    // The near particles, whether each streams with the MD steps (active) or waits (lazy) and, for a lazy one,
-    // its clearance then and a bound on its speed.
+    // The near particles (storage indices, increasing), and for each: the snapshot at whose time its stored
+    // position is (0: it waits with the bulk, at the solvent's streamedTime()), its clearance then and a bound on
+    // its speed for the rest of the interval.
     std::vector<int> near, activeList;
-    std::vector<char> nearActive;
+    std::vector<int> nearSnapshot;
     std::vector<double> nearClearance, nearPathSpeed;
-    long long numLazy = 0, generation = 0;
-    // The near entries that stream with the steps (in the particles' order) and those that wait.
-    std::vector<int> activeNear, lazyList, joined, merged;
-    bool listsStale = false;
-    double nearTime = 0;        // how far into the interval the active near particles have streamed (ps)
-    std::vector<OpenMM::Vec3> reference; // the System's positions when the near particles were chosen
-    double displacement = 0;    // the largest distance of a vertex from there since
+    double nearTime = 0;        // the time of the latest snapshot (ps into the interval)
+    // The membranes' vertices, their positions at the snapshots taken since the near particles were chosen (one
+    // per MD step), and for each snapshot the farthest any vertex has been from it since.
+    std::vector<int> vertices;
+    std::vector<double> snapshotTime, reach, from;
+    std::vector<OpenMM::Vec3> snapshotX; // vertices.size() per snapshot
     double flipHeight = 0;      // the largest height of the tetrahedra of the flips allowed since
+    long long generation = 0;   // counts the changes of the near particles' stored positions (for the veto)
     long long bounces = 0;
     /** Per thread of streamStep: its triangle search state, contacts and counts. */
     struct Work {
         MembraneBounce::Scratch scratch;
         std::vector<MembraneBounce::Contact> contacts;
         std::vector<int> contactParticle; // the solvent particle of each contact (storage index)
+        std::vector<int> due;             // streamStep(): the near entries streamed in the step
         std::vector<int> candidates;      // select(): the near particles of the thread's range
         std::vector<double> clearances, speeds;
     };
     std::vector<Work> work;
     struct Veto : FlipVeto {
         MembraneCoupling* coupling = nullptr;
-        long long binnedGeneration = -1;
+        long long binnedGeneration = -1, upToDate = -1; // the generations binned, and brought to the present
         int n[3] = {1, 1, 1};
         std::vector<int> cellStart, cellParticles;
         bool forbids(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l) override;

@@ -59,7 +59,7 @@ public:
     /** The tether and excluded-volume terms alone (CalcMembraneForceKernel::computeTethers). */
     double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure);
     /** CalcMembraneForceKernel::selectSteepTethers and computeSteepTethers. */
-    void selectSteepTethers(OpenMM::ContextImpl& context, double margin, std::vector<int>& particles);
+    void selectSteepTethers(OpenMM::ContextImpl& context, std::vector<double>& margins, std::vector<int>& particles);
     double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure,
                                int cluster = -1);
     int getNumSteepClusters(OpenMM::ContextImpl& context);

@@ -46,8 +46,8 @@ public:
         checkPositions(*referenceData(context).positions);
         return calculator.computeTethers(*referenceData(context).positions, forces, executor(context), failure);
     }
-    void selectSteepTethers(OpenMM::ContextImpl& context, double margin, std::vector<int>& particles) override {
-        calculator.selectSteep(*referenceData(context).positions, margin, &particles);
+    void selectSteepTethers(OpenMM::ContextImpl& context, std::vector<double>& margins, std::vector<int>& particles) override {
+        calculator.selectSteep(*referenceData(context).positions, margins, &particles);
     }
     double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
                                std::string* failure, int cluster) override {
