@@ -54,6 +54,35 @@ def test_same_trajectory_on_reference_and_cpu_with_one_and_two_threads():
             np.testing.assert_array_equal(a, b)
 
 
+def test_same_trajectory_with_one_and_two_threads_for_a_large_vesicle():
+    # 642 vertices in a 36 x 16 x 24 nm box: about 28,000 near solvent particles, so the coupling's pass over them
+    # runs on the thread pool (above 4096); 70 MD steps in shear with flips, bit for bit on Reference and CPU with
+    # 1 and 2 threads.
+    v, t = builders.sphere(642)
+    box = (36.0, 16.0, 24.0)
+    runs = []
+    for platform, threads in (("Reference", None), ("CPU", 1), ("CPU", 2)):
+        system, x, force = builders.vesicle_system(v, t, box, kT=KT, kappa=20.0, flips=(3.0, 20))
+        force.setBondFlipSeed(5)
+        integrator = ov.MPCDIntegrator(KT, 0.1, math.radians(130), 0.005)
+        integrator.setSolventDensity(10)
+        integrator.setShearRate(0.5 / 80.6)
+        integrator.setThermostat(True)
+        integrator.setRandomNumberSeed(5)
+        properties = {"Threads": str(threads)} if threads is not None else {}
+        context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(platform), properties)
+        context.setPositions(x)
+        context.setVelocitiesToTemperature(KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+            openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), 5)
+        integrator.step(70)
+        assert integrator.getNumMembraneBounces() > 1000
+        runs.append(state(context, integrator, force))
+        del context
+    for other in runs[1:]:
+        for a, b in zip(runs[0], other):
+            np.testing.assert_array_equal(a, b)
+
+
 def test_total_momentum_is_conserved_without_thermostat_and_walls():
     # SRD collisions, bounce-back impulses (weights summing to 1) and the membrane's internal forces all conserve
     # momentum; without thermostat, walls or shear the total may change by round-off only. Round-off of sums of
