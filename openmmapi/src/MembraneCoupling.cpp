@@ -29,6 +29,9 @@ constexpr double CLEARANCE_CAP = 0.5;
 // The largest clearance measured again after a particle's step: it then waits for a few steps at most, and a
 // smaller look-up is cheaper.
 constexpr double STEP_CLEARANCE_CAP = 0.15;
+// The most vertex snapshots kept (one per MD step since the near particles were chosen): beyond, they are chosen
+// again, so that memory and the per-step update stay bounded however many MD steps a collision interval has.
+constexpr size_t MAX_SNAPSHOTS = 64;
 // Below this many near particles a step looks at them on one thread: handing work to the thread pool costs more.
 constexpr size_t MIN_NEAR_FOR_THREADS = 4096;
 
@@ -103,13 +106,7 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
                        sheared, SELECTION_DILATION);
     if (corners.empty())
         return;
-    const double* acceleration = solvent.acceleration();
-    const double g = acceleration == nullptr ? 0.0 : std::sqrt(acceleration[0] * acceleration[0] +
-                                                               acceleration[1] * acceleration[1] +
-                                                               acceleration[2] * acceleration[2]);
-    // A particle that crosses the Lees-Edwards boundary changes its velocity by the jump.
-    const double jump = std::abs(solvent.leesEdwards().velocityJump(box));
-    const double remaining = solvent.collisionTime() - elapsed;
+    const double remaining = solvent.collisionTime() - elapsed, allowance = speedAllowance(solvent, remaining);
     mpcd::ParticleArrays p = solvent.particles();
     // Each thread takes a range of the particles; their lists are joined in the particles' order.
     const int numThreads = executor.numThreads();
@@ -124,10 +121,8 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
         Executor::splitRange(p.count, numThreads, k, begin, end);
         for (int i = begin; i < end; i++) {
             const double r[3] = {p.x[i], p.y[i], p.z[i]};
-            const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
-            // Walls and bounces only turn a particle around: its path over the rest of the interval is at most
-            // (|v| + g t) t long; the membrane may move by the margin before they are chosen again.
-            const double pathSpeed = speed + g * remaining + jump;
+            // The membrane may move by the margin before they are chosen again.
+            const double pathSpeed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) + allowance;
             if (!surface.mayHit(r, pathSpeed * remaining + MARGIN))
                 continue;
             // It waits with the others for as long as its path plus the membrane's motion cannot reach across the
@@ -144,6 +139,14 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
         nearPathSpeed.insert(nearPathSpeed.end(), w.speeds.begin(), w.speeds.end());
     }
     nearSnapshot.assign(near.size(), 0);
+}
+
+double MembraneCoupling::speedAllowance(const MPCDSolvent& solvent, double remaining) {
+    // Walls and bounces only turn a particle around; the body force adds at most g t to its speed, and crossing
+    // the Lees-Edwards boundary the velocity jump.
+    const double* g = solvent.acceleration();
+    const double gNorm = g == nullptr ? 0.0 : std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    return gNorm * remaining + std::abs(solvent.leesEdwards().velocityJump(solvent.getBox()));
 }
 
 void MembraneCoupling::bringUp(MPCDSolvent& solvent, size_t n) {
@@ -183,7 +186,7 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
     // Every particle that can meet the membrane in this step is near while no vertex has moved farther than the
     // margin (less the flips' tetrahedron heights) since they were chosen.
     addSnapshot(end, tEnd);
-    if (reach[0] + flipHeight >= MARGIN) {
+    if (reach[0] + flipHeight >= MARGIN || snapshotTime.size() > MAX_SNAPSHOTS) {
         select(solvent, start, tStart, executor);
         addSnapshot(end, tEnd);
     }
@@ -191,9 +194,7 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
     surface.setSurface(corners, start, end, dt, Vec3(box.L[0], box.L[1], box.L[2]), GRID * solvent.cellSize(), sheared, 0);
     mpcd::ParticleArrays p = solvent.particles();
     const double* g = solvent.acceleration();
-    const double gNorm = g == nullptr ? 0.0 : std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-    const double jump = std::abs(solvent.leesEdwards().velocityJump(box));
-    const double remaining = solvent.collisionTime() - tEnd, bulkTime = solvent.streamedTime();
+    const double allowance = speedAllowance(solvent, solvent.collisionTime() - tEnd), bulkTime = solvent.streamedTime();
     const int latest = (int) snapshotTime.size() - 1;
     // Per snapshot: the time of the positions of the near particles that wait there (0: with the bulk), and the
     // farthest any vertex has moved since.
@@ -303,7 +304,7 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
             mpcd::wrapParticle(box, offset, leJump, p.x[i], p.y[i], p.z[i], p.vx[i]);
             const double r[3] = {p.x[i], p.y[i], p.z[i]};
             nearClearance[n] = surface.clearance(r, STEP_CLEARANCE_CAP, w.scratch);
-            nearPathSpeed[n] = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) + gNorm * remaining + jump;
+            nearPathSpeed[n] = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) + allowance;
             nearSnapshot[n] = latest;
         }
     });
@@ -349,10 +350,9 @@ void MembraneCoupling::readCheckpoint(std::istream& in, int numSystemParticles) 
     for (int v : vertices)
         if (v < 0 || v >= numSystemParticles)
             throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (membrane vertices)");
-    // At most one snapshot per MD step of an interval; an interval of more than 2^20 steps is refused by the
-    // integrator's settings long before.
-    checkpoint::readVector(in, snapshotTime, 1 << 20);
-    checkpoint::readVector(in, reach, 1 << 20);
+    // streamStep() keeps at most MAX_SNAPSHOTS + 1 snapshots.
+    checkpoint::readVector(in, snapshotTime, (int64_t) MAX_SNAPSHOTS + 1);
+    checkpoint::readVector(in, reach, (int64_t) MAX_SNAPSHOTS + 1);
     checkpoint::readVector(in, snapshotX, (int64_t) snapshotTime.size() * (int64_t) vertices.size());
     checkpoint::read(in, flipHeight);
     checkpoint::read(in, bounces);

@@ -13,12 +13,12 @@ KT = 1.0
 BOX = (16.0, 16.0, 16.0)
 
 
-def vesicle_in_solvent(platform="CPU", threads=None, thermostat=True, shear=0.0, seed=7, flips=(3.0, 20)):
-    """A 162-vertex fluid vesicle (flips every collision) in the paper's solvent (n = 10, alpha = 130 deg, h = 0.1)."""
+def vesicle_in_solvent(platform="CPU", threads=None, thermostat=True, shear=0.0, seed=7, flips=(3.0, 20), h=0.1):
+    """A 162-vertex fluid vesicle (flips every 20 steps) in the paper's solvent (n = 10, alpha = 130 deg, h = 0.1)."""
     v, t = builders.sphere(162)
     system, x, force = builders.vesicle_system(v, t, BOX, kT=KT, flips=flips)
     force.setBondFlipSeed(seed)
-    integrator = ov.MPCDIntegrator(KT, 0.1, math.radians(130), 0.005)
+    integrator = ov.MPCDIntegrator(KT, h, math.radians(130), 0.005)
     integrator.setSolventDensity(10)
     integrator.setThermostat(thermostat)
     integrator.setShearRate(shear)
@@ -100,12 +100,13 @@ def test_total_momentum_is_conserved_without_thermostat_and_walls():
     np.testing.assert_allclose(momentum(), before, rtol=0, atol=1e-8)
 
 
-@pytest.mark.parametrize("shear", [0.0, 0.02])
-def test_every_solvent_particle_stays_on_its_side(shear):
+@pytest.mark.parametrize("shear,h", [(0.0, 0.1), (0.02, 0.1), (0.0, 0.5)])
+def test_every_solvent_particle_stays_on_its_side(shear, h):
     # Per particle, not by count: the solvent comes back in a stable user order, so the set of particles inside
-    # must be the same set at every check (one leaking in and one out would keep the count). 2000 MD steps
-    # (100 collisions) with flips every collision, at rest and in shear.
-    system, integrator, context, force = vesicle_in_solvent(shear=shear)
+    # must be the same set at every check (one leaking in and one out would keep the count). 2000 MD steps with
+    # flips every 20 steps, at rest and in shear (100 collisions), and with collisions 100 MD steps apart (more
+    # steps than the coupling keeps vertex snapshots for, so the near solvent is chosen again within an interval).
+    system, integrator, context, force = vesicle_in_solvent(shear=shear, h=h)
     box = np.array(BOX)
 
     def sides():

@@ -85,14 +85,9 @@ public:
      */
     void streamFree(double tEnd, const std::vector<int>& done, Executor& executor);
     /**
-     * Stream stored particle i alone freely from streamedTime() to t (ps since the interval's start): a particle
-     * near a membrane that waited with the bulk so far. Touches nothing else (threads may call it for different
-     * particles at once).
-     */
-    void streamParticle(int i, double t) { streamParticle(i, bulkTime, t); }
-    /**
-     * Stream stored particle i alone freely from time `from` (where the membrane coupling left it) to t (both ps
-     * since the interval's start, from <= t).
+     * Stream stored particle i alone freely from time `from` (where the membrane coupling left it, or
+     * streamedTime() for one that waited with the bulk) to t (both ps since the interval's start, from <= t).
+     * Touches nothing else (threads may call it for different particles at once).
      */
     void streamParticle(int i, double from, double t);
 

@@ -27,7 +27,8 @@ namespace VesiclePlugin {
  * through the step against the moving triangles), and their clearance is measured again at the step's end: the
  * particles streamed in a step are those within a few hundredths of a nm of the surface, not the whole layer
  * near it. The vertices' positions at every step since the particles were chosen are kept, so that "the
- * farthest any vertex has moved since then" is exact. If a vertex moves farther than the margin, the near
+ * farthest any vertex has moved since then" is exact. If a vertex moves farther than the margin, or after
+ * MAX_SNAPSHOTS MD steps (64: memory and the per-step update stay bounded for long collision intervals), the near
  * particles are chosen again.
  *
  * Bounces. Over an MD step the vertices move linearly from their positions before the step to those after its
@@ -74,6 +75,11 @@ public:
 private:
     /** Choose the near particles anew, elapsed (ps) into the interval (the others are brought to it). */
     void select(MPCDSolvent& solvent, const std::vector<OpenMM::Vec3>& positions, double elapsed, Executor& executor);
+    /**
+     * What a particle's speed may gain over the next `remaining` ps (nm/ps): its path over any time t <= remaining
+     * is at most (|v| + this) t.
+     */
+    static double speedAllowance(const MPCDSolvent& solvent, double remaining);
     /** Bring near entry n to the latest snapshot's time (freely: it cannot have met the membrane). */
     void bringUp(MPCDSolvent& solvent, size_t n);
     /** Append the vertices' positions (a System-indexed array) at time t as a snapshot; update reach. */
