@@ -6,7 +6,7 @@ import numpy as np
 from .mesh import positions_nm
 
 __all__ = ["reduced_volume", "equivalent_radius", "gyration_tensor", "asphericity", "principal_axes",
-           "inclination_angle", "classify_motion", "inside", "rotation_rate", "toroidal_fields",
+           "inclination_angle", "classify_motion", "classify_shape", "wham", "shape_model", "fit_shape_model", "inside", "rotation_rate", "toroidal_fields",
            "toroidal_amplitudes"]
 
 
@@ -125,6 +125,159 @@ def classify_motion(times, angles, drift_tolerance=0.2):
             and abs(slope) * (t[-1] - t[0]) < drift_tolerance):
         return "tank-treading"
     return "undetermined"
+
+
+def classify_shape(alphas, threshold=0.5, low=0.4, high=0.6):
+    """Classify a time series of asphericities (e.g. the last part of a run) as 'discocyte', 'prolate' or
+    'oscillating' (physics.md section 7: alpha about 0.2 for a discocyte, 0.8 for a prolate at V* = 0.59).
+
+    'oscillating': the series goes from below ``low`` to above ``high`` and back (or the reverse), i.e. it passes
+    the band [low, high] at least twice, as the shape oscillations of a tumbling vesicle do; otherwise 'prolate'
+    if the mean is above ``threshold`` and 'discocyte' if not. alphas: (T,) finite, T >= 1, in [0, 1].
+    """
+    a = np.asarray(alphas, dtype=float)
+    if a.ndim != 1 or len(a) < 1:
+        raise ValueError("classify_shape: alphas must be a non-empty 1-D array, got shape %s" % (a.shape,))
+    if not np.all(np.isfinite(a)):
+        raise ValueError("classify_shape: alphas must be finite (no NaN)")
+    if not 0 <= low <= threshold <= high <= 1:
+        raise ValueError("classify_shape: need 0 <= low <= threshold <= high <= 1, got %r, %r, %r"
+                         % (low, threshold, high))
+    # The sequence of band exits: -1 below low, +1 above high; a passage is a change of side.
+    sides = np.sign(np.where(a < low, -1, np.where(a > high, 1, 0)))
+    sides = sides[sides != 0]
+    passages = int(np.count_nonzero(np.diff(sides))) if len(sides) > 1 else 0
+    if passages >= 2:
+        return "oscillating"
+    return "prolate" if a.mean() > threshold else "discocyte"
+
+
+def wham(samples, centres, stiffness, kT=1.0, bins=40, value_range=None, tolerance=1e-10, iterations=200000):
+    """Free energy F(q) from umbrella windows by the weighted histogram analysis method (Kumar et al., J. Comput.
+    Chem. 13, 1011 (1992)): window i samples q under the bias (stiffness_i / 2) (q - centres_i)^2.
+
+    samples: a list of 1-D arrays (the values of q in each window; samples are counted as independent, so give
+    them at intervals of about a correlation time, or scale the errors); centres, stiffness: one per window (or
+    one stiffness for all; energy units of kT); bins: histogram bins over ``value_range`` (default: the range of
+    all samples). Returns (bin centres, F in the units of kT, shifted to min 0, NaN for empty bins, bin counts)."""
+    data = [np.asarray(s, dtype=float).ravel() for s in samples]
+    c = np.asarray(centres, dtype=float).ravel()
+    k = np.broadcast_to(np.asarray(stiffness, dtype=float), c.shape).astype(float)
+    if len(data) != len(c) or len(c) == 0:
+        raise ValueError("wham: need one array of samples per window centre, got %d and %d" % (len(data), len(c)))
+    if any(len(d) == 0 or not np.all(np.isfinite(d)) for d in data):
+        raise ValueError("wham: every window needs finite samples")
+    if not (np.all(np.isfinite(c)) and np.all(k >= 0) and kT > 0):
+        raise ValueError("wham: centres must be finite, stiffness >= 0 and kT > 0")
+    everything = np.concatenate(data)
+    lo, hi = value_range if value_range is not None else (everything.min(), everything.max())
+    if not hi > lo:
+        raise ValueError("wham: the value range must have hi > lo, got %r" % ((lo, hi),))
+    edges = np.linspace(lo, hi, int(bins) + 1)
+    q = 0.5 * (edges[1:] + edges[:-1])
+    counts = np.array([np.histogram(d, bins=edges)[0] for d in data], dtype=float)   # (windows, bins)
+    total = counts.sum(axis=0)
+    n = counts.sum(axis=1)
+    bias = 0.5 * k[:, None] * (q[None, :] - c[:, None]) ** 2 / kT                      # (windows, bins)
+    f = np.zeros(len(c))
+    for _ in range(int(iterations)):
+        # P_b = n_b / sum_i N_i exp(f_i - U_ib); f_i = -ln sum_b P_b exp(-U_ib), in a log-sum-exp form.
+        log_denominator = np.logaddexp.reduce(np.log(np.maximum(n, 1e-300))[:, None] + f[:, None] - bias, axis=0)
+        with np.errstate(divide="ignore"):
+            log_p = np.log(total) - log_denominator
+        finite = np.isfinite(log_p)
+        new = -np.logaddexp.reduce(log_p[None, finite] - bias[:, finite], axis=1)
+        new -= new[0]
+        if np.max(np.abs(new - f)) < tolerance:
+            f = new
+            break
+        f = new
+    with np.errstate(divide="ignore"):
+        free = -(np.log(total) - log_denominator)
+    free[~np.isfinite(free)] = np.nan
+    free = free - np.nanmin(free)
+    return q, free * kT, total
+
+
+def shape_model(alpha_grid, free_energy, shear_rate_star, alpha0, theta0, taus, dt=1e-3, zeta=100.0, A=12.0,
+                B=(1.1, -0.17), kT_over_kappa=0.05, noise=True, seed=0, every=50):
+    """Integrate the phenomenological model of Noguchi & Gompper (physics.md section 7) for alpha(t), theta(t):
+
+        zeta dalpha/dt = -dF/dalpha + A gamma* sin 2 theta + (noise),
+        dtheta/dt = (gamma* / 2) (-1 + B(alpha) cos 2 theta) + (noise),   B(alpha) = B[0] + B[1] alpha,
+
+    t in units of tau = eta0 R0^3 / kappa, F in units of kappa, given as values ``free_energy`` on the increasing
+    ``alpha_grid`` (dF/dalpha from its finite differences, linearly interpolated; constant outside the grid).
+    With ``noise``: the alpha noise obeys the fluctuation-dissipation theorem at the temperature
+    kT / kappa (``kT_over_kappa``; the paper: 1/20), <xi(t) xi(t')> = 2 zeta (kT/kappa) delta(t - t'), so that
+    without flow P(alpha) ~ exp(-F kappa / kT); the theta noise is the rotational diffusion of a sphere of radius
+    R0 in the solvent, D_theta tau = kT / (8 pi kappa). Euler-Maruyama steps of ``dt`` (tau); alpha kept in
+    [0, 1]. Returns (t, alpha, theta) every ``every`` steps, theta unwrapped (not folded into (-pi/2, pi/2])."""
+    grid = np.asarray(alpha_grid, dtype=float)
+    f = np.asarray(free_energy, dtype=float)
+    if grid.ndim != 1 or f.shape != grid.shape or len(grid) < 2 or np.any(np.diff(grid) <= 0):
+        raise ValueError("shape_model: alpha_grid must be increasing and free_energy of the same length (>= 2)")
+    if not (np.all(np.isfinite(f)) and zeta > 0 and dt > 0 and taus > 0 and kT_over_kappa >= 0):
+        raise ValueError("shape_model: need finite F, zeta > 0, dt > 0, taus > 0, kT_over_kappa >= 0")
+    mid = 0.5 * (grid[1:] + grid[:-1])
+    slope = np.diff(f) / np.diff(grid)
+    rng = np.random.default_rng(seed)
+    steps = int(round(taus / dt))
+    every = max(1, int(every))
+    a, th = float(alpha0), float(theta0)
+    ga = math.sqrt(2 * kT_over_kappa / zeta * dt) if noise else 0.0
+    gt = math.sqrt(2 * kT_over_kappa / (8 * math.pi) * dt) if noise else 0.0
+    out = [(0.0, a, th)]
+    for n in range(1, steps + 1):
+        force = -np.interp(a, mid, slope) + A * shear_rate_star * math.sin(2 * th)
+        b = B[0] + B[1] * a
+        da = force / zeta * dt + ga * rng.standard_normal()
+        dth = 0.5 * shear_rate_star * (-1 + b * math.cos(2 * th)) * dt + gt * rng.standard_normal()
+        a, th = min(1.0, max(0.0, a + da)), th + dth
+        if n % every == 0:
+            out.append((n * dt, a, th))
+    r = np.array(out)
+    return r[:, 0], r[:, 1], r[:, 2]
+
+
+def fit_shape_model(t, alpha, theta, shear_rate_star, alpha_grid, free_energy):
+    """Least-squares fit of the phenomenological model (:func:`shape_model`) to a simulated alpha(t), theta(t)
+    (t in tau, theta in radians, folded or not) at shear rate gamma*: from the forward differences of the series,
+    dalpha/dt = (-dF/dalpha) / zeta + (A / zeta) gamma* sin 2 theta and
+    dtheta/dt + gamma*/2 = (gamma*/2)(B0 + B1 alpha) cos 2 theta, both linear in the unknowns.
+    Returns {"zeta", "A", "B0", "B1"} and their standard errors ("zeta_error", ...), from the residuals."""
+    t, a = np.asarray(t, dtype=float), np.asarray(alpha, dtype=float)
+    th = np.unwrap(2 * np.asarray(theta, dtype=float)) / 2
+    if t.ndim != 1 or len(t) < 5 or a.shape != t.shape or th.shape != t.shape:
+        raise ValueError("fit_shape_model: t, alpha, theta must be 1-D arrays of the same length (>= 5)")
+    grid = np.asarray(alpha_grid, dtype=float)
+    f = np.asarray(free_energy, dtype=float)
+    mid = 0.5 * (grid[1:] + grid[:-1])
+    slope = np.diff(f) / np.diff(grid)
+    dt = np.diff(t)
+    am, tm = a[:-1], th[:-1]    # the start of each interval (Ito): noise in the increment is independent of it
+    # alpha: unknowns p = 1/zeta, q = A/zeta.
+    X = np.column_stack([-np.interp(am, mid, slope), shear_rate_star * np.sin(2 * tm)])
+    y = np.diff(a) / dt
+    (p, q), cov_a = _least_squares(X, y)
+    zeta, A = 1 / p, q / p
+    # Errors by linear propagation: zeta = 1/p, A = q/p.
+    j = np.array([[-1 / p ** 2, 0.0], [-q / p ** 2, 1 / p]])
+    ca = j @ cov_a @ j.T
+    X2 = np.column_stack([0.5 * shear_rate_star * np.cos(2 * tm), 0.5 * shear_rate_star * am * np.cos(2 * tm)])
+    y2 = np.diff(th) / dt + 0.5 * shear_rate_star
+    (b0, b1), cb = _least_squares(X2, y2)
+    return {"zeta": float(zeta), "A": float(A), "B0": float(b0), "B1": float(b1),
+            "zeta_error": float(math.sqrt(ca[0, 0])), "A_error": float(math.sqrt(ca[1, 1])),
+            "B0_error": float(math.sqrt(cb[0, 0])), "B1_error": float(math.sqrt(cb[1, 1]))}
+
+
+def _least_squares(X, y):
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    residual = y - X @ coef
+    dof = max(1, len(y) - X.shape[1])
+    cov = np.linalg.inv(X.T @ X) * (residual @ residual) / dof
+    return coef, cov
 
 
 def rotation_rate(positions, velocities, masses=None, vorticity_axis=1):

@@ -12,7 +12,8 @@ import openmm
 
 from . import mesh
 
-__all__ = ["sphere", "membrane_force", "rbc_spring_network", "vesicle_system", "deflate", "align"]
+__all__ = ["sphere", "membrane_force", "rbc_spring_network", "vesicle_system", "deflate", "align",
+           "asphericity_restraint", "asphericity_from_sums"]
 
 
 def _fibonacci_points(n):
@@ -372,6 +373,63 @@ def vesicle_system(vertices, triangles, box, mass=1.0, kT=1.0, kappa=20.0, reduc
     if shear_modulus is not None:
         system.addForce(rbc_spring_network(t, x, shear_modulus))
     return system, x, force
+
+
+def asphericity_restraint(particles, target, stiffness, centre=(0.0, 0.0, 0.0)):
+    """An umbrella on the asphericity of a set of particles (physics.md section 6): a ``openmm.CustomCVForce`` of
+    energy (stiffness / 2) (alpha - target)^2, with alpha = 1 - 3 I2 / I1^2 from the invariants I1, I2 of the
+    gyration tensor (1/N) sum (r - r_cm)(r - r_cm)^T of the particles, the same alpha as
+    ``analysis.asphericity``. Its sums over the particles are CustomExternalForces of the unwrapped positions
+    measured from ``centre`` (nm; put it near the membrane to keep the sums small): the particles must not be
+    split by the periodic box. The force's global parameters ``alpha0`` (the target) and ``k_alpha`` (kJ/mol)
+    can be changed in a Context; ``getCollectiveVariableValues`` gives the sums, :func:`asphericity_from_sums`
+    alpha from them.
+
+    particles: indices (at least 3); target in [0, 1]; stiffness >= 0 (kJ/mol)."""
+    import openmm
+
+    ids = [_check_index(i, "asphericity_restraint: particles") for i in particles]
+    if len(ids) < 3 or len(set(ids)) != len(ids):
+        raise ValueError("asphericity_restraint: need at least 3 distinct particles, got %d" % len(ids))
+    _check_number(target, "asphericity_restraint: target", "an asphericity")
+    if not float(target) <= 1:
+        raise ValueError("asphericity_restraint: target must be in [0, 1], got %r" % (target,))
+    _check_number(stiffness, "asphericity_restraint: stiffness", "kJ/mol")
+    c = [float(v) for v in centre]
+    if len(c) != 3 or not all(math.isfinite(v) for v in c):
+        raise ValueError("asphericity_restraint: centre must be 3 finite numbers, got %r" % (centre,))
+    n = float(len(ids))
+    g = ("gxx = sxx/%(n)r - (sx/%(n)r)^2; gyy = syy/%(n)r - (sy/%(n)r)^2; gzz = szz/%(n)r - (sz/%(n)r)^2; "
+         "gxy = sxy/%(n)r - sx*sy/%(n)r^2; gxz = sxz/%(n)r - sx*sz/%(n)r^2; gyz = syz/%(n)r - sy*sz/%(n)r^2"
+         % {"n": n})
+    force = openmm.CustomCVForce(
+        "0.5*k_alpha*(alpha - alpha0)^2; alpha = 1 - 3*i2/(i1*i1); i1 = gxx + gyy + gzz; "
+        "i2 = gxx*gyy + gyy*gzz + gzz*gxx - gxy^2 - gxz^2 - gyz^2; " + g)
+    force.addGlobalParameter("alpha0", float(target))
+    force.addGlobalParameter("k_alpha", float(stiffness))
+    shifted = {"x": "(x - %r)" % c[0], "y": "(y - %r)" % c[1], "z": "(z - %r)" % c[2]}
+    for name in _ASPHERICITY_SUMS:
+        expression = "*".join(shifted[axis] for axis in name[1:])
+        sum_force = openmm.CustomExternalForce(expression)
+        for i in ids:
+            sum_force.addParticle(i, [])
+        force.addCollectiveVariable(name, sum_force)
+    return force
+
+
+_ASPHERICITY_SUMS = ("sx", "sy", "sz", "sxx", "syy", "szz", "sxy", "sxz", "syz")
+
+
+def asphericity_from_sums(values, count):
+    """alpha from the collective variables of :func:`asphericity_restraint` (in its order: sx, sy, sz, sxx, syy,
+    szz, sxy, sxz, syz) for ``count`` particles."""
+    sx, sy, sz, sxx, syy, szz, sxy, sxz, syz = [float(v) for v in values]
+    n = float(count)
+    gxx, gyy, gzz = sxx / n - (sx / n) ** 2, syy / n - (sy / n) ** 2, szz / n - (sz / n) ** 2
+    gxy, gxz, gyz = sxy / n - sx * sy / n ** 2, sxz / n - sx * sz / n ** 2, syz / n - sy * sz / n ** 2
+    i1 = gxx + gyy + gzz
+    i2 = gxx * gyy + gyy * gzz + gzz * gxx - gxy ** 2 - gxz ** 2 - gyz ** 2
+    return 1 - 3 * i2 / i1 ** 2
 
 
 def deflate(vertices, triangles, reduced_volume, steps=20000, hold=10000, kT=1.0, kappa=20.0, step_size=0.005,

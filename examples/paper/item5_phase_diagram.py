@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""Item 5 of the paper: the phases over gamma* and eta*_mb from both starting shapes: (i) tank-treading
+discocyte, (ii) tank-treading prolate, (iii) tumbling prolate, (iv) tumbling with shape oscillations, and the
+transitions between them (physics.md section 7).
+
+Runs the grid below (points already run by items 2-4 are taken from results/shear_phases.csv, not run again)
+and draws every row of results/shear_phases.csv, one panel per starting shape.
+
+Usage: examples/paper/item5_phase_diagram.py [--taus 10] [--workers 2] [--plot-only]
+Writes runs/item5/ (resumable), the rows of results/shear_phases.csv and figures/item5_phase_diagram.png."""
+import argparse
+import csv
+import os
+
+import paper
+
+RATES = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
+ETAS = (0.4, 1.0, 1.62, 2.4, 3.0)
+
+
+def phase(row):
+    """The paper's phase of a row: (i)-(iv), from its motion and final shape."""
+    m, s = row["motion"], row["final_shape"]
+    if s == "oscillating":
+        return "iv"
+    if m == "tumbling":
+        return "iii"
+    if m == "tank-treading":
+        return "i" if s == "discocyte" else "ii"
+    return "?"
+
+
+def existing():
+    path = os.path.join(paper.RESULTS, "shear_phases.csv")
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def points(taus, seed):
+    have = {(round(float(r["eta_mb_star"]), 3), round(float(r["shear_rate_star"]), 3), r["start_shape"])
+            for r in existing()}
+    return [{"eta_mb_star": e, "shear_rate_star": g, "start_shape": s, "taus": taus, "seed": seed}
+            for s in ("discocyte", "prolate") for e in ETAS for g in RATES if (e, g, s) not in have]
+
+
+def plot(rows, png):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    colours = {"i": "tab:blue", "ii": "tab:red", "iii": "tab:orange", "iv": "tab:purple", "?": "0.5"}
+    markers = {"i": "o", "ii": "s", "iii": "x", "iv": "*", "?": "."}
+    names = {"i": "(i) TT discocyte", "ii": "(ii) TT prolate", "iii": "(iii) tumbling", "iv": "(iv) oscillating",
+             "?": "undetermined"}
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4), sharey=True)
+    for ax, shape in zip(axes, ("discocyte", "prolate")):
+        seen = set()
+        for r in rows:
+            if r["start_shape"] != shape:
+                continue
+            p = phase(r)
+            ax.scatter(float(r["shear_rate_star"]), float(r["eta_mb_star"]), marker=markers[p], color=colours[p],
+                       s=60, label=names[p] if p not in seen else None)
+            seen.add(p)
+        ax.set_title("from the " + shape, fontsize=9)
+        ax.set_xlabel(r"$\dot\gamma^*$")
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel(r"$\eta^*_{mb}$")
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(png), exist_ok=True)
+    fig.savefig(png, dpi=110)
+
+
+def main():
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__))
+    parser.add_argument("--taus", type=float, default=10.0)
+    parser.add_argument("--seed", type=int, default=3)
+    a = parser.parse_args()
+    if not a.plot_only:
+        rows = paper.run_sweep(paper.shear_task, points(a.taus, a.seed), "item5", a.workers, a.scheduler)
+        if rows:
+            paper.update_shear_phases(rows, "5")
+    rows = existing()
+    if not rows:
+        raise SystemExit("item5: results/shear_phases.csv has no rows yet")
+    plot(rows, os.path.join(paper.FIGURES, "item5_phase_diagram.png"))
+    counts = {}
+    for r in rows:
+        counts[phase(r)] = counts.get(phase(r), 0) + 1
+    print("rows:", len(rows), "phases:", counts)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""Item 6 of the paper: capillary flow, R_cap = 8 a, eta*_mb = 3, the solvent driven by a body force at mean
+velocity v_m. The fluid vesicle stays discoidal and off the axis at slow flow and turns prolate for
+v_m tau / R_cap > 1.0; the RBC (mu R0^2 / kappa = 5.5) turns into a coaxial parachute for v_m tau / R_cap > 1.5.
+
+Each run starts from the discocyte on the axis (``paper.capillary_task``); its shape over the last third is
+classified by ``paper.classify_capillary`` from the principal axes against the flow and the distance off the
+axis. The transition velocity is the midpoint between the highest v_m that kept the discocyte and the lowest
+that reached the new shape, its uncertainty half their distance.
+
+Usage: examples/paper/item6_capillary.py [--taus 10] [--workers 2] [--plot-only]
+Writes runs/item6/ (resumable), results/capillary.csv and figures/item6_capillary.png."""
+import argparse
+import os
+
+import paper
+
+FLUID = (0.5, 1.0, 1.5, 2.0)
+RBC = (0.5, 1.0, 1.5, 2.0, 2.5)
+
+
+def points(taus, seed):
+    return ([{"vesicle": "fluid", "vm_tau_over_rcap": v, "eta_mb_star": 3.0, "radius": 8.0, "taus": taus,
+              "seed": seed} for v in FLUID] +
+            [{"vesicle": "rbc", "vm_tau_over_rcap": v, "eta_mb_star": 3.0, "radius": 8.0, "taus": taus,
+              "seed": seed} for v in RBC])
+
+
+def transition(rows, kind, new):
+    sel = [r for r in rows if r["vesicle"] == kind]
+    kept = [float(r["vm_tau_over_rcap"]) for r in sel if r["final_shape"] == "discocyte"]
+    turned = [float(r["vm_tau_over_rcap"]) for r in sel if r["final_shape"] == new]
+    if not kept or not turned or max(kept) > min(turned):
+        return float("nan"), float("nan")
+    return 0.5 * (max(kept) + min(turned)), 0.5 * (min(turned) - max(kept))
+
+
+def plot(rows, png):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(5, 5), sharex=True)
+    for kind, colour in (("fluid", "tab:blue"), ("rbc", "tab:red")):
+        sel = sorted((r for r in rows if r["vesicle"] == kind), key=lambda r: float(r["vm_tau_over_rcap"]))
+        v = [float(r["vm_tau_over_rcap"]) for r in sel]
+        top.plot(v, [float(r["asphericity_mean"]) for r in sel], "o-", color=colour, label=kind)
+        bottom.plot(v, [float(r["off_axis"]) for r in sel], "o-", color=colour)
+        for x, r in zip(v, sel):
+            top.annotate(r["final_shape"][:4], (x, float(r["asphericity_mean"])), fontsize=7)
+    top.set_ylabel(r"$\langle\alpha\rangle$ (last third)")
+    top.set_ylim(0, 1)
+    top.legend(fontsize=8)
+    bottom.set_ylabel(r"off axis / $R_{cap}$")
+    bottom.set_xlabel(r"$v_m \tau / R_{cap}$")
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(png), exist_ok=True)
+    fig.savefig(png, dpi=110)
+
+
+def main():
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__))
+    parser.add_argument("--taus", type=float, default=10.0)
+    parser.add_argument("--seed", type=int, default=3)
+    a = parser.parse_args()
+    from openmmvesicle import sweep
+    directory = os.path.join(paper.RUNS, "item6")
+    rows = sweep.load_results(directory) if a.plot_only else paper.run_sweep(
+        paper.capillary_task, points(a.taus, a.seed), "item6", a.workers, a.scheduler)
+    if not rows:
+        raise SystemExit("item6: no finished runs in %s" % directory)
+    rows = sorted(rows, key=lambda r: (r["vesicle"], float(r["vm_tau_over_rcap"])))
+    paper.write_csv(os.path.join(paper.RESULTS, "capillary.csv"), rows,
+                    ["vesicle", "vm_tau_over_rcap", "eta_mb_star", "final_shape", "off_axis", "asphericity_mean",
+                     "long_axis_z", "short_axis_z", "taus", "seed"])
+    plot(rows, os.path.join(paper.FIGURES, "item6_capillary.png"))
+    for r in rows:
+        print(r["vesicle"], r["vm_tau_over_rcap"], r["final_shape"], r["off_axis"], r["asphericity_mean"])
+    for kind, new in (("fluid", "prolate"), ("rbc", "parachute")):
+        print("%s -> %s at v_m tau / R_cap = %.3g +- %.2g" % ((kind, new) + transition(rows, kind, new)))
+
+
+if __name__ == "__main__":
+    main()

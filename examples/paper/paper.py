@@ -1,0 +1,269 @@
+"""Shared parts of the scripts that reproduce Noguchi & Gompper, J. Phys.: Condens. Matter 17, S3439 (2005)
+(physics.md section 7): the prepared vesicles, the sweep tasks (one simulation per point, resumable from its own
+checkpoint) and the writers of ``results/*.csv``.
+
+Each ``examples/paper/item*.py`` script runs its points through ``openmmvesicle.sweep`` into
+``examples/paper/runs/<item>/`` (one folder per point: the reporter's CSV, the checkpoint; ``results.csv``), so a
+sweep that is stopped resumes where it was; ``--plot-only`` redraws the figures and tables from what is there.
+"""
+import csv
+import os
+import sys
+import time
+
+import numpy as np
+
+from openmmvesicle import analysis, io, runs, sweep
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+RESULTS = os.path.join(ROOT, "results")
+RUNS = os.path.join(HERE, "runs")
+FIGURES = os.path.join(HERE, "figures")
+
+
+def vesicle(shape):
+    """The prepared 500-vertex V* = 0.59 vesicle of ``shape`` ("discocyte" or "prolate"): a committed npz in
+    ``data/`` (made by ``builders.deflate`` through ``runs.prepared_vesicle`` if it is missing)."""
+    path = os.path.join(HERE, "data", "vesicle_%s.npz" % shape)
+    if not os.path.exists(path):
+        runs.prepared_vesicle(500, shape, path=path)
+    return path
+
+
+def trace(csv_path):
+    """(t/tau, alpha, theta) arrays of membrane 0 of a VesicleReporter CSV."""
+    with open(csv_path, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["membrane"] == "0"]
+    t = np.array([float(r["t_over_tau"]) for r in rows])
+    alpha = np.array([float(r["asphericity"]) for r in rows])
+    theta = np.array([float(r["inclination"]) for r in rows])
+    return t, alpha, theta
+
+
+def describe(t, alpha, theta, tail=1 / 3):
+    """The row of a shear run from its trace: motion and final shape over the last ``tail`` of the run (at least
+    2 tau), means and standard errors of alpha and theta there (the standard error from 4 blocks)."""
+    keep = t >= t[-1] - max(tail * t[-1], min(2.0, t[-1]))
+    tt, aa, th = t[keep], alpha[keep], theta[keep]
+    # Tumbling over the whole run counts (a half turn may take longer than the tail); else the tail decides.
+    motion = analysis.classify_motion(t, theta) if len(t) >= 3 else "undetermined"
+    if motion != "tumbling":
+        motion = analysis.classify_motion(tt, th) if len(tt) >= 3 else "undetermined"
+    if motion == "tumbling" and len(tt) >= 3 and analysis.classify_motion(tt, th) == "tank-treading":
+        motion = "tank-treading"      # tumbled first, tank-treads at the end (fig. 2a)
+    blocks = [b for b in np.array_split(np.arange(len(tt)), 4) if len(b)]
+
+    def mean_error(x):
+        means = np.array([x[b].mean() for b in blocks])
+        return float(x.mean()), float(means.std(ddof=1) / np.sqrt(len(means))) if len(means) > 1 else float("nan")
+
+    am, ae = mean_error(aa)
+    tm, te = mean_error(th)
+    return {"motion": motion, "final_shape": analysis.classify_shape(aa), "asphericity_mean": round(am, 4),
+            "asphericity_error": round(ae, 4), "inclination_mean": round(tm, 4), "inclination_error": round(te, 4),
+            "taus": round(float(t[-1]), 3)}
+
+
+def shear_task(point):
+    """One shear run (a sweep task): point = {eta_mb_star, shear_rate_star, start_shape, taus, seed} (+ the
+    sweep's "directory"); resumes from the checkpoint in its directory; returns :func:`describe`'s row plus the
+    wall time per tau and the calibrated flip rate."""
+    d = point["directory"]
+    start = time.time()
+    run = runs.shear(point["shear_rate_star"], taus=point["taus"], eta_mb_star=point["eta_mb_star"],
+                     vesicle=vesicle(point["start_shape"]), output=os.path.join(d, "trace"), threads=1,
+                     seed=point["seed"], checkpoint=os.path.join(d, "run.chk"))
+    done_before = os.path.exists(run.checkpoint)
+    run.advance()
+    row = describe(*trace(run.csv))
+    row.update({"flip_rate_per_ps": round(run.parameters["flip_rate"], 5), "R0": round(run.parameters["R0"], 4),
+                "seconds_per_tau": round((time.time() - start) / point["taus"], 1), "resumed": int(done_before)})
+    return row
+
+
+def run_sweep(task, points, name, workers, scheduler=None):
+    """``sweep.run`` into ``runs/<name>``, the examples folder on the workers' path (for Dask's)."""
+    os.environ["PYTHONPATH"] = HERE + os.pathsep + os.environ.get("PYTHONPATH", "")
+    return sweep.run(task, points, os.path.join(RUNS, name), workers=workers, scheduler=scheduler)
+
+
+def write_csv(path, rows, columns):
+    """``rows`` (dicts) to ``path`` with ``columns`` (in that order), sorted as given."""
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+SHEAR_COLUMNS = ["eta_mb_star", "shear_rate_star", "start_shape", "motion", "final_shape", "asphericity_mean",
+                 "asphericity_error", "inclination_mean", "inclination_error", "taus", "seed", "item"]
+
+
+def update_shear_phases(rows, item):
+    """Merge a sweep's rows into ``results/shear_phases.csv`` (one row per run; a run already there, same
+    eta*_mb, gamma*, start shape and seed, is replaced)."""
+    path = os.path.join(RESULTS, "shear_phases.csv")
+    old = []
+    if os.path.exists(path):
+        with open(path, newline="") as f:
+            old = list(csv.DictReader(f))
+    key = lambda r: (float(r["eta_mb_star"]), float(r["shear_rate_star"]), r["start_shape"], int(r["seed"]))
+    merged = {key(r): r for r in old}
+    for r in rows:
+        r = dict(r, item=item)
+        merged[key(r)] = r
+    write_csv(path, [merged[k] for k in sorted(merged)], SHEAR_COLUMNS)
+    return path
+
+
+def common_arguments(parser, workers=2):
+    parser.add_argument("--workers", type=int, default=workers, help="runs at a time (one thread each)")
+    parser.add_argument("--scheduler", default=None, help='a Dask scheduler address, or "local"')
+    parser.add_argument("--plot-only", action="store_true", help="no new runs: tables and figures from what exists")
+    return parser
+
+
+EQUILIBRIUM_STEP = 0.005       # ps, the paper's MD step (h / 20)
+FRICTION = 1.0                 # 1/ps: the Langevin friction standing in for the solvent at rest
+
+
+def equilibrium_task(point):
+    """One equilibrium run of the membrane alone (a sweep task), in the paper's model (kappa = 20 kT, V* = 0.59,
+    flips at 30 attempts per bond per ps) under a Langevin friction instead of the solvent: at rest the solvent
+    changes the dynamics, not the Boltzmann distribution of shapes, which is what items 1 and 7 measure.
+
+    point = {start_shape, alpha0, stiffness, steps, sample_every, seed}: with stiffness > 0 an umbrella
+    (stiffness / 2)(alpha - alpha0)^2 (``builders.asphericity_restraint``) holds the asphericity near alpha0.
+    The first fifth of the steps is discarded; the samples of alpha (and of the bending energy) are saved to
+    ``samples.npz`` in the point's directory, which a re-run resumes from (whole chunks of 10,000 steps)."""
+    import math
+
+    import openmm
+    from openmmvesicle import MPCDIntegrator, builders, mesh
+
+    d = point["directory"]
+    out = os.path.join(d, "samples.npz")
+    x, t, _ = io.load_vesicle(vesicle(point["start_shape"]))
+    size = float(math.ceil(2 * np.ptp(x, axis=0).max() + 4))
+    system, x, force = builders.vesicle_system(x, t, (size, size, size), reduced_volume=0.59,
+                                               flips=(30 * 20 * EQUILIBRIUM_STEP, 20))
+    force.setBondFlipSeed(int(point["seed"]))
+    centre = x.mean(axis=0)
+    umbrella = builders.asphericity_restraint(range(len(x)), point["alpha0"], point["stiffness"], centre=centre)
+    system.addForce(umbrella)
+    # The vesicle's centre of mass is held (a stiff spring on it) so that it never meets the periodic box.
+    hold = openmm.CustomCentroidBondForce(1, "0.5*1000*((x1-%r)^2+(y1-%r)^2+(z1-%r)^2)" % tuple(centre))
+    hold.addGroup(list(range(len(x))))
+    hold.addBond([0], [])
+    system.addForce(hold)
+    integrator = MPCDIntegrator(1.0, 10 * EQUILIBRIUM_STEP, math.pi / 2, EQUILIBRIUM_STEP)
+    integrator.setSolventDensity(0)
+    integrator.setFriction(FRICTION)
+    integrator.setRandomNumberSeed(int(point["seed"]))
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"), {"Threads": "1"})
+    alphas, bending, step = [], [], 0
+    if os.path.exists(out):
+        old = np.load(out, allow_pickle=False)
+        alphas, bending, step = list(old["alpha"]), list(old["bending"]), int(old["step"])
+        with open(os.path.join(d, "state.xml")) as f:
+            context.setState(openmm.XmlSerializer.deserialize(f.read()))
+        force.setTrianglesInContext(context, [int(v) for v in old["triangles"]])
+    else:
+        context.setPositions(x)
+        context.setVelocitiesToTemperature(1.0 / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+            openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), int(point["seed"]))
+    every, total, burn = int(point["sample_every"]), int(point["steps"]), int(point["steps"]) // 5
+    start = time.time()
+    while step < total:
+        for _ in range(10000 // every):
+            integrator.step(every)
+            step += every
+            if step > burn:
+                alphas.append(builders.asphericity_from_sums(umbrella.getCollectiveVariableValues(context), len(x)))
+                bending.append(force.getMeasurements(context).bendingEnergy)
+        state = context.getState(getPositions=True, getVelocities=True, getParameters=True)
+        with open(os.path.join(d, "state.xml"), "w") as f:
+            f.write(openmm.XmlSerializer.serialize(state))
+        np.savez(out + ".tmp.npz", alpha=np.array(alphas), bending=np.array(bending), step=step,
+                 triangles=np.array(force.getTrianglesInContext(context)))
+        os.replace(out + ".tmp.npz", out)
+    a = np.array(alphas)
+    blocks = np.array([b.mean() for b in np.array_split(a, 10)])
+    return {"alpha_mean": round(float(a.mean()), 5), "alpha_error": round(float(blocks.std(ddof=1) / np.sqrt(10)), 5),
+            "alpha_min": round(float(a.min()), 4), "alpha_max": round(float(a.max()), 4),
+            "bending_over_8pi_kappa": round(float(np.mean(bending)) / (8 * math.pi * 20.0), 4),
+            "samples": len(a), "seconds": round(time.time() - start, 1)}
+
+
+class AxisReporter:
+    """Every ``interval`` steps one row per report to a CSV: t/tau, asphericity, the distance of the centroid
+    from the capillary's axis (the z line through the box centre, nm), and |e1 . z|, |e3 . z| (the longest and
+    the shortest principal axis against the flow), for :func:`classify_capillary`. Appends when resuming."""
+
+    def __init__(self, path, interval, tau, centre, append=False):
+        self._path, self._interval, self._tau, self._centre = path, int(interval), tau, np.asarray(centre)
+        if not append or not os.path.exists(path):
+            with open(path, "w") as f:
+                f.write("step,t_over_tau,asphericity,off_axis,long_axis_z,short_axis_z\n")
+
+    def describeNextReport(self, simulation):
+        steps = self._interval - simulation.currentStep % self._interval
+        return (steps, True, False, False, False, None)
+
+    def report(self, simulation, state):
+        import openmm
+        x = state.getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
+        values, axes = analysis.principal_axes(x)
+        c = x.mean(axis=0)
+        off = float(np.hypot(c[0] - self._centre[0], c[1] - self._centre[1]))
+        t = state.getTime().value_in_unit(openmm.unit.picosecond) / self._tau
+        with open(self._path, "a") as f:
+            f.write("%d,%.5g,%.5f,%.4f,%.4f,%.4f\n" % (simulation.currentStep, t, analysis.asphericity(x), off,
+                                                       abs(axes[0][2]), abs(axes[2][2])))
+
+
+def classify_capillary(alpha, long_z, short_z, off_axis, radius):
+    """The shape of a vesicle in a capillary over a stretch of a run (arrays): 'prolate' (alpha > 0.5 on average,
+    long axis along the flow, |e1 . z| > 0.8), 'parachute' (the shortest axis along the flow, |e3 . z| > 0.8, and
+    the centre within 0.1 R_cap of the axis: coaxial), else 'discocyte'; and the mean distance off the axis in
+    units of R_cap."""
+    off = float(np.mean(off_axis)) / radius
+    if np.mean(alpha) > 0.5 and np.mean(long_z) > 0.8:
+        return "prolate", off
+    if np.mean(short_z) > 0.8 and off < 0.1:
+        return "parachute", off
+    return "discocyte", off
+
+
+def capillary_task(point):
+    """One capillary run (a sweep task): point = {vesicle ("fluid" or "rbc"), vm_tau_over_rcap, eta_mb_star,
+    radius, taus, seed}; a V* = 0.59 discocyte starts on the axis (``runs.capillary``); resumes from its
+    checkpoint. Returns the final shape and distance off the axis over the last third, the mean asphericity and
+    the wall time per tau."""
+    d = point["directory"]
+    start = time.time()
+    run = runs.capillary(point["vm_tau_over_rcap"], taus=point["taus"], radius=point["radius"],
+                         eta_mb_star=point["eta_mb_star"], rbc=point["vesicle"] == "rbc",
+                         vesicle=vesicle("discocyte"), output=os.path.join(d, "trace"), threads=1,
+                         seed=point["seed"], checkpoint=os.path.join(d, "run.chk"))
+    resumed = os.path.exists(run.checkpoint)
+    box = run.system.getDefaultPeriodicBoxVectors()
+    import openmm
+    centre = [box[0][0].value_in_unit(openmm.unit.nanometer) / 2, box[1][1].value_in_unit(openmm.unit.nanometer) / 2]
+    every = max(1, int(round(0.05 * run.tau / runs.DT)))
+    axes_csv = os.path.join(d, "axes.csv")
+    run.reporters.append(AxisReporter(axes_csv, every, run.tau, centre, append=resumed))
+    run.advance()
+    with open(axes_csv, newline="") as f:
+        rows = list(csv.DictReader(f))
+    t = np.array([float(r["t_over_tau"]) for r in rows])
+    keep = t >= t[-1] * 2 / 3
+    col = lambda name: np.array([float(r[name]) for r in rows])[keep]
+    shape, off = classify_capillary(col("asphericity"), col("long_axis_z"), col("short_axis_z"), col("off_axis"),
+                                    point["radius"])
+    return {"final_shape": shape, "off_axis": round(off, 3), "asphericity_mean": round(float(col("asphericity").mean()), 4),
+            "long_axis_z": round(float(col("long_axis_z").mean()), 3),
+            "short_axis_z": round(float(col("short_axis_z").mean()), 3), "taus": round(float(t[-1]), 3),
+            "seconds_per_tau": round((time.time() - start) / point["taus"], 1), "resumed": int(resumed)}
