@@ -17,9 +17,9 @@ import paper
 ETAS = (0.4, 1.0, 1.62, 2.4, 3.0)
 
 
-def points(taus, shear, seed):
+def points(taus, shear, seed, etas=ETAS):
     return [{"eta_mb_star": e, "shear_rate_star": shear, "start_shape": s, "taus": taus, "seed": seed}
-            for s in ("discocyte", "prolate") for e in ETAS]
+            for s in ("discocyte", "prolate") for e in etas]
 
 
 def plot(rows, png):
@@ -51,11 +51,12 @@ def main():
     parser.add_argument("--taus", type=float, default=10.0)
     parser.add_argument("--shear", type=float, default=1.0)
     parser.add_argument("--seed", type=int, default=3)
+    parser.add_argument("--etas", type=float, nargs="+", default=list(ETAS), help="eta*_mb values to run")
     a = parser.parse_args()
     from openmmvesicle import sweep
     directory = os.path.join(paper.RUNS, "item3")
     rows = sweep.load_results(directory) if a.plot_only else paper.run_sweep(
-        paper.shear_task, points(a.taus, a.shear, a.seed), "item3", a.workers, a.scheduler)
+        paper.shear_task, points(a.taus, a.shear, a.seed, a.etas), "item3", a.workers, a.scheduler)
     if not rows:
         raise SystemExit("item3: no finished runs in %s" % directory)
     paper.update_shear_phases(rows, "3")

@@ -6,7 +6,7 @@ The windows' springs are stiff (alpha is stiff: at rest the discocyte's alpha mo
 windows barely overlap; F is therefore integrated from the mean force of each window (umbrella integration,
 Kastner & Thiel, J. Chem. Phys. 123, 144104 (2005)): dF/dalpha at the window's mean <alpha> is
 -k (<alpha> - alpha0), its error k times the standard error of <alpha> (10 blocks); F follows by the trapezoidal
-rule, its error by adding the segments' errors in quadrature. Windows up to alpha0 = 0.5 start from the
+rule, its error by adding the segments' errors in quadrature (counted from the minimum, F = 0 there). Windows up to alpha0 = 0.5 start from the
 discocyte, from 0.5 up from the prolate (0.5 from both, a check of hysteresis).
 
 Usage: examples/paper/item7_free_energy.py [--steps 30000] [--workers 2] [--plot-only]
@@ -32,23 +32,24 @@ def points(steps, stiffness, seed):
 
 
 def integrate(rows):
-    """(alpha, F/kappa, error) from the windows' rows by umbrella integration (both branches at 0.5 averaged)."""
-    by = {}
-    for r in rows:
-        a0, k = float(r["alpha0"]), float(r["stiffness"])
-        m, e = float(r["alpha_mean"]), float(r["alpha_error"])
-        by.setdefault(a0, []).append((m, -k * (m - a0), k * e))
-    a0s = sorted(by)
-    mean = np.array([np.mean([w[0] for w in by[a]]) for a in a0s])
-    force = np.array([np.mean([w[1] for w in by[a]]) for a in a0s]) / KAPPA
-    error = np.array([np.sqrt(np.sum([w[2] ** 2 for w in by[a]])) / len(by[a]) for a in a0s]) / KAPPA
-    order = np.argsort(mean)
-    mean, force, error = mean[order], force[order], error[order]
+    """(alpha, F/kappa, error, dF/dalpha / kappa, its error, branch) from the windows' rows by umbrella
+    integration: every window is one point at its mean alpha, the points sorted by it. The two windows at
+    alpha0 = 0.5 (one per starting shape) stay separate points: their mean forces differ (hysteresis: the
+    discocyte's branch, stretched, and the prolate's, squeezed, do not turn into each other within a window), so
+    F is continued from the discocyte's branch to the prolate's across the 0.01 between their means."""
+    pts = sorted(((float(r["alpha_mean"]), -float(r["stiffness"]) * (float(r["alpha_mean"]) - float(r["alpha0"])),
+                   float(r["stiffness"]) * float(r["alpha_error"]), r["start_shape"]) for r in rows))
+    mean = np.array([p[0] for p in pts])
+    force = np.array([p[1] for p in pts]) / KAPPA
+    error = np.array([p[2] for p in pts]) / KAPPA
+    branch = [p[3] for p in pts]
     steps = np.diff(mean)
     f = np.concatenate([[0.0], np.cumsum(0.5 * (force[1:] + force[:-1]) * steps)])
     fe = np.concatenate([[0.0], np.sqrt(np.cumsum((0.5 * steps) ** 2 * (error[1:] ** 2 + error[:-1] ** 2)))])
-    f -= f.min()
-    return mean, f, fe, force, error
+    low = int(np.argmin(f))
+    fe = np.sqrt(np.abs(fe ** 2 - fe[low] ** 2))    # the segments between the point and the minimum
+    f -= f[low]
+    return mean, f, fe, force, error, branch
 
 
 def main():
@@ -61,17 +62,21 @@ def main():
     directory = os.path.join(paper.RUNS, "item7")
     rows = sweep.load_results(directory) if a.plot_only else paper.run_sweep(
         paper.equilibrium_task, points(a.steps, a.stiffness, a.seed), "item7", a.workers, a.scheduler)
-    alpha, f, fe, force, ferr = integrate(rows)
+    alpha, f, fe, force, ferr, branch = integrate(rows)
     paper.write_csv(os.path.join(paper.RESULTS, "free_energy.csv"),
                     [{"alpha": "%.4f" % x, "F_over_kappa": "%.4f" % y, "F_error": "%.4f" % z,
-                      "dF_dalpha_over_kappa": "%.3f" % g, "dF_error": "%.3f" % h}
-                     for x, y, z, g, h in zip(alpha, f, fe, force, ferr)],
-                    ["alpha", "F_over_kappa", "F_error", "dF_dalpha_over_kappa", "dF_error"])
+                      "dF_dalpha_over_kappa": "%.3f" % g, "dF_error": "%.3f" % h, "branch": b}
+                     for x, y, z, g, h, b in zip(alpha, f, fe, force, ferr, branch)],
+                    ["alpha", "F_over_kappa", "F_error", "dF_dalpha_over_kappa", "dF_error", "branch"])
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(5, 3.6))
-    ax.errorbar(alpha, f, yerr=fe, fmt="o-", color="tab:blue", capsize=2)
+    for name, colour in (("discocyte", "tab:blue"), ("prolate", "tab:red")):
+        sel = np.array([b == name for b in branch])
+        ax.errorbar(alpha[sel], f[sel], yerr=fe[sel], fmt="o-", color=colour, capsize=2,
+                    label="windows started from the " + name)
+    ax.legend(fontsize=7)
     ax.set_xlabel(r"asphericity $\alpha$")
     ax.set_ylabel(r"$F/\kappa$")
     ax.set_title(r"V* = 0.59, $\kappa$ = 20 kT, 500 vertices", fontsize=9)
