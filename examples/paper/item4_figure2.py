@@ -23,13 +23,10 @@ def plot(directory, rows, png):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from openmmvesicle import sweep
     fig, axes = plt.subplots(2, len(rows), figsize=(5 * len(rows), 5), sharex=True, squeeze=False)
     for k, row in enumerate(rows):
-        p = {key: row[key] for key in ("eta_mb_star", "shear_rate_star", "start_shape", "taus", "seed")}
-        p = {"eta_mb_star": float(p["eta_mb_star"]), "shear_rate_star": float(p["shear_rate_star"]),
-             "start_shape": p["start_shape"], "taus": float(p["taus"]), "seed": int(p["seed"])}
-        t, alpha, theta = paper.trace(os.path.join(directory, sweep._folder(p), "trace.csv"))
+        p = {"eta_mb_star": float(row["eta_mb_star"]), "shear_rate_star": float(row["shear_rate_star"])}
+        t, alpha, theta = paper.trace(os.path.join(paper.point_folder(directory, row), "trace.csv"))
         axes[0, k].plot(t, alpha, color="tab:blue")
         axes[0, k].set_ylim(0, 1)
         axes[0, k].set_title(r"$\eta^*_{mb}$ = %g, $\dot\gamma^*$ = %g: %s, %s"

@@ -46,9 +46,8 @@ def main():
     fits = []
     for k, row in enumerate(rows):
         g = float(row["shear_rate_star"])
-        point = {"eta_mb_star": float(row["eta_mb_star"]), "shear_rate_star": g, "start_shape": row["start_shape"],
-                 "taus": float(row["taus"]), "seed": int(row["seed"])}
-        t, alpha, theta = paper.trace(os.path.join(directory, sweep._folder(point), "trace.csv"))
+        point = {"eta_mb_star": float(row["eta_mb_star"])}
+        t, alpha, theta = paper.trace(os.path.join(paper.point_folder(directory, row), "trace.csv"))
         fit = analysis.fit_shape_model(t, alpha, theta, g, grid, f)
         fits.append(fit)
         out.append(dict(fit, shear_rate_star=g, eta_mb_star=point["eta_mb_star"], source="item 4 run"))

@@ -62,7 +62,7 @@ def describe(t, alpha, theta, tail=1 / 3):
     tm, te = mean_error(th)
     return {"motion": motion, "final_shape": analysis.classify_shape(aa), "asphericity_mean": round(am, 4),
             "asphericity_error": round(ae, 4), "inclination_mean": round(tm, 4), "inclination_error": round(te, 4),
-            "taus": round(float(t[-1]), 3)}
+            "taus_simulated": round(float(t[-1]), 3)}
 
 
 def shear_task(point):
@@ -80,6 +80,12 @@ def shear_task(point):
     row.update({"flip_rate_per_ps": round(run.parameters["flip_rate"], 5), "R0": round(run.parameters["R0"], 4),
                 "seconds_per_tau": round((time.time() - start) / point["taus"], 1), "resumed": int(done_before)})
     return row
+
+
+def point_folder(directory, row):
+    """The folder of a sweep row's point (from its "point" column, the sweep's key)."""
+    import json
+    return os.path.join(directory, sweep._folder(json.loads(row["point"])))
 
 
 def run_sweep(task, points, name, workers, scheduler=None):
@@ -112,7 +118,7 @@ def update_shear_phases(rows, item):
     key = lambda r: (float(r["eta_mb_star"]), float(r["shear_rate_star"]), r["start_shape"], int(r["seed"]))
     merged = {key(r): r for r in old}
     for r in rows:
-        r = dict(r, item=item)
+        r = dict(r, item=item, taus=r.get("taus_simulated") or r["taus"])   # the simulated length
         merged[key(r)] = r
     write_csv(path, [merged[k] for k in sorted(merged)], SHEAR_COLUMNS)
     return path
@@ -265,5 +271,5 @@ def capillary_task(point):
                                     point["radius"])
     return {"final_shape": shape, "off_axis": round(off, 3), "asphericity_mean": round(float(col("asphericity").mean()), 4),
             "long_axis_z": round(float(col("long_axis_z").mean()), 3),
-            "short_axis_z": round(float(col("short_axis_z").mean()), 3), "taus": round(float(t[-1]), 3),
+            "short_axis_z": round(float(col("short_axis_z").mean()), 3), "taus_simulated": round(float(t[-1]), 3),
             "seconds_per_tau": round((time.time() - start) / point["taus"], 1), "resumed": int(resumed)}
