@@ -19,10 +19,11 @@ ETAS = (0.4, 1.0, 1.62, 2.4, 3.0)
 
 
 def phase(row):
-    """The paper's phase of a row: (i)-(iv), from its motion and final shape."""
+    """The paper's phase of a row: (i)-(iv), from its motion and final shape; "osc-tt" for shape oscillations
+    without tumbling (not one of the paper's phases), "?" where the motion is undetermined."""
     m, s = row["motion"], row["final_shape"]
     if s == "oscillating":
-        return "iv"
+        return "iv" if m == "tumbling" else "osc-tt"
     if m == "tumbling":
         return "iii"
     if m == "tank-treading":
@@ -49,10 +50,11 @@ def plot(rows, png):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    colours = {"i": "tab:blue", "ii": "tab:red", "iii": "tab:orange", "iv": "tab:purple", "?": "0.5"}
-    markers = {"i": "o", "ii": "s", "iii": "x", "iv": "*", "?": "."}
-    names = {"i": "(i) TT discocyte", "ii": "(ii) TT prolate", "iii": "(iii) tumbling", "iv": "(iv) oscillating",
-             "?": "undetermined"}
+    colours = {"i": "tab:blue", "ii": "tab:red", "iii": "tab:orange", "iv": "tab:purple", "osc-tt": "tab:pink",
+               "?": "0.5"}
+    markers = {"i": "o", "ii": "s", "iii": "x", "iv": "*", "osc-tt": "D", "?": "."}
+    names = {"i": "(i) TT discocyte", "ii": "(ii) TT prolate", "iii": "(iii) tumbling",
+             "iv": "(iv) tumbling, shape oscillations", "osc-tt": "TT with shape oscillations", "?": "undetermined"}
     fig, axes = plt.subplots(1, 2, figsize=(9, 4), sharey=True)
     for ax, shape in zip(axes, ("discocyte", "prolate")):
         seen = set()
