@@ -71,7 +71,7 @@ def main():
     rows = sorted(rows, key=lambda r: (r["vesicle"], float(r["vm_tau_over_rcap"])))
     paper.write_csv(os.path.join(paper.RESULTS, "capillary.csv"), rows,
                     ["vesicle", "vm_tau_over_rcap", "eta_mb_star", "final_shape", "off_axis", "asphericity_mean",
-                     "long_axis_z", "short_axis_z", "taus", "seed"])
+                     "long_axis_z", "short_axis_z", "taus", "taus_simulated", "seed"])
     plot(rows, os.path.join(paper.FIGURES, "item6_capillary.png"))
     for r in rows:
         print(r["vesicle"], r["vm_tau_over_rcap"], r["final_shape"], r["off_axis"], r["asphericity_mean"])
