@@ -36,15 +36,11 @@ def threshold(rows, eta=ETA):
     rows = [r for r in rows if r["start_shape"] == "discocyte" and abs(float(r["eta_mb_star"]) - eta) < 1e-9]
     kept = [float(r["shear_rate_star"]) for r in rows if r["final_shape"] == "discocyte"]
     turned = [float(r["shear_rate_star"]) for r in rows if r["final_shape"] != "discocyte"]
-    if not kept or not turned or max(kept) > min(turned):
-        return float("nan"), float("nan")
-    return 0.5 * (max(kept) + min(turned)), 0.5 * (min(turned) - max(kept))
+    return paper.bracket(kept, turned)
 
 
 def plot(rows, png):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = paper.pyplot()
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(5, 5), sharex=True)
     for shape, colour in (("discocyte", "tab:blue"), ("prolate", "tab:red")):
         sel = sorted((r for r in rows if r["start_shape"] == shape), key=lambda r: float(r["shear_rate_star"]))
@@ -61,9 +57,7 @@ def plot(rows, png):
     bottom.set_ylabel(r"$\langle\theta\rangle$ (rad)")
     bottom.set_xlabel(r"$\dot\gamma^*$")
     top.set_title(r"$\eta^*_{mb}$ = %g" % ETA, fontsize=9)
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(png), exist_ok=True)
-    fig.savefig(png, dpi=110)
+    paper.save_figure(fig, png)
 
 
 def main():
@@ -71,12 +65,7 @@ def main():
     parser.add_argument("--taus", type=float, default=8.0)
     parser.add_argument("--seed", type=int, default=3)
     a = parser.parse_args()
-    from openmmvesicle import sweep
-    directory = os.path.join(paper.RUNS, "item2")
-    rows = sweep.load_results(directory) if a.plot_only else paper.run_sweep(
-        paper.shear_task, points(a.taus, a.seed), "item2", a.workers, a.scheduler)
-    if not rows:
-        raise SystemExit("item2: no finished runs in %s" % directory)
+    rows = paper.rows_of(paper.shear_task, points(a.taus, a.seed), "item2", a)
     paper.update_shear_phases(rows, "2")
     g, dg = threshold(rows)
     paper.write_csv(os.path.join(paper.RESULTS, "shear_threshold.csv"),

@@ -2,9 +2,9 @@
 """Item 3 of the paper: the inclination angle theta falls with the membrane viscosity eta*_mb, faster for the
 prolate than for the discocyte, until tank-treading turns into tumbling at a small positive theta.
 
-A sweep over eta*_mb = 0.4 ... 3 (the calibrated range) at gamma* = 1 (below the discocyte's transition, so each
-shape keeps its own) from both shapes; each run's motion and mean theta over its last third (standard error of 4
-blocks). The tank-treading -> tumbling transition is bracketed by the largest eta*_mb that tank-treads and the
+A sweep over eta*_mb = 0.4 ... 3 (the calibrated range) at gamma* = 1 (below the paper's discocyte-to-prolate
+threshold; ours lies lower, item 2) from both shapes; each run's motion and mean theta over its last third
+(standard error of 4 blocks). The tank-treading -> tumbling transition is bracketed by the largest eta*_mb that tank-treads and the
 smallest that tumbles.
 
 Usage: examples/paper/item3_inclination.py [--taus 10] [--shear 1.0] [--workers 2] [--plot-only]
@@ -23,9 +23,7 @@ def points(taus, shear, seed, etas=ETAS):
 
 
 def plot(rows, png):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = paper.pyplot()
     fig, ax = plt.subplots(figsize=(5, 3.8))
     for shape, colour in (("discocyte", "tab:blue"), ("prolate", "tab:red")):
         sel = sorted((r for r in rows if r["start_shape"] == shape), key=lambda r: float(r["eta_mb_star"]))
@@ -41,9 +39,7 @@ def plot(rows, png):
     ax.set_xlabel(r"$\eta^*_{mb}$")
     ax.set_ylabel(r"$\langle\theta\rangle$ (rad)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(png), exist_ok=True)
-    fig.savefig(png, dpi=110)
+    paper.save_figure(fig, png)
 
 
 def main():
@@ -53,12 +49,7 @@ def main():
     parser.add_argument("--seed", type=int, default=3)
     parser.add_argument("--etas", type=float, nargs="+", default=list(ETAS), help="eta*_mb values to run")
     a = parser.parse_args()
-    from openmmvesicle import sweep
-    directory = os.path.join(paper.RUNS, "item3")
-    rows = sweep.load_results(directory) if a.plot_only else paper.run_sweep(
-        paper.shear_task, points(a.taus, a.shear, a.seed, a.etas), "item3", a.workers, a.scheduler)
-    if not rows:
-        raise SystemExit("item3: no finished runs in %s" % directory)
+    rows = paper.rows_of(paper.shear_task, points(a.taus, a.shear, a.seed, a.etas), "item3", a)
     paper.update_shear_phases(rows, "3")
     plot(rows, os.path.join(paper.FIGURES, "item3_inclination.png"))
     for r in sorted(rows, key=lambda r: (r["start_shape"], float(r["eta_mb_star"]))):

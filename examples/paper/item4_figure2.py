@@ -20,9 +20,7 @@ def points(taus, seed):
 
 
 def plot(directory, rows, png):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = paper.pyplot()
     fig, axes = plt.subplots(2, len(rows), figsize=(5 * len(rows), 5), sharex=True, squeeze=False)
     for k, row in enumerate(rows):
         p = {"eta_mb_star": float(row["eta_mb_star"]), "shear_rate_star": float(row["shear_rate_star"])}
@@ -37,9 +35,7 @@ def plot(directory, rows, png):
         axes[1, k].set_xlabel(r"$t/\tau$")
     axes[0, 0].set_ylabel(r"asphericity $\alpha$")
     axes[1, 0].set_ylabel(r"inclination $\theta$ (rad)")
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(png), exist_ok=True)
-    fig.savefig(png, dpi=110)
+    paper.save_figure(fig, png)
 
 
 def main():
@@ -48,13 +44,7 @@ def main():
     parser.add_argument("--seed", type=int, default=3)
     a = parser.parse_args()
     directory = os.path.join(paper.RUNS, "item4")
-    from openmmvesicle import sweep
-    if a.plot_only:
-        rows = sweep.load_results(directory)
-    else:
-        rows = paper.run_sweep(paper.shear_task, points(a.taus, a.seed), "item4", a.workers, a.scheduler)
-    if not rows:
-        raise SystemExit("item4: no finished runs in %s" % directory)
+    rows = paper.rows_of(paper.shear_task, points(a.taus, a.seed), "item4", a)
     rows = sorted(rows, key=lambda r: float(r["shear_rate_star"]))
     paper.update_shear_phases(rows, "4")
     plot(directory, rows, os.path.join(paper.FIGURES, "item4_figure2.png"))

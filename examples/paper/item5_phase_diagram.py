@@ -47,9 +47,7 @@ def points(taus, seed):
 
 
 def plot(rows, png):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = paper.pyplot()
     colours = {"i": "tab:blue", "ii": "tab:red", "iii": "tab:orange", "iv": "tab:purple", "osc-tt": "tab:pink",
                "?": "0.5"}
     markers = {"i": "o", "ii": "s", "iii": "x", "iv": "*", "osc-tt": "D", "?": "."}
@@ -69,9 +67,7 @@ def plot(rows, png):
         ax.set_xlabel(r"$\dot\gamma^*$")
         ax.legend(fontsize=7)
     axes[0].set_ylabel(r"$\eta^*_{mb}$")
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(png), exist_ok=True)
-    fig.savefig(png, dpi=110)
+    paper.save_figure(fig, png)
 
 
 def main():

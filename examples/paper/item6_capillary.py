@@ -30,15 +30,11 @@ def transition(rows, kind, new):
     sel = [r for r in rows if r["vesicle"] == kind]
     kept = [float(r["vm_tau_over_rcap"]) for r in sel if r["final_shape"] == "discocyte"]
     turned = [float(r["vm_tau_over_rcap"]) for r in sel if r["final_shape"] == new]
-    if not kept or not turned or max(kept) > min(turned):
-        return float("nan"), float("nan")
-    return 0.5 * (max(kept) + min(turned)), 0.5 * (min(turned) - max(kept))
+    return paper.bracket(kept, turned)
 
 
 def plot(rows, png):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = paper.pyplot()
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(5, 5), sharex=True)
     for kind, colour in (("fluid", "tab:blue"), ("rbc", "tab:red")):
         sel = sorted((r for r in rows if r["vesicle"] == kind), key=lambda r: float(r["vm_tau_over_rcap"]))
@@ -52,9 +48,7 @@ def plot(rows, png):
     top.legend(fontsize=8)
     bottom.set_ylabel(r"off axis / $R_{cap}$")
     bottom.set_xlabel(r"$v_m \tau / R_{cap}$")
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(png), exist_ok=True)
-    fig.savefig(png, dpi=110)
+    paper.save_figure(fig, png)
 
 
 def main():
@@ -62,12 +56,7 @@ def main():
     parser.add_argument("--taus", type=float, default=10.0)
     parser.add_argument("--seed", type=int, default=3)
     a = parser.parse_args()
-    from openmmvesicle import sweep
-    directory = os.path.join(paper.RUNS, "item6")
-    rows = sweep.load_results(directory) if a.plot_only else paper.run_sweep(
-        paper.capillary_task, points(a.taus, a.seed), "item6", a.workers, a.scheduler)
-    if not rows:
-        raise SystemExit("item6: no finished runs in %s" % directory)
+    rows = paper.rows_of(paper.capillary_task, points(a.taus, a.seed), "item6", a)
     rows = sorted(rows, key=lambda r: (r["vesicle"], float(r["vm_tau_over_rcap"])))
     paper.write_csv(os.path.join(paper.RESULTS, "capillary.csv"), rows,
                     ["vesicle", "vm_tau_over_rcap", "eta_mb_star", "final_shape", "off_axis", "asphericity_mean",

@@ -94,6 +94,43 @@ def run_sweep(task, points, name, workers, scheduler=None):
     return sweep.run(task, points, os.path.join(RUNS, name), workers=workers, scheduler=scheduler)
 
 
+def bracket(kept, turned):
+    """A transition between parameter values: the midpoint between the largest value that kept the old state and
+    the smallest that reached the new one, and half their distance; (nan, nan) if some kept value lies above a
+    turned one (or either list is empty)."""
+    if not kept or not turned or max(kept) > min(turned):
+        return float("nan"), float("nan")
+    return 0.5 * (max(kept) + min(turned)), 0.5 * (min(turned) - max(kept))
+
+
+def rows_of(task, points, name, args):
+    """The rows of sweep ``name``: with ``--plot-only`` those already in runs/<name>/results.csv, else the sweep
+    of ``points`` run (resumed) first; SystemExit if there are none."""
+    if args.plot_only:
+        rows = sweep.load_results(os.path.join(RUNS, name))
+    else:
+        rows = run_sweep(task, points, name, args.workers, args.scheduler)
+    if not rows:
+        raise SystemExit("%s: no finished runs in %s" % (name, os.path.join(RUNS, name)))
+    return rows
+
+
+def pyplot():
+    """matplotlib.pyplot with the Agg backend (PNG files, no display)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def save_figure(fig, png):
+    """Lay out, save (110 dpi, the folder made) and close a figure."""
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(png), exist_ok=True)
+    fig.savefig(png, dpi=110)
+    pyplot().close(fig)
+
+
 def write_csv(path, rows, columns):
     """``rows`` (dicts) to ``path`` with ``columns`` (in that order), sorted as given."""
     os.makedirs(os.path.dirname(path), exist_ok=True)
