@@ -16,9 +16,8 @@ import paper
 
 
 def main():
-    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__))
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), seed=1)
     parser.add_argument("--steps", type=int, default=200000, help="MD steps per shape (5 fs each)")
-    parser.add_argument("--seed", type=int, default=1)
     a = parser.parse_args()
     from openmmvesicle import sweep
     points = [{"start_shape": s, "alpha0": 0.0, "stiffness": 0.0, "steps": a.steps, "sample_every": 100,

@@ -61,9 +61,7 @@ def plot(rows, png):
 
 
 def main():
-    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__))
-    parser.add_argument("--taus", type=float, default=8.0)
-    parser.add_argument("--seed", type=int, default=3)
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=8.0)
     a = parser.parse_args()
     rows = paper.rows_of(paper.shear_task, points(a.taus, a.seed), "item2", a)
     paper.update_shear_phases(rows, "2")

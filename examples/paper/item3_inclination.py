@@ -43,10 +43,8 @@ def plot(rows, png):
 
 
 def main():
-    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__))
-    parser.add_argument("--taus", type=float, default=10.0)
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=10.0)
     parser.add_argument("--shear", type=float, default=1.0)
-    parser.add_argument("--seed", type=int, default=3)
     parser.add_argument("--etas", type=float, nargs="+", default=list(ETAS), help="eta*_mb values to run")
     a = parser.parse_args()
     rows = paper.rows_of(paper.shear_task, points(a.taus, a.shear, a.seed, a.etas), "item3", a)

@@ -39,9 +39,7 @@ def plot(directory, rows, png):
 
 
 def main():
-    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__))
-    parser.add_argument("--taus", type=float, default=60.0)
-    parser.add_argument("--seed", type=int, default=3)
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=60.0)
     a = parser.parse_args()
     directory = os.path.join(paper.RUNS, "item4")
     rows = paper.rows_of(paper.shear_task, points(a.taus, a.seed), "item4", a)

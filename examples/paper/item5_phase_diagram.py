@@ -4,7 +4,7 @@ discocyte, (ii) tank-treading prolate, (iii) tumbling prolate, (iv) tumbling wit
 transitions between them (physics.md section 7).
 
 Runs the grid below (points already run by items 2-4 are taken from results/shear_phases.csv, not run again)
-and draws every row of results/shear_phases.csv, one panel per starting shape.
+and draws every row of results/shear_phases.csv with ``plots.phase_diagram``, one panel per starting shape.
 
 Usage: examples/paper/item5_phase_diagram.py [--taus 10] [--workers 2] [--plot-only]
 Writes runs/item5/ (resumable), the rows of results/shear_phases.csv and figures/item5_phase_diagram.png."""
@@ -13,6 +13,7 @@ import csv
 import os
 
 import paper
+from openmmvesicle import plots
 
 RATES = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 ETAS = (0.4, 1.0, 1.62, 2.4, 3.0)
@@ -46,34 +47,8 @@ def points(taus, seed):
             for s in ("discocyte", "prolate") for e in ETAS for g in RATES if (e, g, s) not in have]
 
 
-def plot(rows, png):
-    plt = paper.pyplot()
-    colours = {"i": "tab:blue", "ii": "tab:red", "iii": "tab:orange", "iv": "tab:purple", "osc-tt": "tab:pink",
-               "?": "0.5"}
-    markers = {"i": "o", "ii": "s", "iii": "x", "iv": "*", "osc-tt": "D", "?": "."}
-    names = {"i": "(i) TT discocyte", "ii": "(ii) TT prolate", "iii": "(iii) tumbling",
-             "iv": "(iv) tumbling, shape oscillations", "osc-tt": "TT with shape oscillations", "?": "undetermined"}
-    fig, axes = plt.subplots(1, 2, figsize=(9, 4), sharey=True)
-    for ax, shape in zip(axes, ("discocyte", "prolate")):
-        seen = set()
-        for r in rows:
-            if r["start_shape"] != shape:
-                continue
-            p = phase(r)
-            ax.scatter(float(r["shear_rate_star"]), float(r["eta_mb_star"]), marker=markers[p], color=colours[p],
-                       s=60, label=names[p] if p not in seen else None)
-            seen.add(p)
-        ax.set_title("from the " + shape, fontsize=9)
-        ax.set_xlabel(r"$\dot\gamma^*$")
-        ax.legend(fontsize=7)
-    axes[0].set_ylabel(r"$\eta^*_{mb}$")
-    paper.save_figure(fig, png)
-
-
 def main():
-    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__))
-    parser.add_argument("--taus", type=float, default=10.0)
-    parser.add_argument("--seed", type=int, default=3)
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=10.0)
     a = parser.parse_args()
     if not a.plot_only:
         rows = paper.run_sweep(paper.shear_task, points(a.taus, a.seed), "item5", a.workers, a.scheduler)
@@ -82,7 +57,8 @@ def main():
     rows = existing()
     if not rows:
         raise SystemExit("item5: results/shear_phases.csv has no rows yet")
-    plot(rows, os.path.join(paper.FIGURES, "item5_phase_diagram.png"))
+    # Marker = motion, colour = final shape: (i) blue o, (ii) red o, (iii) x, (iv) purple x.
+    plots.phase_diagram(rows, os.path.join(paper.FIGURES, "item5_phase_diagram.png"), panels="start_shape")
     counts = {}
     for r in rows:
         counts[phase(r)] = counts.get(phase(r), 0) + 1

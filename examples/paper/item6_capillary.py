@@ -52,9 +52,7 @@ def plot(rows, png):
 
 
 def main():
-    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__))
-    parser.add_argument("--taus", type=float, default=10.0)
-    parser.add_argument("--seed", type=int, default=3)
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=10.0)
     a = parser.parse_args()
     rows = paper.rows_of(paper.capillary_task, points(a.taus, a.seed), "item6", a)
     rows = sorted(rows, key=lambda r: (r["vesicle"], float(r["vm_tau_over_rcap"])))

@@ -53,10 +53,9 @@ def integrate(rows):
 
 
 def main():
-    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__))
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), seed=1)
     parser.add_argument("--steps", type=int, default=30000, help="MD steps per window (5 fs each)")
     parser.add_argument("--stiffness", type=float, default=20000.0, help="window spring (kJ/mol = kT)")
-    parser.add_argument("--seed", type=int, default=1)
     a = parser.parse_args()
     from openmmvesicle import sweep
     directory = os.path.join(paper.RUNS, "item7")

@@ -161,8 +161,13 @@ def update_shear_phases(rows, item):
     return path
 
 
-def common_arguments(parser, workers=2):
+def common_arguments(parser, workers=2, taus=None, seed=3):
+    """The options every item script has: --workers, --scheduler, --plot-only, --seed and (with ``taus``, the
+    default run length in tau) --taus."""
     parser.add_argument("--workers", type=int, default=workers, help="runs at a time (one thread each)")
+    parser.add_argument("--seed", type=int, default=seed)
+    if taus is not None:
+        parser.add_argument("--taus", type=float, default=taus, help="run length in tau (default %g)" % taus)
     parser.add_argument("--scheduler", default=None, help='a Dask scheduler address, or "local"')
     parser.add_argument("--plot-only", action="store_true", help="no new runs: tables and figures from what exists")
     return parser

@@ -54,31 +54,40 @@ def shape_and_angle(csv_path, png_path, membrane=0, title=None):
     return t, alpha, theta
 
 
-def phase_diagram(rows, png_path, x="shear_rate_star", y="eta_mb_star", motion="motion", shape="final_shape"):
-    """The phases of a sweep: one marker per row at (x, y), its form by the motion (o tank-treading, x tumbling)
-    and its colour by the final shape (discocyte, prolate, oscillating, parachute). ``rows``: dicts (e.g.
-    ``sweep.load_results(directory)``) or a CSV path."""
+def phase_diagram(rows, png_path, x="shear_rate_star", y="eta_mb_star", motion="motion", shape="final_shape",
+                  panels=None):
+    """The phases of a sweep: one marker per row at (x, y), its form by the motion (o tank-treading, x tumbling,
+    . anything else) and its colour by the final shape (discocyte, prolate, oscillating, parachute). ``rows``:
+    dicts (e.g. ``sweep.load_results(directory)``) or a CSV path. ``panels``: a column (e.g. "start_shape") whose
+    values get one panel each, side by side; None: one panel. Returns the panel values drawn."""
     if isinstance(rows, str):
         rows = _read(rows)
     if not rows:
         raise ValueError("phase_diagram: no rows")
     colours = {"discocyte": "tab:blue", "prolate": "tab:red", "oscillating": "tab:purple", "parachute": "tab:green"}
     markers = {"tank-treading": "o", "tumbling": "x"}
+    groups = [None] if panels is None else sorted({r[panels] for r in rows})
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    seen = set()
-    for r in rows:
-        m, s = r.get(motion, ""), r.get(shape, "")
-        label = "%s, %s" % (m, s)
-        ax.scatter(float(r[x]), float(r[y]), marker=markers.get(m, "s"), color=colours.get(s, "0.4"), s=60,
-                   label=label if label not in seen else None)
-        seen.add(label)
-    ax.set_xlabel(x.replace("_", " "))
-    ax.set_ylabel(y.replace("_", " "))
-    ax.legend(fontsize=8, loc="best")
+    fig, axes = plt.subplots(1, len(groups), figsize=(6 * len(groups), 4.5), sharey=True, squeeze=False)
+    for ax, group in zip(axes[0], groups):
+        seen = set()
+        for r in rows:
+            if group is not None and r[panels] != group:
+                continue
+            m, s = r.get(motion, ""), r.get(shape, "")
+            label = "%s, %s" % (m, s)
+            ax.scatter(float(r[x]), float(r[y]), marker=markers.get(m, "."), color=colours.get(s, "0.4"), s=60,
+                       label=label if label not in seen else None)
+            seen.add(label)
+        if group is not None:
+            ax.set_title("%s: %s" % (panels.replace("_", " "), group), fontsize=9)
+        ax.set_xlabel(x.replace("_", " "))
+        ax.legend(fontsize=8, loc="best")
+    axes[0][0].set_ylabel(y.replace("_", " "))
     fig.tight_layout()
     fig.savefig(png_path, dpi=120)
     plt.close(fig)
+    return groups
 
 
 def velocity_profile(coordinate, velocity, png_path, theory=None, error=None, xlabel="z (nm)",

@@ -33,6 +33,10 @@ def test_phase_diagram_and_velocity_profile(tmp_path):
              "final_shape": "prolate" if g > 1.5 else "discocyte"} for g in (0.5, 2.0) for e in (0.1, 3.0)]
     plots.phase_diagram(rows, str(tmp_path / "phases.png"))
     assert is_png(tmp_path / "phases.png")
+    for r, start in zip(rows, ("discocyte", "prolate", "prolate", "discocyte")):
+        r["start_shape"] = start
+    assert plots.phase_diagram(rows, str(tmp_path / "panels.png"), panels="start_shape") == ["discocyte", "prolate"]
+    assert is_png(tmp_path / "panels.png")
     z = np.linspace(-4, 4, 9)
     eta = flows.srd_viscosity(10, 1.0, 1.0, 0.1, np.radians(130))[2]
     plots.velocity_profile(z, 10 * 0.01 * (16 - z ** 2) / (2 * eta), str(tmp_path / "profile.png"),
