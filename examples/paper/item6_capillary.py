@@ -8,7 +8,10 @@ classified by ``paper.classify_capillary`` from the principal axes against the f
 axis. The transition velocity is the midpoint between the highest v_m that kept the discocyte and the lowest
 that reached the new shape, its uncertainty half their distance.
 
-Usage: examples/paper/item6_capillary.py [--taus 10] [--workers 2] [--plot-only]
+The table and figure take the longest run of each point. A longer run continues a shorter one of the same
+point from its checkpoint, e.g. ``--taus 30 --fluid 1.0 1.5 --rbc 1.5 2.0`` adds 20 tau to those runs.
+
+Usage: examples/paper/item6_capillary.py [--taus 10] [--fluid V ...] [--rbc V ...] [--workers 2] [--plot-only]
 Writes runs/item6/ (resumable), results/capillary.csv and figures/item6_capillary.png."""
 import argparse
 import os
@@ -19,11 +22,22 @@ FLUID = (0.5, 1.0, 1.5, 2.0)
 RBC = (0.5, 1.0, 1.5, 2.0, 2.5)
 
 
-def points(taus, seed):
+def points(taus, seed, fluid=FLUID, rbc=RBC):
     return ([{"vesicle": "fluid", "vm_tau_over_rcap": v, "eta_mb_star": 3.0, "radius": 8.0, "taus": taus,
-              "seed": seed} for v in FLUID] +
+              "seed": seed} for v in fluid] +
             [{"vesicle": "rbc", "vm_tau_over_rcap": v, "eta_mb_star": 3.0, "radius": 8.0, "taus": taus,
-              "seed": seed} for v in RBC])
+              "seed": seed} for v in rbc])
+
+
+def longest(rows):
+    """One row per vesicle, velocity and seed: the longest run (a longer run continues the shorter one, see
+    ``paper.continue_shorter``)."""
+    best = {}
+    for r in rows:
+        key = (r["vesicle"], float(r["vm_tau_over_rcap"]), r["seed"])
+        if key not in best or float(r["taus"]) > float(best[key]["taus"]):
+            best[key] = r
+    return list(best.values())
 
 
 def transition(rows, kind, new):
@@ -53,9 +67,13 @@ def plot(rows, png):
 
 def main():
     parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=10.0)
+    parser.add_argument("--fluid", type=float, nargs="*", default=FLUID,
+                        help="v_m tau / R_cap of the fluid vesicle's runs (default %s)" % (FLUID,))
+    parser.add_argument("--rbc", type=float, nargs="*", default=RBC,
+                        help="v_m tau / R_cap of the RBC's runs (default %s)" % (RBC,))
     a = parser.parse_args()
-    rows = paper.rows_of(paper.capillary_task, points(a.taus, a.seed), "item6", a)
-    rows = sorted(rows, key=lambda r: (r["vesicle"], float(r["vm_tau_over_rcap"])))
+    rows = paper.rows_of(paper.capillary_task, points(a.taus, a.seed, a.fluid, a.rbc), "item6", a)
+    rows = sorted(longest(rows), key=lambda r: (r["vesicle"], float(r["vm_tau_over_rcap"])))
     paper.write_csv(os.path.join(paper.RESULTS, "capillary.csv"), rows,
                     ["vesicle", "vm_tau_over_rcap", "eta_mb_star", "final_shape", "off_axis", "asphericity_mean",
                      "long_axis_z", "short_axis_z", "taus", "taus_simulated", "seed"])

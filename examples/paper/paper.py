@@ -7,6 +7,7 @@ Each ``examples/paper/item*.py`` script runs its points through ``openmmvesicle.
 sweep that is stopped resumes where it was; ``--plot-only`` redraws the figures and tables from what is there.
 """
 import csv
+import json
 import os
 import sys
 import time
@@ -84,7 +85,6 @@ def shear_task(point):
 
 def point_folder(directory, row):
     """The folder of a sweep row's point (from its "point" column, the sweep's key)."""
-    import json
     return os.path.join(directory, sweep._folder(json.loads(row["point"])))
 
 
@@ -285,6 +285,33 @@ def classify_capillary(alpha, long_z, short_z, off_axis, radius):
     return "discocyte", off
 
 
+def continue_shorter(point, files=("run.chk", "trace.csv", "axes.csv")):
+    """Let a longer run of a point continue a shorter one: if the point's folder has no checkpoint yet and the
+    same point with a smaller ``taus`` has finished in a sibling folder, its checkpoint and traces are copied
+    (the longest such run), so that the run resumes from where that one ended. Returns the taus continued (0 if
+    none)."""
+    import shutil
+    d = point["directory"]
+    if os.path.exists(os.path.join(d, files[0])):
+        return 0.0
+    parent = os.path.dirname(d)
+    own = {k: v for k, v in point.items() if k not in ("directory", "taus")}
+    best, best_taus = None, 0.0
+    for row in sweep.load_results(parent):
+        other = json.loads(row["point"])
+        taus = float(other.get("taus", 0))
+        if {k: v for k, v in other.items() if k != "taus"} == own and best_taus < taus < float(point["taus"]):
+            folder = os.path.join(parent, sweep._folder(other))
+            if os.path.exists(os.path.join(folder, files[0])):
+                best, best_taus = folder, taus
+    if best is None:
+        return 0.0
+    for name in files:
+        if os.path.exists(os.path.join(best, name)):
+            shutil.copyfile(os.path.join(best, name), os.path.join(d, name))
+    return best_taus
+
+
 def capillary_task(point):
     """One capillary run (a sweep task): point = {vesicle ("fluid" or "rbc"), vm_tau_over_rcap, eta_mb_star,
     radius, taus, seed}; a V* = 0.59 discocyte starts on the axis (``runs.capillary``); resumes from its
@@ -292,6 +319,7 @@ def capillary_task(point):
     the wall time per tau."""
     d = point["directory"]
     start = time.time()
+    continued = continue_shorter(point)
     run = runs.capillary(point["vm_tau_over_rcap"], taus=point["taus"], radius=point["radius"],
                          eta_mb_star=point["eta_mb_star"], rbc=point["vesicle"] == "rbc",
                          vesicle=vesicle("discocyte"), output=os.path.join(d, "trace"), threads=1,
@@ -314,4 +342,5 @@ def capillary_task(point):
     return {"final_shape": shape, "off_axis": round(off, 3), "asphericity_mean": round(float(col("asphericity").mean()), 4),
             "long_axis_z": round(float(col("long_axis_z").mean()), 3),
             "short_axis_z": round(float(col("short_axis_z").mean()), 3), "taus_simulated": round(float(t[-1]), 3),
-            "seconds_per_tau": round((time.time() - start) / point["taus"], 1), "resumed": int(resumed)}
+            "seconds_per_tau": round((time.time() - start) / (point["taus"] - continued), 1), "resumed": int(resumed),
+            "continued_from_taus": continued}

@@ -59,3 +59,57 @@ def test_umbrella_integration_of_a_known_free_energy():
     # The trapezoidal rule is exact for a linear F': only round-off remains.
     assert np.max(np.abs(f - exact)) < 1e-9
     assert force == pytest.approx(2 * c * (alpha - 0.3), rel=1e-9, abs=1e-9)
+
+
+def _finished(directory, point, files):
+    """A finished sweep point: its row in results.csv and its files in its folder."""
+    from openmmvesicle import sweep
+    folder = os.path.join(directory, sweep._folder(point))
+    os.makedirs(folder, exist_ok=True)
+    for name, text in files.items():
+        with open(os.path.join(folder, name), "w") as f:
+            f.write(text)
+    import csv
+    path = os.path.join(directory, "results.csv")
+    new = not os.path.exists(path)
+    with open(path, "a", newline="") as f:
+        w = csv.writer(f)
+        if new:
+            w.writerow(["point", "taus"])
+        w.writerow([sweep.point_key(point), point["taus"]])
+
+
+def test_continue_shorter_copies_the_longest_shorter_run(tmp_path):
+    from openmmvesicle import sweep
+    base = {"vesicle": "rbc", "vm_tau_over_rcap": 1.5, "seed": 3}
+    _finished(str(tmp_path), dict(base, taus=5.0), {"run.chk": "five", "trace.csv": "t5"})
+    _finished(str(tmp_path), dict(base, taus=10.0), {"run.chk": "ten", "trace.csv": "t10", "axes.csv": "a10"})
+    _finished(str(tmp_path), dict(base, seed=4, taus=20.0), {"run.chk": "other seed"})
+    _finished(str(tmp_path), dict(base, taus=40.0), {"run.chk": "longer"})
+    longer = dict(base, taus=30.0)
+    folder = os.path.join(str(tmp_path), sweep._folder(longer))
+    os.makedirs(folder)
+    assert paper.continue_shorter(dict(longer, directory=folder)) == 10.0
+    assert open(os.path.join(folder, "run.chk")).read() == "ten"
+    assert open(os.path.join(folder, "axes.csv")).read() == "a10"
+    # Once it has its own checkpoint it is never overwritten.
+    with open(os.path.join(folder, "run.chk"), "w") as f:
+        f.write("own")
+    assert paper.continue_shorter(dict(longer, directory=folder)) == 0.0
+    assert open(os.path.join(folder, "run.chk")).read() == "own"
+    # Nothing shorter of the same point: a fresh start.
+    fresh = dict(base, vm_tau_over_rcap=2.0, taus=30.0)
+    folder = os.path.join(str(tmp_path), sweep._folder(fresh))
+    os.makedirs(folder)
+    assert paper.continue_shorter(dict(fresh, directory=folder)) == 0.0
+    assert os.listdir(folder) == []
+
+
+def test_item6_takes_the_longest_run_of_each_point():
+    import item6_capillary
+    rows = [{"vesicle": "fluid", "vm_tau_over_rcap": "1.0", "seed": "3", "taus": "10.0", "final_shape": "discocyte"},
+            {"vesicle": "fluid", "vm_tau_over_rcap": "1.0", "seed": "3", "taus": "30.0", "final_shape": "prolate"},
+            {"vesicle": "rbc", "vm_tau_over_rcap": "1.0", "seed": "3", "taus": "10.0", "final_shape": "discocyte"}]
+    best = item6_capillary.longest(rows)
+    assert sorted((r["vesicle"], r["taus"], r["final_shape"]) for r in best) == [
+        ("fluid", "30.0", "prolate"), ("rbc", "10.0", "discocyte")]
