@@ -138,8 +138,6 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
     inverseCell = 1.0 / size;
     cellStart.clear();
     cellTriangles.clear();
-    reachable.clear();
-    nearCells.clear();
     reachDilation = 0;
     if (corners.empty())
         return;
@@ -215,31 +213,33 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
         forCells(t, [&](int c) { cellTriangles[count[c]++] = t; });
     if (dilation <= 0)
         return;
-    // Whether a cell lies within `dilation` cells (along every axis) of one that holds a triangle: a path no longer
-    // than that many cells from a point in cell c can only reach triangles of those cells. Three passes of a 1-D
-    // maximum filter.
+    // Whether a cell lies within k cells (along every axis) of one that holds a triangle, for k = 1 ... dilation:
+    // a path no longer than k cells from a point in cell c can only reach triangles of those cells. Each mask is
+    // the one before widened by a cell: three passes of a 1-D maximum filter.
     reachDilation = dilation;
-    auto dilate = [&](std::vector<char>& mask, int by) {
-        std::vector<char> pass(numCells);
-        const int stride[3] = {1, nx, nx * ny}, extent[3] = {nx, ny, nz};
+    std::vector<char> pass(numCells);
+    const int stride[3] = {1, nx, nx * ny}, extent[3] = {nx, ny, nz};
+    auto grow = [&](std::vector<char>& mask) {
         for (int axis = 0; axis < 3; axis++) {
-            for (int c = 0; c < numCells; c++) {
-                const int coordinate = (c / stride[axis]) % extent[axis];
-                char any = 0;
-                for (int k = std::max(0, coordinate - by); k <= std::min(extent[axis] - 1, coordinate + by) && !any; k++)
-                    any = mask[c + (k - coordinate) * stride[axis]];
-                pass[c] = any;
-            }
+            const int step = stride[axis], last = extent[axis] - 1;
+            int c = 0;
+            for (int z = 0; z < nz; z++)
+                for (int y = 0; y < ny; y++)
+                    for (int x = 0; x < nx; x++, c++) {
+                        const int coordinate = axis == 0 ? x : axis == 1 ? y : z;
+                        pass[c] = mask[c] | (coordinate > 0 ? mask[c - step] : 0) | (coordinate < last ? mask[c + step] : 0);
+                    }
             mask.swap(pass);
         }
     };
-    nearCells.assign(numCells, 0);
+    within.resize(dilation);
+    std::vector<char> mask(numCells);
     for (int c = 0; c < numCells; c++)
-        nearCells[c] = cellStart[c + 1] > cellStart[c];
-    dilate(nearCells, 1);
-    reachable = nearCells;
-    if (dilation > 1)
-        dilate(reachable, dilation - 1);
+        mask[c] = cellStart[c + 1] > cellStart[c];
+    for (int k = 0; k < dilation; k++) {
+        grow(mask);
+        within[k] = mask;
+    }
 }
 
 double MembraneBounce::clearance(const double* p0, double cap, Scratch& scratch) const {
@@ -248,15 +248,16 @@ double MembraneBounce::clearance(const double* p0, double cap, Scratch& scratch)
     Vec3 x;
     for (int d = 0; d < 3; d++)
         x[d] = p0[d] + imageShift(p0[d], centre[d], box[d], inverseBox[d]);
-    // No triangle in the cell or its neighbours: every triangle is at least a cell away.
-    if (cap <= cellSize && !nearCells.empty()) {
+    // No triangle within k cells of the particle's (k cells cover the cap): every triangle is farther than cap.
+    const double capCells = std::ceil(cap * inverseCell);
+    if (capCells <= reachDilation) {
         const int cx = fastFloor((x[0] - lo[0]) * inverseCell), cy = fastFloor((x[1] - lo[1]) * inverseCell),
                   cz = fastFloor((x[2] - lo[2]) * inverseCell);
         if (cx < -1 || cy < -1 || cz < -1 || cx > nx || cy > ny || cz > nz)
             return cap;
         const int kx = std::min(nx - 1, std::max(0, cx)), ky = std::min(ny - 1, std::max(0, cy)),
                   kz = std::min(nz - 1, std::max(0, cz));
-        if (cx == kx && cy == ky && cz == kz && !nearCells[(kz * ny + ky) * nx + kx])
+        if (cx == kx && cy == ky && cz == kz && !within[std::max(0, (int) capCells - 1)][(kz * ny + ky) * nx + kx])
             return cap;
     }
     // The triangles whose boxes touch the cells within cap of the particle: the others are farther than cap.
@@ -286,11 +287,14 @@ double MembraneBounce::clearance(const double* p0, double cap, Scratch& scratch)
 }
 
 bool MembraneBounce::mayHitCells(const double* x, double reach) const {
-    if (reachDilation > 0 && reach <= reachDilation * cellSize) {
+    // The narrowest mask that covers the reach: a point within reach of a triangle's box is at most
+    // ceil(reach / cell size) cells from a cell that the box touches, along each axis.
+    const double cells = std::ceil(reach * inverseCell);
+    if (reachDilation > 0 && cells <= reachDilation) {
         const int cx = std::min(nx - 1, std::max(0, fastFloor((x[0] - lo[0]) * inverseCell)));
         const int cy = std::min(ny - 1, std::max(0, fastFloor((x[1] - lo[1]) * inverseCell)));
         const int cz = std::min(nz - 1, std::max(0, fastFloor((x[2] - lo[2]) * inverseCell)));
-        return reachable[(cz * ny + cy) * nx + cx] != 0;
+        return within[std::max(0, (int) cells - 1)][(cz * ny + cy) * nx + cx] != 0;
     }
     // Only cells that hold triangles count: the particle must be within reach of one.
     int x0, x1, y0, y1, z0, z1;

@@ -627,3 +627,60 @@ TEST(MPCDIntegrator, MembraneIsImpermeableAndConservesMomentum) {
     const Vec3 dp = momentum() - p0;
     EXPECT_LT(std::sqrt(dp.dot(dp)), 1e-8);
 }
+
+#include "internal/MembraneBounce.h"
+#include <random>
+
+// The clearance is a lower bound on the distance to the triangles, and exact above a flat patch (where every
+// triangle's plane is the patch's); mayHit() never misses a point within reach, whether the grid has masks for
+// the reach (dilation) or not. Two flat 6 x 6 nm patches of 72 triangles each at z = 5 and 7.5 nm (the grid then has cells
+// between them) in a 20 nm box, grid cells of 0.5 nm.
+TEST(MembraneBounce, ClearanceIsALowerBoundAndExactAboveAFlatPatch) {
+    std::vector<Vec3> x;
+    std::vector<int> corners;
+    const double planes[2] = {5.0, 7.5};
+    for (double z : planes) {
+        const int first = (int) x.size();
+        for (int j = 0; j <= 6; j++)
+            for (int i = 0; i <= 6; i++)
+                x.push_back(Vec3(2.0 + i, 2.0 + j, z));
+        for (int j = 0; j < 6; j++)
+            for (int i = 0; i < 6; i++) {
+                const int a = first + 7 * j + i, b = a + 1, c = a + 7, d = c + 1;
+                corners.insert(corners.end(), {a, b, d, a, d, c});
+            }
+    }
+    // The exact distance to the patches (the rectangle [2, 8]^2 at each z).
+    auto distance = [&](const Vec3& p) {
+        const double dx = std::max({2.0 - p[0], p[0] - 8.0, 0.0}), dy = std::max({2.0 - p[1], p[1] - 8.0, 0.0});
+        const double dz = std::min(std::abs(p[2] - planes[0]), std::abs(p[2] - planes[1]));
+        return std::sqrt(dx * dx + dy * dy + dz * dz);
+    };
+    std::mt19937 random(11);
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    for (int dilation : {0, 1, 3}) {
+        VesiclePlugin::MembraneBounce surface;
+        surface.setSurface(corners, x, x, 1.0, Vec3(20, 20, 20), 0.5, false, dilation);
+        VesiclePlugin::MembraneBounce::Scratch scratch;
+        for (double cap : {0.15, 0.5}) {
+            for (int k = 0; k < 4000; k++) {
+                // Above the interior of the first patch, within 1 nm of it (either side).
+                const double above[3] = {3 + 4 * uniform(random), 3 + 4 * uniform(random), 4 + 2 * uniform(random)};
+                const double d = std::abs(above[2] - planes[0]);
+                ASSERT_NEAR(surface.clearance(above, cap, scratch), std::min(d, cap), 1e-12)
+                    << "dilation " << dilation << " cap " << cap << " height " << d;
+                // Anywhere within 2 nm of the patches' box: a lower bound, at most cap.
+                const double around[3] = {12 * uniform(random) - 1, 12 * uniform(random) - 1, 3 + 6.5 * uniform(random)};
+                const Vec3 p(around[0], around[1], around[2]);
+                const double c = surface.clearance(around, cap, scratch);
+                ASSERT_LE(c, std::min(distance(p), cap) + 1e-12) << "dilation " << dilation << " cap " << cap;
+                ASSERT_GE(c, 0.0);
+                // A path of length reach from the point can reach a patch: mayHit must say so.
+                const double reach = 1.6 * uniform(random);
+                if (distance(p) <= reach)
+                    ASSERT_TRUE(surface.mayHit(around, reach)) << "dilation " << dilation << " reach " << reach
+                                                               << " distance " << distance(p);
+            }
+        }
+    }
+}

@@ -47,7 +47,8 @@ public:
      * @param box       the periodic box lengths (nm)
      * @param cellSize  the size of the cells of the triangle grid (nm)
      * @param shearedZ  whether the z boundary is a Lees–Edwards one
-     * @param dilation  for mayHit(): paths up to this many cells long are tested in one look-up (0: none)
+     * @param dilation  for mayHit() and clearance(): paths and caps up to this many cells long are tested in one
+     *                  look-up (0: none)
      * Raises an OpenMMException if a membrane is too large for the box, or reaches a Lees–Edwards boundary.
      */
     void setSurface(const std::vector<int>& corners, const std::vector<OpenMM::Vec3>& start,
@@ -115,8 +116,8 @@ private:
     double cellSize = 1, inverseCell = 1;
     int nx = 0, ny = 0, nz = 0;
     std::vector<int> cellStart, cellTriangles; // triangles whose swept box touches each cell
-    std::vector<char> reachable;               // whether a cell within reachDilation cells holds a triangle
-    std::vector<char> nearCells;               // whether a cell or one of its neighbours does
+    // within[k - 1][c]: whether a cell within k cells of c (along every axis) holds a triangle, k = 1 ... reachDilation
+    std::vector<std::vector<char>> within;
     double inverseBox[3] = {1, 1, 1};
     // Per triangle, for the quick rejections (one record, read together): the box it sweeps in the step, its
     // unit normal and plane offset at the step's start, the largest speed of its vertices.
