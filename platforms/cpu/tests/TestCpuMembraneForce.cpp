@@ -130,3 +130,62 @@ TEST(CpuMembraneForce, SameFlipsAsReference) {
     }
     EXPECT_EQ(result[0], result[1]);
 }
+
+#include "SpinningExecutor.h"
+#include <atomic>
+#include <stdexcept>
+#include <sys/wait.h>
+#include <thread>
+
+// Every part of every loop runs once, as its own index, with the loops in order; loops handed over from two host
+// threads at once both complete; a part's exception reaches the caller after all parts have finished; the
+// workers sleep when idle and wake for the next loop; a forked child gets executors of its own.
+TEST(SpinningExecutor, RunsEveryPartOnceAndPassesOnExceptions) {
+    using VesiclePlugin::SpinningExecutor;
+    for (int threads : {1, 2, 3}) {
+        SpinningExecutor executor(threads);
+        ASSERT_EQ(executor.numThreads(), threads);
+        std::vector<long long> sums(threads, 0);
+        const int loops = 20000;
+        for (int n = 1; n <= loops; n++)
+            executor.run([&](int k) { sums[k] += n * (k + 1); }); // each part writes only its own slot
+        for (int k = 0; k < threads; k++)
+            EXPECT_EQ(sums[k], (long long) loops * (loops + 1) / 2 * (k + 1)) << threads << " threads, part " << k;
+        // Two host threads handing loops over at once.
+        std::atomic<long long> total{0};
+        auto caller = [&]() {
+            for (int n = 0; n < 2000; n++)
+                executor.run([&](int k) { total += k + 1; });
+        };
+        std::thread a(caller), b(caller);
+        a.join();
+        b.join();
+        EXPECT_EQ(total.load(), 2 * 2000LL * threads * (threads + 1) / 2);
+        // An exception from the last part, after every part has run.
+        std::atomic<int> ran{0};
+        EXPECT_THROW(executor.run([&](int k) {
+            ran++;
+            if (k == threads - 1)
+                throw std::runtime_error("part failed");
+        }), std::runtime_error);
+        EXPECT_EQ(ran.load(), threads);
+        // After the workers have gone to sleep (no loop for longer than they spin), the next loop still runs.
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        ran = 0;
+        executor.run([&](int) { ran++; });
+        EXPECT_EQ(ran.load(), threads);
+    }
+    // The process's executor, and a forked child's own one.
+    std::shared_ptr<SpinningExecutor> shared = SpinningExecutor::shared(2);
+    EXPECT_EQ(SpinningExecutor::shared(2), shared);
+    const pid_t child = fork();
+    if (child == 0) {
+        std::atomic<int> ran{0};
+        std::shared_ptr<SpinningExecutor> own = SpinningExecutor::shared(2);
+        own->run([&](int) { ran++; });
+        _exit(own != shared && ran.load() == 2 ? 0 : 1);
+    }
+    int status = -1;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+}
