@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from openmmvesicle import analysis, io, runs, sweep
+from openmmvesicle import analysis, io, reporters, runs, sweep
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -34,8 +34,7 @@ def vesicle(shape):
 
 def trace(csv_path):
     """(t/tau, alpha, theta) arrays of membrane 0 of a VesicleReporter CSV."""
-    with open(csv_path, newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r["membrane"] == "0"]
+    rows = [r for r in reporters.read_rows(csv_path) if r["membrane"] == "0"]
     t = np.array([float(r["t_over_tau"]) for r in rows])
     alpha = np.array([float(r["asphericity"]) for r in rows])
     theta = np.array([float(r["inclination"]) for r in rows])
@@ -332,8 +331,7 @@ def capillary_task(point):
     axes_csv = os.path.join(d, "axes.csv")
     run.reporters.append(AxisReporter(axes_csv, every, run.tau, centre, append=resumed))
     run.advance()
-    with open(axes_csv, newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = reporters.read_rows(axes_csv)
     t = np.array([float(r["t_over_tau"]) for r in rows])
     keep = t >= t[-1] * 2 / 3
     col = lambda name: np.array([float(r[name]) for r in rows])[keep]

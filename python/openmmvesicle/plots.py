@@ -5,7 +5,6 @@
 - :func:`velocity_profile`: a measured flow profile against its theory;
 - :func:`membrane_viscosity`: the membrane-viscosity calibration, eta*_mb against the flip rate, per method.
 """
-import csv
 
 import numpy as np
 
@@ -22,8 +21,8 @@ def _pyplot():
 
 
 def _read(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+    from . import reporters
+    return reporters.read_rows(path)
 
 
 def shape_and_angle(csv_path, png_path, membrane=0, title=None):

@@ -18,8 +18,29 @@ import openmm
 
 from . import analysis, mesh
 
-__all__ = ["VesicleReporter", "MeshReporter", "membrane_triangles", "mean_curvature", "cell_field", "write_vtp",
-           "write_cell_field"]
+__all__ = ["VesicleReporter", "MeshReporter", "read_rows", "membrane_triangles", "mean_curvature", "cell_field",
+           "write_vtp", "write_cell_field"]
+
+
+def read_rows(path):
+    """The rows of a reporter's CSV (a :class:`VesicleReporter`'s, or any with a ``step`` column) as dicts of
+    strings, without the rows that a resumed run wrote again: a run resumed from a checkpoint appends from the
+    checkpoint's step on, so rows written after that checkpoint by the run that was stopped come twice. Where the
+    step of a membrane's rows goes back, that membrane's earlier rows at that step or later are dropped (the
+    resumed run's rows are kept)."""
+    import csv
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or "step" not in rows[0]:
+        return rows
+    out, last = [], {}
+    for r in rows:
+        step, key = int(r["step"]), r.get("membrane")
+        if key in last and step <= last[key]:
+            out = [q for q in out if q.get("membrane") != key or int(q["step"]) < step]
+        last[key] = step
+        out.append(r)
+    return out
 
 
 def membrane_triangles(force, context):

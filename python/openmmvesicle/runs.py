@@ -56,9 +56,7 @@ class Run(app.Simulation):
 
     def summary(self, fraction=0.5):
         """Motion, mean inclination and asphericity over the last ``fraction`` of the reporter's rows."""
-        import csv as csvmodule
-        with open(self.csv, newline="") as f:
-            rows = [r for r in csvmodule.DictReader(f) if r["membrane"] == "0"]
+        rows = [r for r in reporters.read_rows(self.csv) if r["membrane"] == "0"]
         if len(rows) < 3:
             return {"motion": "too short to say", "rows": len(rows)}
         tail = rows[int(len(rows) * (1 - fraction)):]

@@ -12,6 +12,7 @@ already have a row there is not run again.
 import csv
 import json
 import os
+import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 __all__ = ["run", "point_key", "load_results"]
@@ -50,6 +51,10 @@ def _call(task, point, directory):
 
 def run(task, points, directory, workers=1, scheduler=None):
     """Run ``task`` for every point not finished yet; return all rows of results.csv (old and new) as dicts.
+
+    A point whose task raises does not stop the others: their rows are kept as they come, and once every point
+    has run a RuntimeError names the failed points' number and the first one's error (raised from it); running
+    the sweep again retries only those.
 
     Parameters
     ----------
@@ -96,6 +101,18 @@ def run(task, points, directory, workers=1, scheduler=None):
                 writer.writeheader()
             writer.writerow(row)
 
+    failures = []
+
+    def collect(point, future):
+        # A point that fails does not stop the others, nor lose their rows: the failures are raised at the end.
+        try:
+            result = future.result()
+        except Exception as error:  # the task's own error, reported with its point
+            sys.stderr.write("sweep: point %s failed: %s: %s\n" % (point_key(point), type(error).__name__, error))
+            failures.append((point, error))
+            return
+        record(point, result)
+
     if scheduler is not None:
         try:
             import distributed
@@ -113,7 +130,7 @@ def run(task, points, directory, workers=1, scheduler=None):
         try:
             futures = {client.submit(_call, task, p, os.path.abspath(directory), pure=False): p for p in todo}
             for future in distributed.as_completed(futures):
-                record(futures[future], future.result())
+                collect(futures[future], future)
         finally:
             if cluster is not None:
                 client.close()
@@ -122,5 +139,10 @@ def run(task, points, directory, workers=1, scheduler=None):
         with ProcessPoolExecutor(max_workers=int(workers)) as pool:
             futures = {pool.submit(_call, task, p, directory): p for p in todo}
             for future in as_completed(futures):
-                record(futures[future], future.result())
+                collect(futures[future], future)
+    if failures:
+        point, error = failures[0]
+        raise RuntimeError("sweep: %d of %d points failed (their rows are not in %s; the others' are); the first, %s: "
+                           "%s: %s" % (len(failures), len(todo), path, point_key(point), type(error).__name__,
+                                       error)) from error
     return load_results(directory)

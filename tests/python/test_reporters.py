@@ -121,3 +121,21 @@ def test_vtk_reads_the_files(tmp_path):
     image_reader.Update()
     image = image_reader.GetOutput()
     assert image.GetNumberOfCells() == 16 ** 3 and image.GetCellData().GetArray("count") is not None
+
+
+def test_read_rows_drops_the_rows_a_resumed_run_wrote_again(tmp_path):
+    from openmmvesicle import reporters
+    # Two membranes reported every 10 steps; the run was stopped after step 30 and resumed from its checkpoint at
+    # step 20, so steps 30 and 40 of both come again (the second time from the resumed run).
+    path = tmp_path / "trace.csv"
+    lines = ["step,membrane,value"]
+    lines += ["%d,%d,first" % (s, m) for s in (10, 20, 30, 40) for m in (0, 1)]
+    lines += ["%d,%d,resumed" % (s, m) for s in (30, 40, 50) for m in (0, 1)]
+    path.write_text("\n".join(lines) + "\n")
+    rows = reporters.read_rows(str(path))
+    assert [(int(r["step"]), int(r["membrane"]), r["value"]) for r in rows] == (
+        [(s, m, "first") for s in (10, 20) for m in (0, 1)] + [(s, m, "resumed") for s in (30, 40, 50) for m in (0, 1)])
+    # A file without a step column comes back as it is.
+    other = tmp_path / "other.csv"
+    other.write_text("x,y\n1,2\n0,3\n")
+    assert [r["x"] for r in reporters.read_rows(str(other))] == ["1", "0"]

@@ -49,3 +49,13 @@ def test_a_sweep_on_a_dask_cluster(tmp_path):
         with distributed.Client(cluster) as client:
             rows = sweep.run(square, [{"a": a} for a in range(4)], str(tmp_path), scheduler=client)
     assert {int(r["a"]): int(r["square"]) for r in rows} == {0: 0, 1: 1, 2: 4, 3: 9}
+
+
+def test_a_failed_point_does_not_lose_the_others(tmp_path):
+    # The first point fails: the others still run and keep their rows; the error comes at the end, naming it.
+    directory = str(tmp_path / "sweep")
+    points = [{"a": 0, "fail": True}] + [{"a": a} for a in (1, 2, 3)]
+    for workers in (1, 2):
+        with pytest.raises(RuntimeError, match=r"1 of \d points failed.*\"a\":0.*interrupted"):
+            sweep.run(square, points, directory, workers=workers)
+        assert sorted(int(r["a"]) for r in sweep.load_results(directory)) == [1, 2, 3]
