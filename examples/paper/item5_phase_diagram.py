@@ -3,8 +3,9 @@
 discocyte, (ii) tank-treading prolate, (iii) tumbling prolate, (iv) tumbling with shape oscillations, and the
 transitions between them (physics.md section 7).
 
-Runs the grid below (points already run by items 2-4 are taken from results/shear_phases.csv, not run again)
-and draws every row of results/shear_phases.csv with ``plots.phase_diagram``, one panel per starting shape.
+Runs the grid below (points already run by items 2-4 are taken from results/shear_phases.csv, not run again),
+merges its finished runs into results/shear_phases.csv (with --plot-only, those finished so far) and draws
+every row of results/shear_phases.csv with ``plots.phase_diagram``, one panel per starting shape.
 
 Usage: examples/paper/item5_phase_diagram.py [--taus 10] [--workers 2] [--plot-only]
 Writes runs/item5/ (resumable), the rows of results/shear_phases.csv and figures/item5_phase_diagram.png."""
@@ -50,10 +51,8 @@ def points(taus, seed):
 def main():
     parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=10.0)
     a = parser.parse_args()
-    if not a.plot_only:
-        rows = paper.run_sweep(paper.shear_task, points(a.taus, a.seed), "item5", a.workers, a.scheduler)
-        if rows:
-            paper.update_shear_phases(rows, "5")
+    # The grid's finished runs (with --plot-only those already there) into results/shear_phases.csv.
+    paper.update_shear_phases(paper.rows_of(paper.shear_task, points(a.taus, a.seed), "item5", a), "5")
     rows = existing()
     if not rows:
         raise SystemExit("item5: results/shear_phases.csv has no rows yet")
