@@ -98,8 +98,8 @@ public:
     }
 
 private:
-    static constexpr std::chrono::microseconds SPIN_TIME{2000};
-    static constexpr int YIELD_AFTER = 2000;
+    static constexpr std::chrono::microseconds SPIN_TIME{200};
+    static constexpr int YIELD_AFTER = 200;
 
     /**
      * One turn of a wait: a pause for the first turns, then the core is offered to other threads (with more
