@@ -74,22 +74,23 @@ public:
     int numThreads() const override { return count; }
 
     void run(const std::function<void(int)>& fn) override {
-        if (used == 1) {
-            for (int k = 0; k < count; k++)
-                fn(k);
+        if (count == 1) {
+            fn(0);
             return;
         }
         std::lock_guard<std::mutex> guard(callers);
         job = &fn;
         for (std::exception_ptr& e : errors)
             e = nullptr;
-        pending.store(used - 1);
-        epoch.fetch_add(1); // publishes the job (sequentially consistent with the sleepers' count below)
-        if (sleeping.load() > 0) {
-            std::lock_guard<std::mutex> lock(sleepLock);
-            wake.notify_all();
+        if (used > 1) {
+            pending.store(used - 1);
+            epoch.fetch_add(1); // publishes the job (sequentially consistent with the sleepers' count below)
+            if (sleeping.load() > 0) {
+                std::lock_guard<std::mutex> lock(sleepLock);
+                wake.notify_all();
+            }
         }
-        runParts(0);
+        runParts(0); // with one thread (a one-core machine), every part
         for (int turn = 1; pending.load(std::memory_order_acquire) > 0; turn++)
             relax(turn);
         for (const std::exception_ptr& e : errors)
