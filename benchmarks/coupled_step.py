@@ -25,10 +25,10 @@ from openmmvesicle import builders
 
 KT = 1.0
 H = 0.1
-DT = H / 20
 
 
-def make_context(box, vertices, shear_rate, threads, platform, flip_rate, seed, vesicle=None, tolerance=0.0):
+def make_context(box, vertices, shear_rate, threads, platform, flip_rate, seed, vesicle=None, tolerance=0.0,
+                 mass=1.0, steps=20):
     if vesicle is None:
         system = openmm.System()
         system.setDefaultPeriodicBoxVectors(*(openmm.Vec3(*(box[i] if j == i else 0 for j in range(3)))
@@ -37,11 +37,10 @@ def make_context(box, vertices, shear_rate, threads, platform, flip_rate, seed, 
         positions = np.array([box]) / 2
     else:
         x, t = vesicle
-        interval = int(round(H / DT))
-        system, positions, force = builders.vesicle_system(x, t, box, kT=KT, kappa=20.0,
-                                                           flips=(flip_rate * H, interval))
+        system, positions, force = builders.vesicle_system(x, t, box, mass=mass, kT=KT, kappa=20.0,
+                                                           flips=(flip_rate * H, steps))
         force.setBondFlipSeed(seed)
-    integrator = ov.MPCDIntegrator(KT, H, math.radians(130), DT)
+    integrator = ov.MPCDIntegrator(KT, H, math.radians(130), H / steps)
     integrator.setSolventDensity(10)
     integrator.setShearRate(shear_rate)
     integrator.setThermostat(True)
@@ -81,10 +80,12 @@ def main():
     p.add_argument("--vesicle", default=None,
                    help="a prepared vesicle (openmmvesicle.io npz, e.g. the V* = 0.59 discocyte of examples/vesicle_in_shear.py) "
                         "instead of spheres")
+    p.add_argument("--mass", type=float, default=1.0, help="vertex mass in amu (default 1, the solvent's)")
+    p.add_argument("--steps", type=int, default=20, help="MD steps per collision interval (default 20: dt = h/20)")
     args = p.parse_args()
     box = tuple(args.box)
     rate = args.shear / 80.6
-    ctx, integ = make_context(box, 0, rate, args.threads, args.platform, args.flip_rate, args.seed)
+    ctx, integ = make_context(box, 0, rate, args.threads, args.platform, args.flip_rate, args.seed, steps=args.steps)
     n_solvent = integ.getNumSolventParticles()
     solvent_time, _ = time_per_interval(integ, 5, args.intervals)
     del ctx, integ
@@ -100,7 +101,7 @@ def main():
     for x, t in shapes:
         n = len(x)
         ctx, integ = make_context(box, n, rate, args.threads, args.platform, args.flip_rate, args.seed, (x, t),
-                                  args.energy_tolerance)
+                                  args.energy_tolerance, args.mass, args.steps)
         coupled, halvings = time_per_interval(integ, 5, args.intervals)
         print("%5d vertices: %.2f ms per collision interval (%.0f s per tau of 806 intervals), ratio %.2f, membrane "
               "%.1f us per vertex per interval, %.2f halvings per MD step" % (
