@@ -211,7 +211,9 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
     //    since their stored time plus the farthest any vertex has moved since then reaches across their
     //    clearance) stream freely to the step's start, then through the step, reflected at the triangles and the
     //    walls; the contacts are recorded in the particles' order. Velocities stay those before the step (with
-    //    the kick).
+    //    the kick). A particle that met nothing is done: into the box, its clearance at the step's end (3).
+    const mpcd::LeesEdwards& le = solvent.leesEdwards();
+    const double offset = le.offset(box, solvent.intervalStart() + tEnd), leJump = le.velocityJump(box);
     solvent.withGeometry([&](const auto& geometry) {
         using G = std::decay_t<decltype(geometry)>;
         run.run([&](int k) {
@@ -219,6 +221,7 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
             w.contacts.clear();
             w.contactParticle.clear();
             w.due.clear();
+            w.contacted.clear();
             int begin, stop;
             Executor::splitRange((int) near.size(), numThreads, k, begin, stop);
             const int* snapshotOf = nearSnapshot.data();
@@ -231,6 +234,7 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
                 if (speed[n] * (tEnd - start[s]) + moved[s] < clearance[n])
                     continue;
                 w.due.push_back(n);
+                const size_t contactsBefore = w.contacts.size();
                 const int i = near[n];
                 solvent.streamParticle(i, start[s], tStart);
                 double r[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]};
@@ -254,6 +258,10 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
                 if (G::hasWalls && geometry.isOutside(r))
                     geometry.clampInside(r);
                 p.x[i] = r[0], p.y[i] = r[1], p.z[i] = r[2];
+                if (w.contacts.size() == contactsBefore)
+                    finishStep(n, p, box, offset, leJump, allowance, latest, w.scratch); // its velocity stays as it is
+                else
+                    w.contacted.push_back(n);
             }
         });
     });
@@ -294,21 +302,22 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
             p.vx[i] = u[0], p.vy[i] = u[1], p.vz[i] = u[2];
         }
     }
-    // 3. Into the box (Lees–Edwards at tEnd); their clearance from the triangles at the step's end, to wait for
-    //    as long as it lasts.
-    const mpcd::LeesEdwards& le = solvent.leesEdwards();
-    const double offset = le.offset(box, solvent.intervalStart() + tEnd), leJump = le.velocityJump(box);
-    run.run([&](int k) {
-        Work& w = work[k];
-        for (int n : w.due) {
-            const int i = near[n];
-            mpcd::wrapParticle(box, offset, leJump, p.x[i], p.y[i], p.z[i], p.vx[i]);
-            const double r[3] = {p.x[i], p.y[i], p.z[i]};
-            nearClearance[n] = surface.clearance(r, STEP_CLEARANCE_CAP, w.scratch);
-            nearPathSpeed[n] = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) + allowance;
-            nearSnapshot[n] = latest;
-        }
-    });
+    // 3. The particles that had contacts (the others were done in 1): into the box, their clearance.
+    for (int k = 0; k < numThreads; k++)
+        for (int n : work[k].contacted)
+            finishStep(n, p, box, offset, leJump, allowance, latest, work[0].scratch);
+}
+
+void MembraneCoupling::finishStep(int n, const mpcd::ParticleArrays& p, const mpcd::Box& box, double offset,
+                                  double leJump, double allowance, int latest, MembraneBounce::Scratch& scratch) {
+    // Into the box (Lees–Edwards at the step's end); its clearance from the triangles at the step's end, to wait
+    // for as long as it lasts.
+    const int i = near[n];
+    mpcd::wrapParticle(box, offset, leJump, p.x[i], p.y[i], p.z[i], p.vx[i]);
+    const double r[3] = {p.x[i], p.y[i], p.z[i]};
+    nearClearance[n] = surface.clearance(r, STEP_CLEARANCE_CAP, scratch);
+    nearPathSpeed[n] = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) + allowance;
+    nearSnapshot[n] = latest;
 }
 
 void MembraneCoupling::writeCheckpoint(std::ostream& out) const {

@@ -82,6 +82,12 @@ private:
     static double speedAllowance(const MPCDSolvent& solvent, double remaining);
     /** Bring near entry n to the latest snapshot's time (freely: it cannot have met the membrane). */
     void bringUp(MPCDSolvent& solvent, size_t n);
+    /**
+     * The end of near entry n's step (p: the solvent's arrays): into the box (Lees–Edwards offset and velocity
+     * jump at the step's end), its clearance and speed bound from there, its snapshot the latest.
+     */
+    void finishStep(int n, const mpcd::ParticleArrays& p, const mpcd::Box& box, double offset, double leJump,
+                    double allowance, int latest, MembraneBounce::Scratch& scratch);
     /** Append the vertices' positions (a System-indexed array) at time t as a snapshot; update reach. */
     void addSnapshot(const std::vector<OpenMM::Vec3>& positions, double t);
     MembraneBounce surface;
@@ -103,12 +109,13 @@ private:
     double flipHeight = 0;      // the largest height of the tetrahedra of the flips allowed since
     long long generation = 0;   // counts the changes of the near particles' stored positions (for the veto)
     long long bounces = 0;
-    /** Per thread of streamStep: its triangle search state, contacts and counts. */
+    /** Per thread of streamStep() and select(): its triangle search state, contacts and choices. */
     struct Work {
         MembraneBounce::Scratch scratch;
         std::vector<MembraneBounce::Contact> contacts;
         std::vector<int> contactParticle; // the solvent particle of each contact (storage index)
         std::vector<int> due;             // streamStep(): the near entries streamed in the step
+        std::vector<int> contacted;       // streamStep(): those of them that met a triangle or a wall
         std::vector<int> candidates;      // select(): the near particles of the thread's range
         std::vector<double> clearances, speeds;
     };
