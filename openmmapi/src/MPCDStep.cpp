@@ -136,7 +136,7 @@ void MPCDStep::prepare(OpenMM::ContextImpl& context, const MPCDIntegrator& integ
         // it (after new positions: everything is brought to the present first).
         const double now = stepsSinceCollision * dt;
         if (now > fluid.streamedTime())
-            fluid.streamFree(now, coupling.streamed(), *executor);
+            fluid.streamFree(now, coupling.streamed(*executor), *executor);
         gatherCorners();
         coupling.beginInterval(fluid, corners, *x, sheared(), *executor);
         nearChosen = true;
@@ -403,7 +403,7 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
             }
     }
     if (++stepsSinceCollision == stepsPerCollision) {
-        fluid.streamAndCollide(*x, V, masses, coupling.streamed(), *executor);
+        fluid.streamAndCollide(*x, V, masses, coupling.streamed(*executor), *executor);
         stepsSinceCollision = 0;
         // The near solvent for the next interval, chosen now so that flips at the start of the next step
         // already see it.

@@ -160,17 +160,34 @@ void MembraneCoupling::bringUp(MPCDSolvent& solvent, size_t n) {
     nearSnapshot[n] = latest;
 }
 
-const std::vector<int>& MembraneCoupling::streamed() {
+const std::vector<int>& MembraneCoupling::streamed(Executor& executor) {
     activeList.clear();
     if (fluid == nullptr)
         return activeList;
+    // Each thread a range of the near entries; their lists are joined in the particles' order.
+    Executor serial;
+    Executor& run = near.size() >= MIN_NEAR_FOR_THREADS ? executor : serial;
+    const int numThreads = run.numThreads();
+    if ((int) work.size() < numThreads)
+        work.resize(numThreads);
+    run.run([&](int k) {
+        Work& w = work[k];
+        w.candidates.clear();
+        w.moved = false;
+        int begin, end;
+        Executor::splitRange((int) near.size(), numThreads, k, begin, end);
+        for (int n = begin; n < end; n++)
+            if (nearSnapshot[n] > 0) {
+                w.moved = w.moved || nearSnapshot[n] + 1 != (int) snapshotTime.size();
+                bringUp(*fluid, n);
+                w.candidates.push_back(near[n]);
+            }
+    });
     bool moved = false;
-    for (size_t n = 0; n < near.size(); n++)
-        if (nearSnapshot[n] > 0) {
-            moved = moved || nearSnapshot[n] + 1 != (int) snapshotTime.size();
-            bringUp(*fluid, n);
-            activeList.push_back(near[n]);
-        }
+    for (int k = 0; k < numThreads; k++) {
+        moved = moved || work[k].moved;
+        activeList.insert(activeList.end(), work[k].candidates.begin(), work[k].candidates.end());
+    }
     if (moved)
         generation++;
     return activeList;

@@ -64,7 +64,7 @@ public:
     /** The triangles changed (bond flips): the same vertices, other corners. */
     void setCorners(const std::vector<int>& newCorners) { corners = newCorners; }
     /** The near particles that have streamed with the MD steps (storage indices): they are at the step's time. */
-    const std::vector<int>& streamed();
+    const std::vector<int>& streamed(Executor& executor);
     /** The number of contacts of solvent particles with membranes so far. */
     long long numBounces() const { return bounces; }
     /** The veto for bond flips: a flip is forbidden when a solvent particle lies in the tetrahedron it sweeps. */
@@ -116,7 +116,8 @@ private:
         std::vector<int> contactParticle; // the solvent particle of each contact (storage index)
         std::vector<int> due;             // streamStep(): the near entries streamed in the step
         std::vector<int> contacted;       // streamStep(): those of them that met a triangle or a wall
-        std::vector<int> candidates;      // select(): the near particles of the thread's range
+        std::vector<int> candidates;      // select(), streamed(): the near particles of the thread's range
+        bool moved = false;               // streamed(): whether one of them was behind the latest snapshot
         std::vector<double> clearances, speeds;
     };
     std::vector<Work> work;
