@@ -16,6 +16,12 @@ endif()
 option(VESICLE_BUILD_TESTS "Build the C++ and Python tests" ON)
 option(VESICLE_BUILD_PYTHON "Build the Python wrapper" ON)
 option(VESICLE_BUILD_BENCHMARKS "Build the benchmarks" ON)
+# Off by default: libraries built for this processor (AVX2, FMA, ...) stop with an illegal instruction on a
+# processor without them (another node of a cluster, an older machine).
+option(VESICLE_NATIVE "Compile for this machine's processor (-march=native): faster, runs only on processors like it" OFF)
+if(VESICLE_NATIVE)
+  add_compile_options(-march=native)
+endif()
 
 include(cmake/FindOpenMMDebian.cmake)
 # Debian's interpreter, which sees python3-simtk and numpy (not a pyenv python3 first on PATH).
