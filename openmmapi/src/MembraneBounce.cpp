@@ -14,6 +14,8 @@ constexpr double CLEARANCE = 1e-9;
 constexpr int MAX_BOUNCES = 64;
 // Below this many triangles setSurface() runs on one thread: handing work to the threads costs more.
 constexpr int MIN_TRIANGLES_FOR_THREADS = 256;
+// clearance() looks this far (nm) first.
+constexpr double CLEARANCE_FIRST_LOOK = 0.2;
 // How far (nm) the solvent that may meet a membrane can be from it: its path in a collision interval plus the
 // near-membrane margin, rounded up.
 constexpr double PERIODIC_REACH = 1.0;
@@ -195,6 +197,12 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
             const double mLength = std::sqrt(m.dot(m));
             b.normal = mLength > 0 ? m / mLength : Vec3();
             b.offset = b.normal.dot(end[c[0]]);
+            b.a = end[c[0]];
+            b.ab = end[c[1]] - end[c[0]];
+            b.ac = end[c[2]] - end[c[0]];
+            b.abab = b.ab.dot(b.ab);
+            b.abac = b.ab.dot(b.ac);
+            b.acac = b.ac.dot(b.ac);
         }
         partLo[part] = plo;
         partHi[part] = phi;
@@ -306,14 +314,16 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
 }
 
 template <class F>
-void MembraneBounce::forEachTriangleIn(const Vec3& a, const Vec3& b, Scratch& scratch, F&& visit) const {
+void MembraneBounce::forEachTriangleIn(const Vec3& a, const Vec3& b, Scratch& scratch, F&& visit, bool sameQuery) const {
+    if (!sameQuery) {
+        if (scratch.stamp.size() != corners.size() / 3)
+            scratch.stamp.assign(corners.size() / 3, -1);
+        scratch.query++;
+    }
     int x0, x1, y0, y1, z0, z1;
     cellRange(a, b, x0, x1, y0, y1, z0, z1);
     if (x0 > x1)
         return; // the box lies beyond the grid along x
-    if (scratch.stamp.size() != corners.size() / 3)
-        scratch.stamp.assign(corners.size() / 3, -1);
-    scratch.query++;
     // The lists of a row of cells lie one after another: one loop per row.
     for (int z = z0; z <= z1; z++)
         for (int y = y0; y <= y1; y++) {
@@ -347,17 +357,30 @@ double MembraneBounce::clearance(const double* p0, double cap, Scratch& scratch)
             return cap;
     }
     // The triangles whose boxes touch the cells within cap of the particle: the others are farther than cap.
+    // First those within a short distance (most particles looked at are that close to the surface): a triangle
+    // nearer than the nearest found so far touches a cell within that distance, so if one was found nearer than
+    // the short distance, none was missed; else the rest of the box, to the nearest so far.
     double best = cap;
-    forEachTriangleIn(x - Vec3(cap, cap, cap), x + Vec3(cap, cap, cap), scratch, [&](int t) {
+    auto nearest = [&](int t) {
         // The bound is the larger of the two distances: a plane distance of best or more cannot lower it.
         const Bound& b = bound[t];
         const double plane = std::abs(b.normal.dot(x) - b.offset);
         if (plane >= best)
             return;
         const Vec3 d = x - b.centroid;
-        best = std::min(best, std::max(plane, std::sqrt(d.dot(d)) - b.radius));
-    });
-    return std::max(0.0, best);
+        const double sphere = std::sqrt(d.dot(d)) - b.radius;
+        if (sphere >= best)
+            return;
+        // The exact distance (a degenerate triangle, if one could arise, falls back to the two bounds).
+        const double exact = b.distance(x, plane);
+        best = std::min(best, exact >= 0 ? exact : std::max(plane, sphere));
+    };
+    const double first = std::min(cap, CLEARANCE_FIRST_LOOK);
+    forEachTriangleIn(x - Vec3(first, first, first), x + Vec3(first, first, first), scratch, nearest);
+    if (best >= first && first < cap)
+        forEachTriangleIn(x - Vec3(best, best, best), x + Vec3(best, best, best), scratch, nearest, true);
+    // Less a margin for the rounding of the distance (positions of order 10^2 nm, relative error ~1e-16).
+    return best >= cap ? cap : std::max(0.0, best - 1e-10);
 }
 
 bool MembraneBounce::mayHitCells(const double* x, double reach) const {

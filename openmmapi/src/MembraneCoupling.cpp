@@ -23,12 +23,11 @@ constexpr int WALL = -1;
 constexpr double MARGIN = 0.5;
 constexpr double GRID = 0.5;
 constexpr int SELECTION_DILATION = 3;
-// The largest clearance computed (nm): a particle that far from the surface waits until its path plus the
-// membrane's motion could cover it (most do for the whole interval); looking farther costs more than it saves.
-constexpr double CLEARANCE_CAP = 0.5;
-// The largest clearance measured again after a particle's step: it then waits for a few steps at most, and a
-// smaller look-up is cheaper.
-constexpr double STEP_CLEARANCE_CAP = 0.15;
+// After a particle's step its clearance is looked for up to what its path and the membrane's motion could cover
+// in the rest of the interval (the vertices' motion estimated from the snapshots, with this much to spare), at
+// most STEP_CLEARANCE_CAP nm: a particle that far waits to the interval's end, and a smaller look-up is cheaper.
+constexpr double STEP_CLEARANCE_SPARE = 1.25;
+constexpr double STEP_CLEARANCE_CAP = 0.5;
 // The most vertex snapshots kept (one per MD step since the near particles were chosen): beyond, they are chosen
 // again, so that memory and the per-step update stay bounded however many MD steps a collision interval has.
 constexpr size_t MAX_SNAPSHOTS = 64;
@@ -125,10 +124,16 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
             const double pathSpeed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) + allowance;
             if (!surface.mayHit(r, pathSpeed * remaining + MARGIN))
                 continue;
+            // Farther from every triangle than its path and the margin: it cannot meet the membrane before the
+            // near particles are chosen again.
+            const double farthest = pathSpeed * remaining + MARGIN;
+            const double clearance = surface.clearance(r, farthest, w.scratch);
+            if (clearance >= farthest)
+                continue;
             // It waits with the others for as long as its path plus the membrane's motion cannot reach across the
             // clearance it has now.
             w.candidates.push_back(i);
-            w.clearances.push_back(surface.clearance(r, CLEARANCE_CAP, w.scratch));
+            w.clearances.push_back(clearance);
             w.speeds.push_back(pathSpeed);
         }
     });
@@ -214,6 +219,10 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
     const double* g = solvent.acceleration();
     const double allowance = speedAllowance(solvent, solvent.collisionTime() - tEnd), bulkTime = solvent.streamedTime();
     const int latest = (int) snapshotTime.size() - 1;
+    // For the particles' clearances at the step's end (finishStep): how fast the farthest vertex has moved so far,
+    // and the time left in the interval.
+    stepReachRate = STEP_CLEARANCE_SPARE * reach[0] / (tEnd - snapshotTime[0]);
+    stepRemaining = solvent.collisionTime() - tEnd;
     // Per snapshot: the time of the positions of the near particles that wait there (0: with the bulk), and the
     // farthest any vertex has moved since.
     from.resize(snapshotTime.size());
@@ -332,8 +341,9 @@ void MembraneCoupling::finishStep(int n, const mpcd::ParticleArrays& p, const mp
     const int i = near[n];
     mpcd::wrapParticle(box, offset, leJump, p.x[i], p.y[i], p.z[i], p.vx[i]);
     const double r[3] = {p.x[i], p.y[i], p.z[i]};
-    nearClearance[n] = surface.clearance(r, STEP_CLEARANCE_CAP, scratch);
     nearPathSpeed[n] = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) + allowance;
+    const double cap = std::min(STEP_CLEARANCE_CAP, (nearPathSpeed[n] + stepReachRate) * stepRemaining);
+    nearClearance[n] = cap > 0 ? surface.clearance(r, cap, scratch) : 0.0;
     nearSnapshot[n] = latest;
 }
 

@@ -690,11 +690,11 @@ TEST(MembraneBounce, SameSurfaceOnAnyNumberOfThreads) {
     }
 }
 
-// The clearance is a lower bound on the distance to the triangles, and exact above a flat patch (where every
-// triangle's plane is the patch's); mayHit() never misses a point within reach, whether the grid has masks for
-// the reach (dilation) or not. Two flat 6 x 6 nm patches of 72 triangles each at z = 5 and 7.5 nm (the grid then has cells
+// The clearance is the distance to the nearest triangle (less its 1e-10 nm margin for rounding, at most the cap),
+// above the patches' faces and beyond their edges and corners alike; mayHit() never misses a point within reach,
+// whether the grid has masks for the reach (dilation) or not. Two flat 6 x 6 nm patches of 72 triangles each at z = 5 and 7.5 nm (the grid then has cells
 // between them) in a 20 nm box, grid cells of 0.5 nm.
-TEST(MembraneBounce, ClearanceIsALowerBoundAndExactAboveAFlatPatch) {
+TEST(MembraneBounce, ClearanceIsTheDistanceToTheNearestTriangle) {
     std::vector<Vec3> x;
     std::vector<int> corners;
     const double planes[2] = {5.0, 7.5};
@@ -715,6 +715,8 @@ TEST(MembraneBounce, ClearanceIsALowerBoundAndExactAboveAFlatPatch) {
         const double dz = std::min(std::abs(p[2] - planes[0]), std::abs(p[2] - planes[1]));
         return std::sqrt(dx * dx + dy * dy + dz * dz);
     };
+    // What clearance() returns for a point at distance d.
+    auto expected = [](double d, double cap) { return d >= cap ? cap : std::max(0.0, d - 1e-10); };
     std::mt19937 random(11);
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     for (int dilation : {0, 1, 3}) {
@@ -726,14 +728,14 @@ TEST(MembraneBounce, ClearanceIsALowerBoundAndExactAboveAFlatPatch) {
                 // Above the interior of the first patch, within 1 nm of it (either side).
                 const double above[3] = {3 + 4 * uniform(random), 3 + 4 * uniform(random), 4 + 2 * uniform(random)};
                 const double d = std::abs(above[2] - planes[0]);
-                ASSERT_NEAR(surface.clearance(above, cap, scratch), std::min(d, cap), 1e-12)
+                ASSERT_NEAR(surface.clearance(above, cap, scratch), expected(d, cap), 1e-12)
                     << "dilation " << dilation << " cap " << cap << " height " << d;
-                // Anywhere within 2 nm of the patches' box: a lower bound, at most cap.
+                // Anywhere within 2 nm of the patches' box (beyond an edge or a corner: the nearest point is there).
                 const double around[3] = {12 * uniform(random) - 1, 12 * uniform(random) - 1, 3 + 6.5 * uniform(random)};
                 const Vec3 p(around[0], around[1], around[2]);
                 const double c = surface.clearance(around, cap, scratch);
-                ASSERT_LE(c, std::min(distance(p), cap) + 1e-12) << "dilation " << dilation << " cap " << cap;
-                ASSERT_GE(c, 0.0);
+                ASSERT_NEAR(c, expected(distance(p), cap), 1e-12)
+                    << "dilation " << dilation << " cap " << cap << " at " << p[0] << " " << p[1] << " " << p[2];
                 // A path of length reach from the point can reach a patch: mayHit must say so.
                 const double reach = 1.6 * uniform(random);
                 if (distance(p) <= reach)

@@ -3,6 +3,7 @@
 
 #include "internal/Executor.h"
 #include "openmm/Vec3.h"
+#include <cmath>
 #include <vector>
 
 namespace VesiclePlugin {
@@ -59,8 +60,9 @@ public:
                     bool shearedZ = false, int dilation = 1, Executor* threads = nullptr);
     /**
      * A lower bound on the distance (nm) from a particle at p0 (wrapped into the box) to every triangle at the
-     * step's end, at most cap (the triangles farther away are not looked at): for each triangle, the larger
-     * of the distance to its plane and to its bounding sphere. Thread-safe with its own scratch.
+     * step's end, at most cap (the triangles farther away are not looked at): the distance to the nearest
+     * triangle, less 1e-10 nm for rounding (the distances to the triangles' planes and bounding spheres, lower
+     * bounds of it, skip most triangles). Thread-safe with its own scratch.
      */
     double clearance(const double* p0, double cap, Scratch& scratch) const;
     bool empty() const { return corners.empty(); }
@@ -109,9 +111,13 @@ private:
     bool mayHitCells(const double* x, double reach) const;
     bool firstContact(const OpenMM::Vec3& p0, const OpenMM::Vec3& v, double tMin, int& triangle, double& time,
                       double* weights, Scratch& scratch) const;
-    /** visit(t) once for each triangle t listed in the grid cells that the box [a, b] touches. */
+    /**
+     * visit(t) once for each triangle t listed in the grid cells that the box [a, b] touches (sameQuery: not for
+     * those visited since the last call without it).
+     */
     template <class F>
-    void forEachTriangleIn(const OpenMM::Vec3& a, const OpenMM::Vec3& b, Scratch& scratch, F&& visit) const;
+    void forEachTriangleIn(const OpenMM::Vec3& a, const OpenMM::Vec3& b, Scratch& scratch, F&& visit,
+                           bool sameQuery = false) const;
     /** The grid cells (clipped to the grid) that the box [a, b] touches, inclusive ranges. */
     void cellRange(const OpenMM::Vec3& a, const OpenMM::Vec3& b, int& x0, int& x1, int& y0, int& y1, int& z0,
                    int& z1) const;
@@ -132,12 +138,42 @@ private:
         double offset, speed;
     };
     std::vector<Quick> quick;
-    // For clearance(): each triangle's plane and bounding sphere at the step's end (one record, read together).
+    // For clearance(): each triangle at the step's end, its plane and bounding sphere (one record, read together).
     struct Bound {
         OpenMM::Vec3 normal;
         double offset;
         OpenMM::Vec3 centroid;
         double radius;
+        OpenMM::Vec3 a, ab, ac; // corner a and the edges to b and c
+        double abab, abac, acac;
+        /**
+         * The distance from x to the triangle, given its distance to the plane: the plane's where x projects
+         * inside the triangle, else that to the nearest edge or corner (the regions of Ericson, Real-Time
+         * Collision Detection, 5.1.5).
+         */
+        double distance(const OpenMM::Vec3& x, double plane) const {
+            const OpenMM::Vec3 ap = x - a;
+            const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+            if (d1 <= 0 && d2 <= 0)
+                return std::sqrt(ap.dot(ap)); // corner a
+            const double d3 = d1 - abab, d4 = d2 - abac; // (x - b) . ab, (x - b) . ac
+            if (d3 >= 0 && d4 <= d3)
+                return length(ap - ab); // corner b
+            const double vc = d1 * d4 - d3 * d2;
+            if (vc <= 0 && d1 >= 0 && d3 <= 0)
+                return length(ap - ab * (d1 / (d1 - d3))); // edge ab
+            const double d5 = d1 - abac, d6 = d2 - acac; // (x - c) . ab, (x - c) . ac
+            if (d6 >= 0 && d5 <= d6)
+                return length(ap - ac); // corner c
+            const double vb = d5 * d2 - d1 * d6;
+            if (vb <= 0 && d2 >= 0 && d6 <= 0)
+                return length(ap - ac * (d2 / (d2 - d6))); // edge ac
+            const double va = d3 * d6 - d5 * d4;
+            if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+                return length(ap - ab - (ac - ab) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))); // edge bc
+            return plane; // over the face
+        }
+        static double length(const OpenMM::Vec3& v) { return std::sqrt(v.dot(v)); }
     };
     std::vector<Bound> bound;
     // Scratch of setSurface: each thread's box of its triangles, the triangles' count up to each slab of z

@@ -101,6 +101,7 @@ private:
     std::vector<int> nearSnapshot;
     std::vector<double> nearClearance, nearPathSpeed;
     double nearTime = 0;        // the time of the latest snapshot (ps into the interval)
+    double stepReachRate = 0, stepRemaining = 0; // streamStep(): for the clearances' caps (finishStep)
     // The membranes' vertices, their positions at the snapshots taken since the near particles were chosen (one
     // per MD step), and for each snapshot the farthest any vertex has been from it since.
     std::vector<int> vertices;
