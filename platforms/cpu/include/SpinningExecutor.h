@@ -27,11 +27,14 @@ namespace VesiclePlugin {
  * yields its core at every turn (more threads than free cores still make progress); a worker that has had no
  * loop for SPIN_TIME sleeps until the next one (an idle Context does not keep cores busy).
  *
- * A loop has numThreads parts, but no more threads than the machine has cores run them (a thread then runs
- * several parts): a spinning thread must not wait for a core held by another. One executor per process and
- * thread count, shared by the kernels (shared()): two sets of spinning workers would take each other's cores. Loops handed over from several host threads at once run one after another. An exception
- * thrown by part k of a loop is thrown again by run() once every part has finished. Part k always runs as index
- * k, so results do not depend on which thread runs it.
+ * A loop has numThreads parts, and each thread takes the next part not yet taken until none is left: the calling
+ * thread never waits for a worker that has not started (one that is asleep, or whose core the system has given
+ * to another process), only for parts already running. No more threads than the machine has cores run them: a
+ * spinning thread must not wait for a core held by another. One executor per process and thread count, shared by
+ * the kernels (shared()): two sets of spinning workers would take each other's cores. Loops handed over from
+ * several host threads at once run one after another. An exception thrown by part k of a loop is thrown again by
+ * run() once every part has finished. Part k always runs as index k, whichever thread takes it, so results do not
+ * depend on which thread runs it.
  */
 class SpinningExecutor : public Executor {
 public:
@@ -53,7 +56,7 @@ public:
         : count(numThreads < 1 ? 1 : numThreads), used(std::min(count, (int) std::max(1u, std::thread::hardware_concurrency()))),
           errors(count), process(getpid()) {
         for (int k = 1; k < used; k++)
-            workers.emplace_back([this, k]() { work(k); });
+            workers.emplace_back([this]() { work(); });
     }
 
     ~SpinningExecutor() override {
@@ -82,16 +85,18 @@ public:
         job = &fn;
         for (std::exception_ptr& e : errors)
             e = nullptr;
+        finished.store(0, std::memory_order_relaxed);
+        // Publishes the job and its errors: a part taken from the counter (acquire) sees them.
+        next.store(0, std::memory_order_release);
         if (used > 1) {
-            pending.store(used - 1);
-            epoch.fetch_add(1); // publishes the job (sequentially consistent with the sleepers' count below)
+            epoch.fetch_add(1); // wakes the workers (sequentially consistent with the sleepers' count below)
             if (sleeping.load() > 0) {
                 std::lock_guard<std::mutex> lock(sleepLock);
                 wake.notify_all();
             }
         }
-        runParts(0); // with one thread (a one-core machine), every part
-        for (int turn = 1; pending.load(std::memory_order_acquire) > 0; turn++)
+        runParts(); // with one thread (a one-core machine), every part
+        for (int turn = 1; finished.load(std::memory_order_acquire) < count; turn++)
             relax(turn);
         for (const std::exception_ptr& e : errors)
             if (e)
@@ -116,19 +121,23 @@ private:
 #endif
     }
 
-    /** Thread t runs parts t, t + used, t + 2 used, ... of the current loop. */
-    void runParts(int thread) {
-        for (int k = thread; k < count; k += used) {
+    /**
+     * Take the parts of the current loop not yet taken, one at a time, and run them. A part is taken only while
+     * its loop is the current one: run() hands the next loop over only after every part of this one has finished.
+     */
+    void runParts() {
+        for (int k = next.fetch_add(1, std::memory_order_acq_rel); k < count; k = next.fetch_add(1, std::memory_order_acq_rel)) {
             try {
                 (*job)(k);
             }
             catch (...) {
                 errors[k] = std::current_exception();
             }
+            finished.fetch_add(1, std::memory_order_release);
         }
     }
 
-    void work(int index) {
+    void work() {
         long long seen = 0;
         for (;;) {
             long long e = epoch.load();
@@ -150,8 +159,7 @@ private:
             if (stop)
                 return;
             seen = e;
-            runParts(index);
-            pending.fetch_sub(1, std::memory_order_release);
+            runParts();
         }
     }
 
@@ -164,7 +172,8 @@ private:
     std::mutex sleepLock; // with wake: the workers that sleep
     std::condition_variable wake;
     std::atomic<long long> epoch{0}; // counts the loops handed over
-    std::atomic<int> pending{0};     // workers still running the current loop
+    // The next part of the current loop to be taken (count or more: none left), and the parts finished.
+    std::atomic<int> next{1 << 30}, finished{0};
     std::atomic<int> sleeping{0};
     std::atomic<bool> stop{false};
     const std::function<void(int)>* job = nullptr;
