@@ -18,10 +18,10 @@ namespace VesiclePlugin {
  * MembraneBounce).
  *
  * Near particles. At the start of a collision interval the particles whose path can reach a membrane before
- * the next collision (within |v| h of a cell of the membrane's grid, whose cells hold the triangles widened by a
- * margin for the membrane's own motion) are chosen; all others stream freely with the bulk at the collision
- * (MPCDSolvent). Each near particle keeps a clearance, a lower bound on its distance to the surface at the time
- * its position was last brought up to date, and waits (its position left where it was) while its path since then
+ * the next collision (closer to a triangle than |v| h plus a margin for the membrane's own motion; the cell masks
+ * of the membrane's grid pick the candidates) are chosen; all others stream freely with the bulk at the collision
+ * (MPCDSolvent). Each near particle keeps a clearance, its distance to the surface (less a rounding margin) at the
+ * time its position was last brought up to date, and waits (its position left where it was) while its path since then
  * plus the farthest any vertex has moved since then cannot cover that clearance. In an MD step only the near
  * particles that could meet the membrane are streamed (from where they waited to the step's start, then
  * through the step against the moving triangles), and their clearance is measured again at the step's end: the
