@@ -120,13 +120,12 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
         Executor::splitRange(p.count, numThreads, k, begin, end);
         for (int i = begin; i < end; i++) {
             const double r[3] = {p.x[i], p.y[i], p.z[i]};
-            // The membrane may move by the margin before they are chosen again.
+            // The membrane may move by the margin before they are chosen again: a particle farther from every
+            // triangle than its path and the margin cannot meet it before then (the cell masks rule out most).
             const double pathSpeed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) + allowance;
-            if (!surface.mayHit(r, pathSpeed * remaining + MARGIN))
-                continue;
-            // Farther from every triangle than its path and the margin: it cannot meet the membrane before the
-            // near particles are chosen again.
             const double farthest = pathSpeed * remaining + MARGIN;
+            if (!surface.mayHit(r, farthest))
+                continue;
             const double clearance = surface.clearance(r, farthest, w.scratch);
             if (clearance >= farthest)
                 continue;
