@@ -6,10 +6,13 @@ thermostat on) and one platform, and are measured one after the other in the sam
 
 - solvent only: the System holds one massless particle;
 - coupled: a spherical vesicle of N vertices (mean bond 1 nm, kappa = 20 kT, tether, area and volume
-  constraints, bond flips at --flip-rate attempts per bond per ps, once per collision interval).
+  constraints, bond flips at --flip-rate attempts per bond per ps, once per collision interval);
+- membrane alone: the same vesicle with no solvent (density 0), so only its MD steps, flips and collisions among
+  its own vertices: what the coupled step would cost if the coupling to the solvent cost nothing.
 
-Prints both times per collision interval, their ratio, the membrane's extra cost per vertex and the particle
-updates per second of the solvent-only run (solvent particles x collisions / s).
+Prints the times per collision interval, the coupled-to-solvent ratio, the floor (solvent + membrane alone) /
+solvent that no coupling can beat, the membrane's extra cost per vertex and the particle updates per second of the
+solvent-only run (solvent particles x collisions / s).
 
     PYTHONPATH=build/lib/python3/dist-packages /usr/bin/python3 benchmarks/coupled_step.py --vertices 642
 """
@@ -28,7 +31,7 @@ H = 0.1
 
 
 def make_context(box, vertices, shear_rate, threads, platform, flip_rate, seed, vesicle=None, tolerance=0.0,
-                 mass=1.0, steps=20):
+                 mass=1.0, steps=20, density=10):
     if vesicle is None:
         system = openmm.System()
         system.setDefaultPeriodicBoxVectors(*(openmm.Vec3(*(box[i] if j == i else 0 for j in range(3)))
@@ -41,7 +44,7 @@ def make_context(box, vertices, shear_rate, threads, platform, flip_rate, seed, 
                                                            flips=(flip_rate * H, steps))
         force.setBondFlipSeed(seed)
     integrator = ov.MPCDIntegrator(KT, H, math.radians(130), H / steps)
-    integrator.setSolventDensity(10)
+    integrator.setSolventDensity(density)
     integrator.setShearRate(shear_rate)
     integrator.setThermostat(True)
     integrator.setRandomNumberSeed(seed)
@@ -103,11 +106,19 @@ def main():
         ctx, integ = make_context(box, n, rate, args.threads, args.platform, args.flip_rate, args.seed, (x, t),
                                   args.energy_tolerance, args.mass, args.steps)
         coupled, halvings = time_per_interval(integ, 5, args.intervals)
+        del ctx, integ
+        ctx, integ = make_context(box, n, rate, args.threads, args.platform, args.flip_rate, args.seed, (x, t),
+                                  args.energy_tolerance, args.mass, args.steps, density=0)
+        alone, _ = time_per_interval(integ, 5, args.intervals)
+        del ctx, integ
         print("%5d vertices: %.2f ms per collision interval (%.0f s per tau of 806 intervals), ratio %.2f, membrane "
               "%.1f us per vertex per interval, %.2f halvings per MD step" % (
                   n, 1e3 * coupled, 806 * coupled, coupled / solvent_time, 1e6 * (coupled - solvent_time) / n,
-                  halvings), flush=True)
-        del ctx, integ
+                  halvings))
+        print("       membrane alone (no solvent): %.2f ms per collision interval; floor (solvent + membrane alone) / "
+              "solvent %.2f; the coupling to the solvent %.2f ms (%.2f times the solvent)" % (
+                  1e3 * alone, (solvent_time + alone) / solvent_time, 1e3 * (coupled - solvent_time - alone),
+                  (coupled - solvent_time - alone) / solvent_time), flush=True)
 
 
 if __name__ == "__main__":
