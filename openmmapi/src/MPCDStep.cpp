@@ -62,6 +62,7 @@ void MPCDStep::findMembranes(OpenMM::ContextImpl& context, int groups) {
     if (membranesFound && groups == foundGroups)
         return;
     membranes.clear();
+    cornersVersions.clear(); // (gatherCorners() again)
     fastMembranes.clear();
     // When the integrated force groups hold nothing but MembraneForces, the step computes their terms directly
     // (no pass through the Context and the platform's other forces).
@@ -150,10 +151,21 @@ bool MPCDStep::sheared() const {
 
 void MPCDStep::gatherCorners() {
     corners.clear();
+    cornersVersions.clear();
     for (MembraneForceImpl* membrane : membranes) {
+        cornersVersions.push_back(membrane->getTrianglesVersion());
         const std::vector<int> t = membrane->getTriangles();
         corners.insert(corners.end(), t.begin(), t.end());
     }
+}
+
+bool MPCDStep::trianglesChanged() const {
+    if (cornersVersions.size() != membranes.size())
+        return true;
+    for (size_t k = 0; k < membranes.size(); k++)
+        if (membranes[k]->getTrianglesVersion() != cornersVersions[k])
+            return true;
+    return false;
 }
 
 double MPCDStep::computeFast(OpenMM::ContextImpl& context, std::string* failure, bool steepOnly) {
@@ -365,10 +377,12 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
     std::vector<Vec3>& V = *v;
     if (!membranes.empty()) {
         // Bond flips before this step may have changed the triangles.
-        const std::vector<int> before = corners;
-        gatherCorners();
-        if (corners != before)
-            coupling.setCorners(corners);
+        if (trianglesChanged()) {
+            const std::vector<int> before = corners;
+            gatherCorners();
+            if (corners != before)
+                coupling.setCorners(corners);
+        }
     }
     if (!forcesValid) {
         std::string failure;

@@ -12,8 +12,9 @@ using namespace OpenMM;
 
 void MembraneForceImpl::initialize(ContextImpl& context) {
     kernel = context.getPlatform().createKernel(CalcMembraneForceKernel::Name(), context);
+    calcKernel = &kernel.getAs<CalcMembraneForceKernel>();
     // The kernel checks the triangulation (closed, oriented manifold; indices in range) and the parameters.
-    kernel.getAs<CalcMembraneForceKernel>().initialize(context.getSystem(), owner);
+    calc().initialize(context.getSystem(), owner);
     // The Context reads getDefaultParameters() right after this: the parameter starts as the initial hash.
     int k = 0;
     const OpenMM::System& system = context.getSystem();
@@ -25,6 +26,7 @@ void MembraneForceImpl::initialize(ContextImpl& context) {
 }
 
 void MembraneForceImpl::hashTriangles() {
+    trianglesVersion++;
     const std::vector<int> t = getTriangles();
     triangulationHash = checkpoint::checksum(reinterpret_cast<const char*>(t.data()), t.size() * sizeof(int));
 }
@@ -52,33 +54,33 @@ void MembraneForceImpl::checkTriangulation(ContextImpl& context) const {
 double MembraneForceImpl::calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) {
     checkTriangulation(context);
     if ((groups & (1 << owner.getForceGroup())) != 0)
-        return kernel.getAs<CalcMembraneForceKernel>().execute(context, includeForces, includeEnergy);
+        return calc().execute(context, includeForces, includeEnergy);
     return 0.0;
 }
 
 double MembraneForceImpl::computeTethers(ContextImpl& context, std::vector<Vec3>& forces, std::string* failure) {
-    return kernel.getAs<CalcMembraneForceKernel>().computeTethers(context, forces, failure);
+    return calc().computeTethers(context, forces, failure);
 }
 
 void MembraneForceImpl::selectSteepTethers(ContextImpl& context, std::vector<double>& margins, std::vector<int>& particles) {
-    kernel.getAs<CalcMembraneForceKernel>().selectSteepTethers(context, margins, particles);
+    calc().selectSteepTethers(context, margins, particles);
 }
 
 double MembraneForceImpl::computeSteepTethers(ContextImpl& context, std::vector<Vec3>& forces, std::string* failure,
                                               int cluster) {
-    return kernel.getAs<CalcMembraneForceKernel>().computeSteepTethers(context, forces, failure, cluster);
+    return calc().computeSteepTethers(context, forces, failure, cluster);
 }
 
 int MembraneForceImpl::getNumSteepClusters(ContextImpl& context) {
-    return kernel.getAs<CalcMembraneForceKernel>().getNumSteepClusters(context);
+    return calc().getNumSteepClusters(context);
 }
 
 void MembraneForceImpl::getSteepCluster(ContextImpl& context, int cluster, std::vector<int>& particles) {
-    kernel.getAs<CalcMembraneForceKernel>().getSteepCluster(context, cluster, particles);
+    calc().getSteepCluster(context, cluster, particles);
 }
 
 double MembraneForceImpl::computeSmooth(ContextImpl& context, std::vector<Vec3>& forces) {
-    return kernel.getAs<CalcMembraneForceKernel>().computeSmooth(context, forces);
+    return calc().computeSmooth(context, forces);
 }
 
 std::vector<std::pair<int, int>> MembraneForceImpl::getBondedParticles() const {
@@ -93,20 +95,20 @@ std::vector<std::pair<int, int>> MembraneForceImpl::getBondedParticles() const {
 }
 
 void MembraneForceImpl::updateParametersInContext(ContextImpl& context) {
-    kernel.getAs<CalcMembraneForceKernel>().copyParametersToContext(context, owner);
+    calc().copyParametersToContext(context, owner);
     context.systemChanged();
 }
 
 std::vector<MembraneMeasurements> MembraneForceImpl::getMeasurements(ContextImpl& context) {
-    return kernel.getAs<CalcMembraneForceKernel>().getMeasurements(context);
+    return calc().getMeasurements(context);
 }
 
 std::vector<int> MembraneForceImpl::getTriangles() const {
-    return kernel.getAs<const CalcMembraneForceKernel>().getTriangles();
+    return calc().getTriangles();
 }
 
 void MembraneForceImpl::setTriangles(ContextImpl& context, const std::vector<int>& triangles) {
-    kernel.getAs<CalcMembraneForceKernel>().setTriangles(triangles);
+    calc().setTriangles(triangles);
     publishTriangulation(context);
 }
 
@@ -119,7 +121,7 @@ void MembraneForceImpl::updateContextState(ContextImpl& context, bool& forcesInv
         return;
     // The number of bonds of a closed triangulation is 3/2 its number of triangles.
     const int attempts = (int) std::lround(attemptsPerBond * 1.5 * owner.getNumTriangles());
-    if (kernel.getAs<CalcMembraneForceKernel>().flipBonds(context, attempts) > 0) {
+    if (calc().flipBonds(context, attempts) > 0) {
         forcesInvalid = true;
         publishTriangulation(context);
     }
@@ -127,22 +129,22 @@ void MembraneForceImpl::updateContextState(ContextImpl& context, bool& forcesInv
 
 int MembraneForceImpl::flipBonds(ContextImpl& context, int attempts) {
     checkTriangulation(context);
-    const int accepted = kernel.getAs<CalcMembraneForceKernel>().flipBonds(context, attempts);
+    const int accepted = calc().flipBonds(context, attempts);
     if (accepted > 0)
         publishTriangulation(context);
     return accepted;
 }
 
 void MembraneForceImpl::getFlipStatistics(long long& attempted, long long& accepted) const {
-    kernel.getAs<const CalcMembraneForceKernel>().getFlipStatistics(attempted, accepted);
+    calc().getFlipStatistics(attempted, accepted);
 }
 
 void MembraneForceImpl::writeState(std::ostream& stream) const {
-    kernel.getAs<const CalcMembraneForceKernel>().writeState(stream);
+    calc().writeState(stream);
 }
 
 void MembraneForceImpl::readState(ContextImpl& context, std::istream& stream) {
-    kernel.getAs<CalcMembraneForceKernel>().readState(stream);
+    calc().readState(stream);
     publishTriangulation(context);
 }
 
@@ -175,5 +177,5 @@ void MembraneForceImpl::readAll(ContextImpl& context, std::istream& stream) {
 }
 
 void MembraneForceImpl::setFlipVeto(FlipVeto* veto) {
-    kernel.getAs<CalcMembraneForceKernel>().setFlipVeto(veto);
+    calc().setFlipVeto(veto);
 }

@@ -89,6 +89,8 @@ private:
     void computeForces(OpenMM::ContextImpl& context, int groups);
     /** The current triangles of every MembraneForce, one after another, into corners. */
     void gatherCorners();
+    /** Whether a MembraneForce's triangles changed since gatherCorners() (flips, setTriangles, a loaded state). */
+    bool trianglesChanged() const;
     /** The membranes' triangles (all MembraneForces), and which forces are integrated. */
     void findMembranes(OpenMM::ContextImpl& context, int groups);
     bool sheared() const;
@@ -117,6 +119,7 @@ private:
     // Membranes.
     std::vector<MembraneForceImpl*> membranes, fastMembranes; // all, and those in the integrated force groups
     std::vector<int> corners;          // the triangles of every MembraneForce, System particle indices
+    std::vector<long long> cornersVersions; // each MembraneForce's getTrianglesVersion() when corners was gathered
     std::vector<int> membraneVertices; // the System particles that are vertices (flips never change the set)
     bool membranesFound = false, vetoInstalled = false, onlyMembranes = false;
     int foundGroups = -1;

@@ -74,6 +74,8 @@ public:
     void updateParametersInContext(OpenMM::ContextImpl& context);
     std::vector<MembraneMeasurements> getMeasurements(OpenMM::ContextImpl& context);
     std::vector<int> getTriangles() const;
+    /** Counts the changes of the triangles in the Context (flips, setTriangles, a loaded state). */
+    long long getTrianglesVersion() const { return trianglesVersion; }
     void setTriangles(OpenMM::ContextImpl& context, const std::vector<int>& triangles);
 
 private:
@@ -81,9 +83,14 @@ private:
     double hashValue() const { return (double) (triangulationHash >> 12); }
     /** Recompute triangulationHash from the kernel's triangles. */
     void hashTriangles();
+    /** The kernel (cast once: a dynamic_cast per call cost several % of a membrane's MD step). */
+    CalcMembraneForceKernel& calc() { return *calcKernel; }
+    const CalcMembraneForceKernel& calc() const { return *calcKernel; }
     const MembraneForce& owner;
     OpenMM::Kernel kernel;
+    CalcMembraneForceKernel* calcKernel = nullptr;
     uint64_t triangulationHash = 0;
+    long long trianglesVersion = 0;
     std::string parameterName = "MembraneForce0.triangulation";
 };
 
