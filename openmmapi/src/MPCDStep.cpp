@@ -150,6 +150,8 @@ bool MPCDStep::sheared() const {
 }
 
 void MPCDStep::gatherCorners() {
+    if (!trianglesChanged())
+        return;
     corners.clear();
     cornersVersions.clear();
     for (MembraneForceImpl* membrane : membranes) {
@@ -378,10 +380,8 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
     if (!membranes.empty()) {
         // Bond flips before this step may have changed the triangles.
         if (trianglesChanged()) {
-            const std::vector<int> before = corners;
             gatherCorners();
-            if (corners != before)
-                coupling.setCorners(corners);
+            coupling.setCorners(corners);
         }
     }
     if (!forcesValid) {

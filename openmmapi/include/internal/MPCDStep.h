@@ -87,7 +87,7 @@ private:
     double computeFast(OpenMM::ContextImpl& context, std::string* failure, bool steepOnly);
     /** All forces into f, the fast ones into fastForces, the rest into slowForces. */
     void computeForces(OpenMM::ContextImpl& context, int groups);
-    /** The current triangles of every MembraneForce, one after another, into corners. */
+    /** The current triangles of every MembraneForce, one after another, into corners (if they changed since). */
     void gatherCorners();
     /** Whether a MembraneForce's triangles changed since gatherCorners() (flips, setTriangles, a loaded state). */
     bool trianglesChanged() const;

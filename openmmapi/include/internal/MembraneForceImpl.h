@@ -81,7 +81,7 @@ public:
 private:
     /** The hash of the present triangles as a double (52 bits: exact). */
     double hashValue() const { return (double) (triangulationHash >> 12); }
-    /** Recompute triangulationHash from the kernel's triangles. */
+    /** Recompute triangulationHash from the kernel's triangles (they changed: trianglesVersion counts it). */
     void hashTriangles();
     /** The kernel (cast once: a dynamic_cast per call cost several % of a membrane's MD step). */
     CalcMembraneForceKernel& calc() { return *calcKernel; }
