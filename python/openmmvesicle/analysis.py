@@ -6,7 +6,7 @@ import numpy as np
 from .mesh import positions_nm
 
 __all__ = ["reduced_volume", "equivalent_radius", "gyration_tensor", "asphericity", "principal_axes",
-           "inclination_angle", "classify_motion", "classify_shape", "wham", "shape_model", "fit_shape_model", "inside", "rotation_rate", "toroidal_fields",
+           "inclination_angle", "classify_motion", "classify_shape", "settled", "shape_modes", "wham", "shape_model", "fit_shape_model", "inside", "rotation_rate", "toroidal_fields",
            "toroidal_amplitudes"]
 
 
@@ -150,6 +150,82 @@ def classify_shape(alphas, threshold=0.5, low=0.4, high=0.6):
     if passages >= 2:
         return "oscillating"
     return "prolate" if a.mean() > threshold else "discocyte"
+
+
+def settled(times, values, fraction=0.25, minimum=None):
+    """Whether a run's observable (e.g. the asphericity) has settled: over the last ``fraction`` of the series (at
+    least ``minimum`` time units, if given), the drift of a least-squares line, |slope| * duration, is below the
+    scatter about it (the residuals' standard deviation). A run that is still changing shape when it ends has a
+    drift larger than its noise and is "not settled": its last state is a transient, not a final state.
+
+    times: (T,) strictly increasing; values: (T,) finite; at least 4 samples in the window.
+    Returns (settled, drift, noise), drift signed (the change along the line over the window)."""
+    t = np.asarray(times, dtype=float)
+    y = np.asarray(values, dtype=float)
+    if t.ndim != 1 or y.shape != t.shape:
+        raise ValueError("settled: times and values must be 1-D arrays of the same length, got %s and %s"
+                         % (t.shape, y.shape))
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y))):
+        raise ValueError("settled: times and values must be finite (no NaN)")
+    if len(t) > 1 and np.any(np.diff(t) <= 0):
+        raise ValueError("settled: times must be strictly increasing")
+    if not 0 < fraction <= 1:
+        raise ValueError("settled: fraction must be in (0, 1], got %r" % fraction)
+    span = fraction * (t[-1] - t[0]) if len(t) else 0.0
+    if minimum is not None:
+        span = max(span, float(minimum))
+    keep = t >= t[-1] - span if len(t) else np.zeros(0, bool)
+    tt, yy = t[keep], y[keep]
+    if len(tt) < 4:
+        raise ValueError("settled: need at least 4 samples in the last part of the series, got %d" % len(tt))
+    slope, intercept = np.polyfit(tt, yy, 1)
+    noise = float(np.std(yy - (slope * tt + intercept), ddof=2))
+    drift = float(slope * (tt[-1] - tt[0]))
+    return abs(drift) < noise, drift, noise
+
+
+def _real_harmonics(theta, phi, lmax):
+    """Real orthonormal spherical harmonics Y_lm (l = 0..lmax, m = -l..l) at polar angles theta and azimuths phi:
+    an (N, (lmax + 1)^2) array, columns in the order (0,0), (1,-1), (1,0), (1,1), (2,-2), ..."""
+    from scipy.special import sph_harm
+    columns = []
+    for l in range(lmax + 1):
+        for m in range(-l, l + 1):
+            y = sph_harm(abs(m), l, phi, theta)     # scipy: (order, degree, azimuth, polar)
+            if m < 0:
+                columns.append(math.sqrt(2) * (-1) ** m * y.imag)
+            elif m == 0:
+                columns.append(y.real)
+            else:
+                columns.append(math.sqrt(2) * (-1) ** m * y.real)
+    return np.column_stack(columns)
+
+
+def shape_modes(positions, l=2, lmax=None):
+    """Shape-mode amplitudes of a quasi-spherical membrane: the radius about the vertices' centroid written as
+    r(Omega) = R [1 + sum_lm u_lm Y_lm(Omega)] with real orthonormal spherical harmonics, fitted by least squares
+    to the vertices with all degrees 1..``lmax`` (default l + 2) so that neighbouring degrees do not leak into l.
+
+    The u_lm are the amplitudes of the Milner-Safran theory of a fluctuating quasi-spherical vesicle (Milner and
+    Safran, Phys. Rev. A 36, 4371 (1987)): at equilibrium <|u_lm|^2> = kT / (kappa (l+2)(l-1)[l(l+1) + sigma]) and
+    each decays at a rate omega_l with omega_l <|u_lm|^2> = kT / (eta R^3 Z_l), whatever the tension sigma.
+
+    positions: (N, 3) in nm (or an OpenMM Quantity); returns (R in nm, the 2l + 1 amplitudes u_l,-l..u_l,l)."""
+    x = positions_nm(positions, "shape_modes", minimum=4)
+    l = int(l)
+    lmax = l + 2 if lmax is None else int(lmax)
+    if not 1 <= l <= lmax:
+        raise ValueError("shape_modes: need 1 <= l <= lmax, got l = %r, lmax = %r" % (l, lmax))
+    if (lmax + 1) ** 2 > len(x):
+        raise ValueError("shape_modes: %d vertices cannot resolve degree %d" % (len(x), lmax))
+    d = x - x.mean(axis=0)
+    r = np.linalg.norm(d, axis=1)
+    theta = np.arccos(np.clip(d[:, 2] / r, -1, 1))
+    phi = np.arctan2(d[:, 1], d[:, 0])
+    basis = _real_harmonics(theta, phi, lmax)
+    coefficients = np.linalg.lstsq(basis, r, rcond=None)[0]
+    radius = coefficients[0] / math.sqrt(4 * math.pi)   # Y_00 = 1 / sqrt(4 pi)
+    return float(radius), coefficients[l * l:(l + 1) ** 2] / radius
 
 
 def wham(samples, centres, stiffness, kT=1.0, bins=40, value_range=None, tolerance=1e-10, iterations=200000):

@@ -148,3 +148,39 @@ def test_rotation_rate_of_a_rigid_rotation_about_each_axis():
     assert analysis.rotation_rate(p, v) == pytest.approx(0.1, abs=0.005)
     with pytest.raises(ValueError, match="same shape"):
         analysis.rotation_rate(x, v)
+
+
+def test_settled_tells_a_plateau_from_a_drift():
+    rng = np.random.default_rng(4)
+    t = np.linspace(0.0, 20.0, 401)
+    noise = 0.02 * rng.standard_normal(len(t))
+    flat = 0.74 + noise
+    ok, drift, scatter = analysis.settled(t, flat)
+    assert ok and scatter == pytest.approx(0.02, rel=0.2)     # 101 samples: the scatter's own error is ~7 %
+    # A rise of 0.1 over the last quarter (five times the noise) is not settled, and the drift is measured.
+    rising = 0.5 + 0.02 * t + noise
+    ok, drift, _ = analysis.settled(t, rising)
+    assert not ok and drift == pytest.approx(0.1, abs=0.02)   # 5 sigma of a 101-point slope's error (0.004)
+    with pytest.raises(ValueError, match="at least 4 samples"):
+        analysis.settled(t[:3], flat[:3])
+    with pytest.raises(ValueError, match="increasing"):
+        analysis.settled(t[::-1], flat)
+
+
+def test_shape_modes_recover_a_known_deformation():
+    # A sphere of radius 3.2 nm deformed by u_20 = 0.03 and u_2,-1 = -0.02 (real orthonormal harmonics), shifted:
+    # the fit returns R and exactly these amplitudes, and nothing in the other l = 2 modes.
+    v, t = mesh.icosphere(3)
+    d = v / np.linalg.norm(v, axis=1)[:, None]
+    theta, phi = np.arccos(d[:, 2]), np.arctan2(d[:, 1], d[:, 0])
+    y20 = math.sqrt(5 / (16 * math.pi)) * (3 * np.cos(theta) ** 2 - 1)
+    y21m = math.sqrt(15 / (4 * math.pi)) * np.sin(theta) * np.cos(theta) * np.sin(phi)   # ~ y z / r^2
+    r = 3.2 * (1 + 0.03 * y20 - 0.02 * y21m)
+    x = d * r[:, None] + [7.0, -2.0, 1.5]
+    radius, u = analysis.shape_modes(x, l=2)
+    assert radius == pytest.approx(3.2, rel=2e-3)              # the centroid shifts by O(u^2)
+    expected = np.array([0.0, -0.02, 0.03, 0.0, 0.0])          # m = -2 .. 2
+    assert np.allclose(np.abs(u), np.abs(expected), atol=1e-3)  # sign conventions of m != 0 aside
+    assert u[2] == pytest.approx(0.03, abs=1e-3)
+    with pytest.raises(ValueError):
+        analysis.shape_modes(x[:3])

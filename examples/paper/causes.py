@@ -1,0 +1,288 @@
+#!/usr/bin/env python3
+"""Why our shear results differ from the paper's: the runs that test each suspected cause, with seeds enough to
+give each effect an error.
+
+Two parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes_<part>/``:
+
+- ``threshold``: the discocyte-to-prolate threshold at the lowest membrane viscosity (eta*_mb = 0.4, the floor of
+  the calibration) from gamma* = 0.5, 0.75, 1.0, 1.5 with several seeds, each run up to ``--taus`` (default 20)
+  in pieces of 2 tau. A run stops early once it has turned prolate and settled (at least 6 tau simulated; a
+  prolate at this eta*_mb does not turn back within the runs here). The threshold is the rate at which half of the
+  seeds have turned within the run length, with a binomial error on each rate's fraction.
+  Every row says whether the run settled (``analysis.settled`` on alpha over the last quarter, at least 2 tau):
+  a run that has not settled is reported as not settled, never as a final state.
+- ``relaxation``: the viscosity that governs a vesicle's shape, measured from the thermal fluctuations of a
+  quasi-spherical vesicle (V* = 0.98) at rest in the same solvent, with the same membrane and flips: the l = 2
+  shape modes' autocorrelation decays at omega_2 with omega_2 <|u_2m|^2> = kT / (eta_eff R^3 Z_2) (Milner and
+  Safran 1987), whatever the tension; Z_2 = 55/6 without membrane viscosity (plus the membrane's own term). If the
+  flow's drive on our discocyte were 4-5 times too strong for its eta0 (as the phenomenological fit's A and
+  zeta_alpha suggest), eta_eff would come out 4-5 times eta0.
+
+Usage (from examples/paper/, PY = PYTHONPATH=../../build/lib/python3/dist-packages /usr/bin/python3):
+    PY causes.py threshold [--seeds 11 12 13] [--rates 0.5 0.75 1.0 1.5] [--taus 20] [--workers 2]
+    PY causes.py relaxation [--seeds 11 12 13] [--length 1500]
+    PY causes.py threshold --plot-only
+Writes results/causes_threshold.csv, results/causes_relaxation.csv and figures/causes.png.
+"""
+import argparse
+import math
+import os
+import time
+
+import numpy as np
+
+import paper
+from openmmvesicle import analysis, flows, io, reporters, runs
+
+ETA = 0.4
+RATES = (0.5, 0.75, 1.0, 1.5)
+SEEDS = (11, 12, 13)
+PIECE = 2.0          # tau per piece: a run killed at any moment loses at most one checkpoint interval of it
+EARLY = 6.0          # tau: no early stop before this
+
+
+def settled_alpha(t, alpha):
+    """analysis.settled over the last quarter of the run (at least 2 tau): (settled, drift, noise)."""
+    if len(t) < 8:
+        return False, float("nan"), float("nan")
+    return analysis.settled(t, alpha, fraction=0.25, minimum=2.0)
+
+
+def onset(t, alpha, level=0.5, hold=1.0):
+    """The first time (tau) from which alpha stays above ``level`` for at least ``hold`` tau, or nan."""
+    above = alpha > level
+    for i in np.flatnonzero(above):
+        j = np.searchsorted(t, t[i] + hold)
+        if j <= len(t) and j > i and np.all(above[i:j]) and t[min(j, len(t)) - 1] >= t[i] + hold - 0.06:
+            return float(t[i])
+    return float("nan")
+
+
+def threshold_task(point):
+    """One shear run from the discocyte (a sweep task): point = {eta_mb_star, shear_rate_star, seed, max_taus}
+    (+ "box"); runs in pieces of PIECE tau from the checkpoint in its directory, stopping early once it is a
+    settled prolate. Returns paper.describe's row plus settled, drift, noise, the onset of the prolate and
+    whether the run turned."""
+    d = point["directory"]
+    start, simulated = time.time(), 0.0
+    taus = 0.0
+    trace = os.path.join(d, "trace.csv")
+    if os.path.exists(trace):
+        t, _, _ = paper.trace(trace)
+        taus = PIECE * math.floor(t[-1] / PIECE + 1e-6) if len(t) else 0.0
+    while taus < point["max_taus"] - 1e-9:
+        taus = min(point["max_taus"], taus + PIECE)
+        run = runs.shear(point["shear_rate_star"], taus=taus, eta_mb_star=point["eta_mb_star"],
+                         vesicle=paper.vesicle("discocyte"), output=os.path.join(d, "trace"),
+                         threads=int(os.environ.get("PAPER_THREADS", "1")), seed=point["seed"],
+                         checkpoint=os.path.join(d, "run.chk"), box=tuple(point.get("box", paper.SHEAR_BOX)))
+        before = run.currentStep
+        run.advance()
+        simulated += (run.currentStep - before) * runs.DT / run.tau
+        t, alpha, _ = paper.trace(run.csv)
+        ok, _, _ = settled_alpha(t, alpha)
+        if taus >= EARLY and ok and analysis.classify_shape(alpha[t >= t[-1] * 0.75]) == "prolate":
+            break
+    t, alpha, theta = paper.trace(trace)
+    row = paper.describe(t, alpha, theta, tail=0.25)
+    ok, drift, noise = settled_alpha(t, alpha)
+    row.update({"settled": int(ok), "alpha_drift": round(drift, 4), "alpha_noise": round(noise, 4),
+                "onset_tau": round(onset(t, alpha), 3), "turned": int(row["final_shape"] == "prolate"),
+                "seconds_per_tau": round((time.time() - start) / simulated, 1) if simulated > 0 else float("nan")})
+    return row
+
+
+def threshold_points(rates, seeds, taus):
+    # The rates next to the transition first: they need the whole run length; the fast turners stop early.
+    order = sorted(rates, key=lambda g: abs(g - 0.75))
+    return [{"eta_mb_star": ETA, "shear_rate_star": g, "seed": s, "max_taus": taus} for g in order for s in seeds]
+
+
+def binomial_threshold(rows):
+    """Per rate: (rate, turned, runs, fraction, its binomial standard error); and the rate at which the fraction
+    crosses 1/2 (linear between neighbouring rates) with the half-distance of the bracketing rates as its error."""
+    by = {}
+    for r in rows:
+        by.setdefault(float(r["shear_rate_star"]), []).append(int(r["turned"]))
+    table = []
+    for g in sorted(by):
+        k, n = sum(by[g]), len(by[g])
+        p = k / n
+        # The standard error of a binomial fraction, with a floor of one run's worth so that 0/3 and 3/3 carry one.
+        err = math.sqrt(max(p * (1 - p), 1.0 / n * (1 - 1.0 / n)) / n)
+        table.append((g, k, n, p, err))
+    crossing, error = float("nan"), float("nan")
+    for (g0, _, _, p0, _), (g1, _, _, p1, _) in zip(table, table[1:]):
+        if p0 < 0.5 <= p1:
+            crossing = g0 + (0.5 - p0) * (g1 - g0) / (p1 - p0)
+            error = 0.5 * (g1 - g0)
+            break
+    return table, crossing, error
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# relaxation of a quasi-spherical vesicle's l = 2 shape modes
+
+QUASI_SPHERE = 0.98
+RELAX_BOX = (24, 24, 24)
+
+
+class ModeReporter:
+    """Every ``interval`` steps one row: time (ps), R (nm) and the five l = 2 amplitudes u_2m of membrane 0."""
+
+    def __init__(self, path, interval, append=False):
+        self._path, self._interval = path, int(interval)
+        if not append or not os.path.exists(path):
+            with open(path, "w") as f:
+                f.write("time_ps,radius,u2m2,u2m1,u20,u21,u22\n")
+
+    def describeNextReport(self, simulation):
+        return (self._interval - simulation.currentStep % self._interval, True, False, False, False, None)
+
+    def report(self, simulation, state):
+        import openmm
+        x = state.getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
+        radius, u = analysis.shape_modes(x, l=2)
+        with open(self._path, "a") as f:
+            f.write("%.4f,%.6f,%s\n" % (state.getTime().value_in_unit(openmm.unit.picosecond), radius,
+                                        ",".join("%.7g" % v for v in u)))
+
+
+def quasi_sphere():
+    path = os.path.join(paper.HERE, "data", "vesicle_quasisphere_v%03d.npz" % round(100 * QUASI_SPHERE))
+    if not os.path.exists(path):
+        runs.prepared_vesicle(500, "prolate", reduced_volume=QUASI_SPHERE, path=path)
+    return path
+
+
+def autocorrelation(u, lags):
+    u = u - u.mean(axis=0)
+    return np.array([np.mean(np.sum(u[:len(u) - k] * u[k:], axis=1)) / u.shape[1] for k in lags])
+
+
+def relaxation_fit(time_ps, u, first=2.0, last_fraction=0.3):
+    """Fit C(t) = A exp(-omega t) to the mean autocorrelation of the modes over lags from ``first`` ps to where C
+    has fallen to ``last_fraction`` of C(first); returns (A, omega) and the lags and C used."""
+    dt = float(np.median(np.diff(time_ps)))
+    lags = np.arange(0, int(len(u) / 5))
+    c = autocorrelation(u, lags)
+    k0 = int(round(first / dt))
+    stop = k0 + 1 + int(np.argmax(c[k0 + 1:] < last_fraction * c[k0])) if np.any(c[k0 + 1:] < last_fraction * c[k0]) \
+        else len(c)
+    sel = slice(k0, max(stop, k0 + 4))
+    slope, intercept = np.polyfit(lags[sel] * dt, np.log(np.clip(c[sel], 1e-30, None)), 1)
+    return math.exp(intercept), -slope, lags * dt, c
+
+
+def relaxation_task(point):
+    """A quasi-spherical vesicle at rest in the solvent (a sweep task): point = {eta_mb_star, seed, length (ps),
+    equilibrate (ps)}; runs.shear at gamma* = 0 in a 24 nm cube (Lees-Edwards at rate 0: the shear runs' own
+    code path), the l = 2 modes every 0.5 ps; resumable in pieces of 250 ps. Returns the static amplitude A, the
+    decay rate omega of the l = 2 autocorrelation (errors from 4 blocks) and eta_eff / eta0."""
+    d = point["directory"]
+    modes = os.path.join(d, "modes.csv")
+    start, total = time.time(), point["equilibrate"] + point["length"]
+    done = 0.0
+    if os.path.exists(modes):
+        rows = reporters.read_rows(modes)
+        done = float(rows[-1]["time_ps"]) if rows else 0.0
+    while done < total - 1e-6:
+        target = min(total, done + 250.0)
+        probe = runs.shear(0.0, taus=1.0, eta_mb_star=point["eta_mb_star"], vesicle=quasi_sphere(),
+                           output=os.path.join(d, "trace"), threads=int(os.environ.get("PAPER_THREADS", "1")),
+                           seed=point["seed"], checkpoint=os.path.join(d, "run.chk"), box=RELAX_BOX)
+        probe.steps = int(round(target / runs.DT))
+        resumed = os.path.exists(probe.checkpoint)
+        probe.reporters.append(ModeReporter(modes, int(round(0.5 / runs.DT)), append=resumed))
+        probe.advance(every=int(round(50.0 / runs.DT)))
+        done = probe.currentStep * runs.DT
+    rows = reporters.read_rows(modes)
+    tp = np.array([float(r["time_ps"]) for r in rows])
+    keep = tp >= point["equilibrate"]
+    u = np.array([[float(r[k]) for k in ("u2m2", "u2m1", "u20", "u21", "u22")] for r in rows])[keep]
+    radius = float(np.mean([float(r["radius"]) for r in rows]))
+    a, omega, _, _ = relaxation_fit(tp[keep], u)
+    blocks = [relaxation_fit(tp[keep][b], u[b]) for b in np.array_split(np.arange(len(u)), 4)]
+    a_err = float(np.std([b[0] for b in blocks], ddof=1) / 2)
+    w_err = float(np.std([b[1] for b in blocks], ddof=1) / 2)
+    eta0 = flows.srd_viscosity(runs.DENSITY, runs.KT, 1.0, runs.H, runs.ALPHA)[2]
+    z2 = 55.0 / 6.0
+    eta_eff = runs.KT / (omega * a * radius ** 3 * z2)
+    rel = math.hypot(a_err / a, w_err / omega)
+    return {"radius": round(radius, 4), "amplitude": a, "amplitude_error": a_err, "omega_per_ps": omega,
+            "omega_error": w_err, "eta_eff_over_eta0_no_membrane_term": round(eta_eff / eta0, 4),
+            "eta_eff_error": round(eta_eff / eta0 * rel, 4), "samples": int(len(u)),
+            "seconds_per_ps": round((time.time() - start) / max(1e-9, point["length"]), 2)}
+
+
+# ---------------------------------------------------------------------------------------------------------------
+
+THRESHOLD_COLUMNS = ["eta_mb_star", "shear_rate_star", "seed", "taus_simulated", "final_shape", "turned", "settled",
+                     "asphericity_mean", "asphericity_error", "alpha_drift", "alpha_noise", "onset_tau", "motion",
+                     "inclination_mean", "inclination_error", "seconds_per_tau"]
+
+
+def plot(rows, table, crossing, error, png):
+    plt = paper.pyplot()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(9, 3.6))
+    for r in sorted(rows, key=lambda r: (float(r["shear_rate_star"]), int(r["seed"]))):
+        t, alpha, _ = paper.trace(os.path.join(paper.point_folder(os.path.join(paper.RUNS, "causes_threshold"), r),
+                                               "trace.csv"))
+        g = float(r["shear_rate_star"])
+        colour = {0.5: "tab:blue", 0.75: "tab:orange", 1.0: "tab:green", 1.5: "tab:red"}.get(g, "k")
+        left.plot(t, alpha, color=colour, lw=0.7, ls="-" if int(r["settled"]) else ":",
+                  label=r"$\dot\gamma^*$ = %g" % g if int(r["seed"]) == min(int(q["seed"]) for q in rows) else None)
+    left.set_xlabel(r"$t/\tau$")
+    left.set_ylabel(r"$\alpha$")
+    left.set_ylim(0, 1)
+    left.legend(fontsize=7)
+    left.set_title(r"from the discocyte, $\eta^*_{mb}$ = %g (dotted: not settled)" % ETA, fontsize=8)
+    g = [x[0] for x in table]
+    right.errorbar(g, [x[3] for x in table], [x[4] for x in table], fmt="o-", capsize=3, label="ours")
+    right.axvline(1.4, color="k", ls="--", lw=0.8, label=r"paper, $\eta^*_{mb}$ = 0")
+    if not math.isnan(crossing):
+        right.axvspan(crossing - error, crossing + error, color="tab:blue", alpha=0.15)
+    right.set_xlabel(r"$\dot\gamma^*$")
+    right.set_ylabel("fraction turned prolate")
+    right.set_ylim(-0.05, 1.05)
+    right.legend(fontsize=7)
+    paper.save_figure(fig, png)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("part", choices=("threshold", "relaxation"))
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
+    parser.add_argument("--rates", type=float, nargs="+", default=list(RATES))
+    parser.add_argument("--taus", type=float, default=20.0, help="the longest run, in tau (threshold)")
+    parser.add_argument("--length", type=float, default=1500.0, help="ps sampled after 100 ps (relaxation)")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--scheduler", default=None)
+    parser.add_argument("--plot-only", action="store_true")
+    a = parser.parse_args()
+    if a.part == "threshold":
+        name = "causes_threshold"
+        if a.plot_only:
+            rows = [r for r in paper.sweep.load_results(os.path.join(paper.RUNS, name))]
+        else:
+            rows = paper.run_sweep(threshold_task, threshold_points(a.rates, a.seeds, a.taus), name, a.workers,
+                                   a.scheduler)
+        table, crossing, error = binomial_threshold(rows)
+        paper.write_csv(os.path.join(paper.RESULTS, "causes_threshold.csv"),
+                        sorted(rows, key=lambda r: (float(r["shear_rate_star"]), int(r["seed"]))), THRESHOLD_COLUMNS)
+        plot(rows, table, crossing, error, os.path.join(paper.FIGURES, "causes_threshold.png"))
+        for g, k, n, p, e in table:
+            print("gamma* = %g: %d of %d turned prolate (%.2f +- %.2f)" % (g, k, n, p, e))
+        print("threshold (half turned within the runs) gamma* = %.3g +- %.2g" % (crossing, error))
+    else:
+        name = "causes_relaxation"
+        points = [{"eta_mb_star": ETA, "seed": s, "length": a.length, "equilibrate": 100.0} for s in a.seeds]
+        rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if a.plot_only else
+                paper.run_sweep(relaxation_task, points, name, a.workers, a.scheduler))
+        paper.write_csv(os.path.join(paper.RESULTS, "causes_relaxation.csv"), rows, list(rows[0]) if rows else [])
+        for r in rows:
+            print(r)
+
+
+if __name__ == "__main__":
+    main()
