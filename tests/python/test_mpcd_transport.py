@@ -223,3 +223,61 @@ def test_lamura_walls_are_a_heat_bath_at_kt():
         samples.append(integrator.getSolventKineticEnergy() / (1.5 * N))
     print("temperature / kT", np.mean(samples) / KT, "spread", np.std(samples) / KT, "N", N)
     assert np.mean(samples) == pytest.approx(KT, rel=0.03)
+
+
+@pytest.mark.parametrize("case", ["rest", "shear", "slit", "capillary-lamura", "solutes"])
+def test_cell_thermostat_holds_kt_on_every_collision_path(case):
+    # The cell thermostat (Maxwell-Boltzmann, the default) draws each cell's kinetic energy relative to its mean
+    # velocity from the canonical distribution at kT, on every collision path: the sort-free bulk collision (a pure
+    # solvent at rest), and the sorted one with a Lees-Edwards jump, walls or solutes. At m = 2.5, a = 0.8,
+    # kT = 2.49 the solvent's temperature (relative to the flow profile in shear) must be kT within 0.5 %, a
+    # tolerance of at least 4 block errors (asserted). sigma: N = 10^4 particles (2,827 in the capillary, 8,000 in
+    # the slit), relative sqrt(2/(3N)) = 0.8-1.5 % per sample, 200 samples 2 collisions apart in 10 blocks (the
+    # thermostat redraws every cell's energy at each collision). A thermostat that took the cell's energy from the
+    # absolute instead of the relative velocities leaves a pure solvent at rest at 0.90 kT; one that forgot m or kT,
+    # further off. The capillary runs with Lamura's virtual particles (a heat bath at kT): with the default mirror
+    # images its curved wall adds heat that the thermostat removes only down to a small excess, which grows with
+    # the wall's share of the cells (measured with seeds 1 and 2: +0.7 % and +0.75 % at R = 3a, +0.5 % at 3.5a).
+    cells, rate = 10, 0.1
+    L = cells * A
+    system = openmm.System()
+    system.setDefaultPeriodicBoxVectors(openmm.Vec3(L, 0, 0), openmm.Vec3(0, L, 0), openmm.Vec3(0, 0, L))
+    system.addParticle(0.0)
+    if case == "solutes":
+        for _ in range(40):
+            system.addParticle(7.0)
+    integrator = ov.MPCDIntegrator(1.0, 0.1, math.radians(100), 0.01)
+    integrator.setKT(KT)
+    integrator.setCellSize(A)
+    integrator.setSolventMass(M)
+    integrator.setSolventDensity(10)
+    integrator.setRotationAngle(math.radians(130))
+    integrator.setThermostat(True)
+    integrator.setRandomNumberSeed(17)
+    if case == "shear":
+        integrator.setShearRate(rate)
+    elif case == "slit":
+        integrator.setSlit(4 * A)
+    elif case == "capillary-lamura":
+        integrator.setCapillary(3 * A)
+        integrator.setWallScheme(ov.MPCDIntegrator.Lamura)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
+    positions = np.random.default_rng(3).uniform(0.3 * L, 0.7 * L, (system.getNumParticles(), 3))
+    context.setPositions(positions)
+    context.setVelocitiesToTemperature(KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+        openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), 5)
+    # Start hot (1.5 kT): the thermostat has to do the work, not the initial draw.
+    integrator.setSolventVelocities(integrator.getSolventVelocities() * math.sqrt(1.5))
+    integrator.step(10 * 100)
+    samples = []
+    for _ in range(200):
+        integrator.step(10 * 2)
+        v = integrator.getSolventVelocities()
+        if case == "shear":
+            v[:, 0] -= rate * (integrator.getSolventPositions()[:, 2] - L / 2)
+        samples.append(0.5 * M * (v ** 2).sum() / (1.5 * len(v)) / KT)
+    blocks = np.array([b.mean() for b in np.array_split(np.array(samples), 10)])
+    mean, error = blocks.mean(), blocks.std(ddof=1) / math.sqrt(len(blocks))
+    print(case, "T / kT", mean, "+-", error, "N", integrator.getNumSolventParticles())
+    assert 4 * error < 0.005
+    assert abs(mean - 1) < 0.005
