@@ -307,22 +307,7 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
                 u = -u;
             else {
                 bounces++;
-                Vec3 wall;
-                double inverseM = 0;
-                for (int q = 0; q < 3; q++) {
-                    const int vertex = contact.corners[q];
-                    wall += velocities[vertex] * contact.weights[q];
-                    if (masses[vertex] > 0)
-                        inverseM += contact.weights[q] * contact.weights[q] / masses[vertex];
-                }
-                const double mu = mass / (1 + mass * inverseM);
-                const Vec3 J = (u - wall) * (-2 * mu);
-                u += J / mass;
-                for (int q = 0; q < 3; q++) {
-                    const int vertex = contact.corners[q];
-                    if (masses[vertex] > 0)
-                        velocities[vertex] -= J * (contact.weights[q] / masses[vertex]);
-                }
+                exchange(u, mass, contact, velocities, masses);
             }
             p.vx[i] = u[0], p.vy[i] = u[1], p.vz[i] = u[2];
         }
@@ -331,6 +316,27 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
     for (int k = 0; k < numThreads; k++)
         for (int n : work[k].contacted)
             finishStep(n, p, box, offset, leJump, allowance, latest, work[0].scratch);
+}
+
+Vec3 MembraneCoupling::exchange(Vec3& u, double mass, const MembraneBounce::Contact& contact,
+                                std::vector<Vec3>& velocities, const std::vector<double>& masses) {
+    Vec3 wall;
+    double inverseM = 0;
+    for (int q = 0; q < 3; q++) {
+        const int vertex = contact.corners[q];
+        wall += velocities[vertex] * contact.weights[q];
+        if (masses[vertex] > 0)
+            inverseM += contact.weights[q] * contact.weights[q] / masses[vertex];
+    }
+    const double mu = mass / (1 + mass * inverseM);
+    const Vec3 J = (u - wall) * (-2 * mu);
+    u += J / mass;
+    for (int q = 0; q < 3; q++) {
+        const int vertex = contact.corners[q];
+        if (masses[vertex] > 0)
+            velocities[vertex] -= J * (contact.weights[q] / masses[vertex]);
+    }
+    return J;
 }
 
 void MembraneCoupling::finishStep(int n, const mpcd::ParticleArrays& p, const mpcd::Box& box, double offset,

@@ -629,6 +629,7 @@ TEST(MPCDIntegrator, MembraneIsImpermeableAndConservesMomentum) {
 }
 
 #include "internal/MembraneBounce.h"
+#include "internal/MembraneCoupling.h"
 #include <random>
 
 // Runs the parts one after another in reverse order, as threads may finish in any order.
@@ -744,4 +745,60 @@ TEST(MembraneBounce, ClearanceIsTheDistanceToTheNearestTriangle) {
             }
         }
     }
+}
+
+// One contact, by hand: a solvent particle (m = 2.5) meets a triangle at barycentric weights (0.2, 0.3, 0.5) of
+// vertices with masses 1.3, 4.0, 7.0 and their own velocities. The effective mass of the contact point is
+// M = 1 / sum w_k^2 / m_k, J = -2 mu (u - sum w_k v_k) with mu = m M / (m + M); each vertex's velocity changes by
+// exactly -w_k J / m_k (an equal split of J would be off by 40-170 %), the relative velocity of particle and
+// contact point is reversed, and momentum, kinetic energy and angular momentum (the particle at the contact point
+// sum w_k r_k) are unchanged to round-off. A massless vertex (a fixed particle) takes nothing.
+TEST(MembraneCoupling, OneContactExchangesTheImpulseByTheBarycentricWeights) {
+    const double m = 2.5;
+    const std::vector<double> masses = {1.3, 4.0, 7.0, 0.0};
+    const std::vector<Vec3> r = {Vec3(1.0, 0.2, -0.4), Vec3(2.1, 1.3, 0.1), Vec3(0.7, 2.2, 0.5), Vec3(0, 0, 0)};
+    std::vector<Vec3> v = {Vec3(0.3, -0.2, 0.5), Vec3(-0.4, 0.1, 0.2), Vec3(0.6, 0.4, -0.3), Vec3(0.1, 0.1, 0.1)};
+    const double w[3] = {0.2, 0.3, 0.5};
+    VesiclePlugin::MembraneBounce::Contact contact{{0, 1, 2}, {w[0], w[1], w[2]}};
+    const Vec3 point = r[0] * w[0] + r[1] * w[1] + r[2] * w[2];
+    Vec3 u(-1.7, 0.9, 2.3);
+    const std::vector<Vec3> v0 = v;
+    const Vec3 u0 = u;
+    auto momentum = [&](const Vec3& uu, const std::vector<Vec3>& vv) {
+        Vec3 p = uu * m;
+        for (int k = 0; k < 3; k++) p += vv[k] * masses[k];
+        return p;
+    };
+    auto energy = [&](const Vec3& uu, const std::vector<Vec3>& vv) {
+        double e = 0.5 * m * uu.dot(uu);
+        for (int k = 0; k < 3; k++) e += 0.5 * masses[k] * vv[k].dot(vv[k]);
+        return e;
+    };
+    auto angular = [&](const Vec3& uu, const std::vector<Vec3>& vv) {
+        Vec3 l = point.cross(uu) * m;
+        for (int k = 0; k < 3; k++) l += r[k].cross(vv[k]) * masses[k];
+        return l;
+    };
+    const Vec3 p0 = momentum(u, v), l0 = angular(u, v);
+    const double e0 = energy(u, v);
+    double inverseM = 0;
+    for (int k = 0; k < 3; k++) inverseM += w[k] * w[k] / masses[k];
+    const double mu = m / (m * inverseM + 1);
+    const Vec3 wall0 = v0[0] * w[0] + v0[1] * w[1] + v0[2] * w[2];
+    const Vec3 expectedJ = (u0 - wall0) * (-2 * mu);
+    const Vec3 J = VesiclePlugin::MembraneCoupling::exchange(u, m, contact, v, masses);
+    for (int d = 0; d < 3; d++) {
+        ASSERT_NEAR(J[d], expectedJ[d], 1e-14);
+        ASSERT_NEAR(u[d], u0[d] + expectedJ[d] / m, 1e-14);
+        for (int k = 0; k < 3; k++)
+            ASSERT_NEAR(v[k][d], v0[k][d] - w[k] * expectedJ[d] / masses[k], 1e-14) << "vertex " << k;
+        ASSERT_EQ(v[3][d], v0[3][d]);
+    }
+    const Vec3 wall = v[0] * w[0] + v[1] * w[1] + v[2] * w[2];
+    for (int d = 0; d < 3; d++) {
+        ASSERT_NEAR(u[d] - wall[d], -(u0[d] - wall0[d]), 1e-13);
+        ASSERT_NEAR(momentum(u, v)[d], p0[d], 1e-13);
+        ASSERT_NEAR(angular(u, v)[d], l0[d], 1e-13);
+    }
+    ASSERT_NEAR(energy(u, v), e0, 1e-13 * e0);
 }

@@ -65,6 +65,15 @@ public:
     void setCorners(const std::vector<int>& newCorners) { corners = newCorners; }
     /** The near particles that have streamed with the MD steps (storage indices): they are at the step's time. */
     const std::vector<int>& streamed(Executor& executor);
+    /**
+     * The two-body elastic collision of a solvent particle (mass, velocity u) with a triangle's contact point: the
+     * point moves with sum_k w_k v_k and has the effective mass M = 1 / sum_k w_k^2 / m_k (massless vertices
+     * excluded); J = -2 mu (u - sum_k w_k v_k), mu = m M / (m + M). The particle gains J (u += J / m), vertex k
+     * loses w_k J (v_k -= w_k J / m_k): momentum and kinetic energy are conserved exactly, and, since the
+     * contact point is sum_k w_k r_k, angular momentum too. Returns J.
+     */
+    static OpenMM::Vec3 exchange(OpenMM::Vec3& u, double mass, const MembraneBounce::Contact& contact,
+                                 std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses);
     /** The number of contacts of solvent particles with membranes so far. */
     long long numBounces() const { return bounces; }
     /** The veto for bond flips: a flip is forbidden when a solvent particle lies in the tetrahedron it sweeps. */
