@@ -82,3 +82,12 @@ if(VESICLE_BUILD_TESTS AND VESICLE_BUILD_PYTHON)
   set_tests_properties(example.vesicle_relaxation PROPERTIES
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/${VESICLE_PYTHON_DIR}")
 endif()
+
+if(VESICLE_BUILD_TESTS)
+  # The MPCD pieces on their own (cell lists, collisions), without a Context.
+  add_executable(TestSRDCollision tests/cpp/TestSRDCollision.cpp)
+  target_link_libraries(TestSRDCollision PRIVATE VesiclePlugin GTest::gtest_main)
+  target_compile_options(TestSRDCollision PRIVATE ${VESICLE_WARNINGS})
+  set_target_properties(TestSRDCollision PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
+  gtest_discover_tests(TestSRDCollision DISCOVERY_TIMEOUT 60)
+endif()

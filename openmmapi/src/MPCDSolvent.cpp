@@ -417,10 +417,9 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         solutes.mass[k] = masses[i];
         soluteWrap[k] = (int) nz;
     }
-    // The bulk collides without sorting (mpcd::BulkCollision): then the sort only runs to reorder. Not with
-    // solutes: with them, a vesicle deflated without solvent came out prolate instead of discoidal and the vertices
-    // of a vesicle in solvent took 1.025 kT instead of kT (tests/python/test_builders.py, test_coupled_step.py).
-    const bool bulk = ns == 0 && mpcd::BulkCollision::applies(G::hasWalls, le.velocityJump(box), measureStress, p);
+    // Without walls the solvent collides without sorting (mpcd::BulkCollision), at rest and in shear, with the
+    // System's particles as solutes: then the sort only runs to reorder.
+    const bool bulk = mpcd::BulkCollision::applies(G::hasWalls, p);
     cells.skipNextSort(bulk && collisions % SORT_INTERVAL != 0);
     cells.setExecutor(&executor); // reorderParticles on the threads too
     cells.sortParallel(p.count, numThreads, [&](const std::function<void(int)>& fn) { executor.run(fn); });
@@ -432,8 +431,12 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
         soluteCells.build(sv, offset, shift);
     if (bulk) {
         auto run = [&](const std::function<void(int)>& fn) { executor.run(fn); };
+        double moment = 0;
         if (bulkCollision.collide(srd, cells, p, ns > 0 ? &soluteCells : nullptr, ns > 0 ? &sv : nullptr,
-                                  settings.seed, collisions, numThreads, run)) {
+                                  settings.seed, collisions, numThreads, run, jump,
+                                  measureStress ? &moment : nullptr)) {
+            if (measureStress)
+                addStress(moment, numThreads);
             for (int k = 0; k < ns; k++)
                 velocities[soluteIndex[k]] = Vec3(solutes.vx[k] + soluteWrap[k] * le.velocityJump(box),
                                                   solutes.vy[k], solutes.vz[k]);
@@ -461,17 +464,23 @@ void MPCDSolvent::step(const G& geometry, const std::vector<Vec3>& positions, st
                       useImages ? &iv : nullptr);
     });
     if (measureStress) {
-        const double volume = box.L[0] * box.L[1] * box.L[2];
-        for (int k = 0; k < numThreads; k++) {
-            stressKinetic += -flux[k];
-            stressCollisional += -stats[k].collisionMoment[0][2] / (volume * settings.h);
-        }
-        stressSteps++;
+        double moment = 0;
+        for (int k = 0; k < numThreads; k++)
+            moment += stats[k].collisionMoment[0][2];
+        addStress(moment, numThreads);
     }
     // Back to the System's frame: undo the velocity jump of the Lees–Edwards image.
     for (int k = 0; k < ns; k++)
         velocities[soluteIndex[k]] = Vec3(solutes.vx[k] + soluteWrap[k] * jump, solutes.vy[k], solutes.vz[k]);
     collisions++;
+}
+
+void MPCDSolvent::addStress(double moment, int numThreads) {
+    const double volume = box.L[0] * box.L[1] * box.L[2];
+    for (int k = 0; k < numThreads; k++)
+        stressKinetic += -flux[k];
+    stressCollisional += -moment / (volume * settings.h);
+    stressSteps++;
 }
 
 double MPCDSolvent::kineticFlux(int begin, int end) const {

@@ -168,6 +168,8 @@ private:
     std::vector<int> ids;         // the user's index of each stored solvent particle (storage is sorted by cell)
     std::vector<int> soluteIndex; // System particle of each solute
     std::vector<int> soluteWrap;  // how many Lz the solute's z was moved by to wrap it
+    /** Add one collision's stress: the kinetic flux of the threads (flux) and the collisional moment sum Delta p_x r_z. */
+    void addStress(double moment, int numThreads);
     double kineticFlux(int begin, int end) const;
     std::vector<double> flux;                 // per-thread kinetic stress of the current step
     double bulkTime = 0;          // how far into the interval the particles have streamed (ps)

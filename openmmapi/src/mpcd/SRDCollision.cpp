@@ -311,12 +311,16 @@ inline int64_t fixedPoint(double x) {
     return i - INT64_C(0x4338000000000000);
 }
 
-/** The fixed-point velocities and v^2 of n particles (a separate loop, so that the compiler vectorizes it). */
-void toFixedPoint(const double* __restrict vx, const double* __restrict vy, const double* __restrict vz, int n,
-                  double scale, double scaleS, int64_t* __restrict qx, int64_t* __restrict qy,
-                  int64_t* __restrict qz, int64_t* __restrict qs) {
+/**
+ * The fixed-point velocities and v^2 of n particles (a separate loop, so that the compiler vectorizes it); with
+ * Sheared, vx enters with its Lees-Edwards image shift img * jump.
+ */
+template <bool Sheared>
+void toFixedPoint(const double* __restrict vx, const double* __restrict vy, const double* __restrict vz,
+                  const int8_t* __restrict img, double jump, int n, double scale, double scaleS,
+                  int64_t* __restrict qx, int64_t* __restrict qy, int64_t* __restrict qz, int64_t* __restrict qs) {
     for (int j = 0; j < n; j++) {
-        const double x = vx[j], y = vy[j], z = vz[j];
+        const double x = Sheared ? vx[j] + img[j] * jump : vx[j], y = vy[j], z = vz[j];
         const double v2 = x * x + y * y + z * z;
         qx[j] = fixedPoint(x * scale);
         qy[j] = fixedPoint(y * scale);
@@ -332,10 +336,18 @@ inline void split(int n, int parts, int k, int& begin, int& end) {
 }  // namespace
 
 void BulkCollision::prepare(const SRDParameters& p, const CellList& cells, const ParticleArrays& solvent,
-                            int numThreads) {
+                            int numThreads, double jump, bool wantMoment) {
     numThreads_ = numThreads;
     numCells_ = cells.numCells();
     count_ = solvent.count;
+    jump_ = jump;
+    wantMoment_ = wantMoment;
+    Lz_ = cells.box().L[2];
+    halfLz_ = 0.5 * Lz_;
+    if (wantMoment) {
+        cellZ_.resize(numCells_);
+        blockMoment_.assign((count_ + kMomentBlock - 1) / kMomentBlock, 0.0);
+    }
     sums_.resize((size_t)numThreads * numCells_);
     maps_.resize(numCells_);
     bad_.assign((size_t)numThreads * kBadStride, 0);
@@ -363,16 +375,20 @@ void BulkCollision::accumulate(const CellList& cells, const ParticleArrays& P, i
     int begin, end;
     split(count_, numThreads_, k, begin, end);
     const int* cellOf = cells.cellOf();
+    const int8_t* img = cells.imageOf();
     const double* __restrict vx = P.vx;
     const double* __restrict vy = P.vy;
     const double* __restrict vz = P.vz;
-    const double scale = scale_, scaleS = scaleS_, limit = limitS_;
+    const double scale = scale_, scaleS = scaleS_, limit = limitS_, jump = jump_;
     alignas(64) int64_t qx[kBlock], qy[kBlock], qz[kBlock], qs[kBlock];
     const uint64_t limitQ = uint64_t(fixedPoint(limit * scaleS));
     bool ok = true;
     for (int b = begin; b < end; b += kBlock) {
         const int m = std::min(kBlock, end - b);
-        toFixedPoint(vx + b, vy + b, vz + b, m, scale, scaleS, qx, qy, qz, qs);
+        if (jump != 0.0)
+            toFixedPoint<true>(vx + b, vy + b, vz + b, img + b, jump, m, scale, scaleS, qx, qy, qz, qs);
+        else
+            toFixedPoint<false>(vx + b, vy + b, vz + b, nullptr, 0.0, m, scale, scaleS, qx, qy, qz, qs);
         // Neighbouring particles are mostly in the same cell (the storage is sorted by cell every few
         // collisions): adding them one after the other would chain every add to the previous one through
         // memory. Four interleaved quarters of the block keep four independent chains going.
@@ -408,7 +424,14 @@ void BulkCollision::cellPass(const SRDParameters& p, const CellList& cells, cons
     const bool haveSolute = soluteCells != nullptr && solute != nullptr && solute->count > 0;
     const int* ustart = haveSolute ? soluteCells->cellStart() : nullptr;
     const int* uorder = haveSolute ? soluteCells->order() : nullptr;
+    const int8_t* uimg = haveSolute ? soluteCells->slotImage() : nullptr;
     const double ca = std::cos(p.alpha), sa = std::sin(p.alpha);
+    if (wantMoment_)
+        for (int c = c0; c < c1; c++) {
+            double lo[3];
+            cells.cellLower(c, lo);
+            cellZ_[c] = lo[2] + 0.5 * cells.cellSize();
+        }
     const double m0 = p.solventMass, invScale = 1.0 / scale_, invScaleS = 1.0 / scaleS_;
     bool bad = false;
     // The cells in batches, each step of the work as a short loop over the batch: the steps of one cell form
@@ -461,7 +484,8 @@ void BulkCollision::cellPass(const SRDParameters& p, const CellList& cells, cons
             for (int q = u0; q < u1; q++) {
                 const int i = uorder[q];
                 const double mi = solute->mass ? solute->mass[i] : solute->uniformMass;
-                const double wx = solute->vx[i], wy = solute->vy[i], wz = solute->vz[i];
+                const double wx = jump_ != 0.0 ? solute->vx[i] + uimg[q] * jump_ : solute->vx[i];
+                const double wy = solute->vy[i], wz = solute->vz[i];
                 w.px += mi * wx;
                 w.py += mi * wy;
                 w.pz += mi * wz;
@@ -544,19 +568,61 @@ inline void applyMap(const BulkCollision::Map& m, double& vx, double& vy, double
 }  // namespace
 
 void BulkCollision::apply(const CellList& cells, ParticleArrays& P, int k) {
-    int begin, end;
-    split(count_, numThreads_, k, begin, end);
     const int* cellOf = cells.cellOf();
     const Map* maps = maps_.data();
     double* __restrict vx = P.vx;
     double* __restrict vy = P.vy;
     double* __restrict vz = P.vz;
-    for (int i = begin; i < end; i++) applyMap(maps[cellOf[i]], vx[i], vy[i], vz[i]);
+    if (jump_ == 0.0 && !wantMoment_) {
+        int begin, end;
+        split(count_, numThreads_, k, begin, end);
+        for (int i = begin; i < end; i++) applyMap(maps[cellOf[i]], vx[i], vy[i], vz[i]);
+        return;
+    }
+    // With the image shift (v <- u + R (v + f jump - u) - f jump, as collide()), and the stress moment summed
+    // per block of particles: the blocks, not the threads, fix the order of the sums.
+    const int8_t* img = cells.imageOf();
+    const double jump = jump_;
+    const int numBlocks = (count_ + kMomentBlock - 1) / kMomentBlock;
+    int b0, b1;
+    split(numBlocks, numThreads_, k, b0, b1);
+    for (int b = b0; b < b1; b++) {
+        const int begin = b * kMomentBlock, end = std::min(count_, begin + kMomentBlock);
+        double sum = 0;
+        for (int i = begin; i < end; i++) {
+            const double sh = img[i] * jump, before = vx[i];
+            double x = before + sh;
+            applyMap(maps[cellOf[i]], x, vy[i], vz[i]);
+            vx[i] = x - sh;
+            if (wantMoment_) sum += (vx[i] - before) * relativeZ(P.z[i], cellOf[i]);
+        }
+        if (wantMoment_) blockMoment_[b] = sum;
+    }
 }
 
-void BulkCollision::applySolute(const CellList& soluteCells, ParticleArrays& P) {
+double BulkCollision::applySolute(const CellList& soluteCells, ParticleArrays& P) {
     const int* cellOf = soluteCells.cellOf();
-    for (int i = 0; i < P.count; i++) applyMap(maps_[cellOf[i]], P.vx[i], P.vy[i], P.vz[i]);
+    const int8_t* img = soluteCells.imageOf();
+    double moment = 0;
+    for (int i = 0; i < P.count; i++) {
+        if (jump_ == 0.0 && !wantMoment_) {
+            applyMap(maps_[cellOf[i]], P.vx[i], P.vy[i], P.vz[i]);
+            continue;
+        }
+        const double sh = img[i] * jump_, before = P.vx[i];
+        double x = before + sh;
+        applyMap(maps_[cellOf[i]], x, P.vy[i], P.vz[i]);
+        P.vx[i] = x - sh;
+        if (wantMoment_)
+            moment += P.massOf(i) * (P.vx[i] - before) * relativeZ(P.z[i], cellOf[i]);
+    }
+    return moment;
+}
+
+double BulkCollision::totalMoment(const ParticleArrays& solvent) const {
+    double sum = 0;
+    for (double b : blockMoment_) sum += b;
+    return solvent.uniformMass * sum;
 }
 
 bool BulkCollision::anyBad() const {

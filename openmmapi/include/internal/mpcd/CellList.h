@@ -144,6 +144,8 @@ public:
     const int* order() const { return order_.data(); }
     const int8_t* slotImage() const { return slotImage_.data(); }
     const int* cellOf() const { return cellOf_.data(); }
+    /** Image flag of each particle (-1, 0, +1; see above), by particle index like cellOf. */
+    const int8_t* imageOf() const { return imageOf_.data(); }
 
     /** Decompose cell index c into (ix, iy, iz). */
     void cellCoords(int c, int& ix, int& iy, int& iz) const {

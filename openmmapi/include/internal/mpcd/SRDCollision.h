@@ -133,11 +133,16 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
 
 /*
  * BulkCollision -- the SRD collision of collide() without sorting the
- * particles by cell, for the bulk: no walls, no Lees-Edwards velocity jump
- * (shear rate 0), no stress moments. Same physics as collide() (rotation by
+ * particles by cell, for every box without walls: at rest or in Lees-Edwards
+ * shear (a particle held through its sheared image enters its cell with
+ * vx + f shearRate Lz, f = CellList::imageOf, as in collide()), with solutes
+ * (their own masses and image flags) and, on request, the collisional stress
+ * moment sum_i Delta p_x,i r_z,i (r_z relative to the cell's centre, nearest
+ * image), summed over fixed blocks of particles in order so that it does not
+ * depend on the number of threads. Same physics as collide() (rotation by
  * alpha about a random axis per cell relative to the mass-weighted cell mean,
- * Maxwell-Boltzmann or rescaling cell thermostat, solutes with their own
- * masses), the same kind of random numbers: CellRNG(seed, step, cell,
+ * Maxwell-Boltzmann or rescaling cell thermostat), the same kind of random
+ * numbers: CellRNG(seed, step, cell,
  * PurposeCollision) (Random.h; the same Philox4x32-10 blocks as CounterRNG, cut
  * into four 32-bit uniforms each, which halves the Philox work), the axis
  * first, then the thermostat's draw.
@@ -165,28 +170,32 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
  */
 class BulkCollision {
 public:
-    /** Whether this collision applies: no walls, no velocity jump, no stress moments, uniform solvent mass. */
-    static bool applies(bool hasWalls, double jump, bool wantMoment, const ParticleArrays& solvent) {
-        return !hasWalls && jump == 0.0 && !wantMoment && solvent.mass == nullptr;
+    /** Whether this collision applies: no walls and a uniform solvent mass. */
+    static bool applies(bool hasWalls, const ParticleArrays& solvent) {
+        return !hasWalls && solvent.mass == nullptr;
     }
 
     /**
      * The SRD collision of all cells of `cells` (the solvent assigned with CellList::assign, not necessarily
      * sorted; soluteCells built with the same shift, or nullptr). run(fn) must call fn(k) for k = 0 ..
-     * numThreads-1 (in parallel) and wait. Returns false, having changed nothing, if a velocity does not fit the
-     * fixed-point sums (see above): then use collide().
+     * numThreads-1 (in parallel) and wait. jump: the Lees-Edwards velocity jump shearRate Lz (0 at rest).
+     * moment: if not nullptr, set to the collisional stress moment sum_i Delta p_x r_z of the collision.
+     * Returns false, having changed nothing, if a velocity does not fit the fixed-point sums (see above): then
+     * use collide().
      */
     template <class Run>
     bool collide(const SRDParameters& p, const CellList& cells, ParticleArrays& solvent,
                  const CellList* soluteCells, ParticleArrays* solute, uint64_t seed, uint64_t step,
-                 int numThreads, Run&& run) {
-        prepare(p, cells, solvent, numThreads);
+                 int numThreads, Run&& run, double jump = 0.0, double* moment = nullptr) {
+        prepare(p, cells, solvent, numThreads, jump, moment != nullptr);
         run([&](int k) { accumulate(cells, solvent, k); });
         if (anyBad()) return false;
         run([&](int k) { cellPass(p, cells, soluteCells, solute, seed, step, k); });
         if (anyBad()) return false;
         run([&](int k) { apply(cells, solvent, k); });
-        if (soluteCells != nullptr && solute != nullptr) applySolute(*soluteCells, *solute);
+        double soluteMoment = 0;
+        if (soluteCells != nullptr && solute != nullptr) soluteMoment = applySolute(*soluteCells, *solute);
+        if (moment != nullptr) *moment = totalMoment(solvent) + soluteMoment;
         return true;
     }
 
@@ -209,15 +218,34 @@ public:
     };
 
 private:
-    void prepare(const SRDParameters& p, const CellList& cells, const ParticleArrays& solvent, int numThreads);
+    void prepare(const SRDParameters& p, const CellList& cells, const ParticleArrays& solvent, int numThreads,
+                 double jump, bool wantMoment);
     void accumulate(const CellList& cells, const ParticleArrays& solvent, int k);
     void cellPass(const SRDParameters& p, const CellList& cells, const CellList* soluteCells,
                   const ParticleArrays* solute, uint64_t seed, uint64_t step, int k);
     void apply(const CellList& cells, ParticleArrays& solvent, int k);
-    void applySolute(const CellList& soluteCells, ParticleArrays& solute);
+    /** The solutes' collision (serial, in index order); returns their part of the stress moment. */
+    double applySolute(const CellList& soluteCells, ParticleArrays& solute);
+    /** The solvent's stress moment: the blocks' sums in order, times the mass. */
+    double totalMoment(const ParticleArrays& solvent) const;
+    /** r_z of a particle at height z in cell c: relative to the cell's centre, nearest image. */
+    double relativeZ(double z, int c) const {
+        double d = z - cellZ_[c];
+        if (d > halfLz_)
+            d -= Lz_;
+        else if (d < -halfLz_)
+            d += Lz_;
+        return d;
+    }
     bool anyBad() const;
 
     int numThreads_ = 1, numCells_ = 0, count_ = 0;
+    double jump_ = 0;                             // the Lees-Edwards velocity jump shearRate Lz
+    bool wantMoment_ = false;
+    double Lz_ = 1, halfLz_ = 0.5;
+    std::vector<double> cellZ_;                   // numCells: the height of each cell's centre (wantMoment_)
+    std::vector<double> blockMoment_;             // the stress moment of each block of kMomentBlock particles
+    static constexpr int kMomentBlock = 4096;
     double scale_ = 1, scaleS_ = 1, limitS_ = 0;  // fixed-point scales of v and v^2; the bound on v^2
     std::vector<Sums> sums_;                      // numThreads x numCells
     std::vector<Map> maps_;                       // numCells

@@ -1,0 +1,174 @@
+// The SRD collision pieces on their own (no Context): the sort-free bulk collision in Lees-Edwards shear with
+// solutes of their own masses, against what the collision must conserve and against a hand computation of its
+// stress moment.
+#include "internal/mpcd/CellList.h"
+#include "internal/mpcd/SRDCollision.h"
+#include <gtest/gtest.h>
+#include <array>
+#include <cmath>
+#include <random>
+#include <vector>
+
+using namespace VesiclePlugin::mpcd;
+
+namespace {
+
+/** Runs fn(k) for k = 0 .. parts-1 one after another (the collision must not depend on the split). */
+struct Parts {
+    int parts;
+    template <class F>
+    void operator()(const F& fn) const {
+        for (int k = parts - 1; k >= 0; k--) fn(k);
+    }
+};
+
+/** A sheared box of solvent (mass m) and solutes (their own masses), with cell lists for one collision. */
+struct ShearedBox {
+    Box box{6.0, 5.0, 4.0};
+    double a = 1.0, m = 2.5, kT = 2.49, rate = 0.3, offset = 2.2;
+    ParticleStorage solvent, solute;
+    CellList cells, soluteCells;
+    double shift[3] = {0.31, -0.17, 0.42};
+
+    explicit ShearedBox(unsigned seed) {
+        std::mt19937 random(seed);
+        std::uniform_real_distribution<double> uniform(0.0, 1.0);
+        std::normal_distribution<double> normal(0.0, 1.0);
+        const int n = 1200, ns = 40;
+        solvent.resize(n);
+        solvent.uniformMass = m;
+        for (int i = 0; i < n; i++) {
+            solvent.x[i] = box.L[0] * uniform(random);
+            solvent.y[i] = box.L[1] * uniform(random);
+            solvent.z[i] = box.L[2] * uniform(random);
+            solvent.vx[i] = std::sqrt(kT / m) * normal(random) + rate * (solvent.z[i] - 0.5 * box.L[2]);
+            solvent.vy[i] = std::sqrt(kT / m) * normal(random);
+            solvent.vz[i] = std::sqrt(kT / m) * normal(random);
+        }
+        solute.resize(ns);
+        solute.mass.resize(ns);
+        for (int i = 0; i < ns; i++) {
+            solute.mass[i] = 1.0 + 6.0 * uniform(random);
+            solute.x[i] = box.L[0] * uniform(random);
+            solute.y[i] = box.L[1] * uniform(random);
+            // Half of them near the Lees-Edwards boundary, where their cells hold them through the sheared image.
+            solute.z[i] = i % 2 ? 0.3 * uniform(random) : box.L[2] * (1 - 0.08 * uniform(random));
+            solute.vx[i] = normal(random), solute.vy[i] = normal(random), solute.vz[i] = normal(random);
+        }
+        cells.setGrid(box, a);
+        cells.setShift(shift);
+        cells.reserve(n);
+        ParticleArrays p = solvent.view();
+        cells.assign(p, offset, 0, n);
+        cells.sort(n);
+        soluteCells.setGrid(box, a);
+        ParticleArrays s = solute.view();
+        soluteCells.build(s, offset, shift);
+    }
+    double jump() const { return rate * box.L[2]; }
+    /** Per cell: mass, momentum (x with the image shift) and sum m v^2, of solvent and solutes. */
+    std::vector<std::array<double, 5>> cellSums() const {
+        std::vector<std::array<double, 5>> sums(cells.numCells(), {0, 0, 0, 0, 0});
+        auto add = [&](const CellList& list, const ParticleStorage& P, int i, double mass) {
+            const double vx = P.vx[i] + list.imageOf()[i] * jump();
+            auto& s = sums[list.cellOf()[i]];
+            s[0] += mass, s[1] += mass * vx, s[2] += mass * P.vy[i], s[3] += mass * P.vz[i];
+            s[4] += mass * (vx * vx + P.vy[i] * P.vy[i] + P.vz[i] * P.vz[i]);
+        };
+        for (int i = 0; i < solvent.size(); i++) add(cells, solvent, i, m);
+        for (int i = 0; i < solute.size(); i++) add(soluteCells, solute, i, solute.mass[i]);
+        return sums;
+    }
+    /** sum_i Delta p_x r_z, r_z from the cell's centre (nearest image), from the velocities before and after. */
+    double moment(const ParticleStorage& beforeSolvent, const ParticleStorage& beforeSolute) const {
+        double sum = 0;
+        auto add = [&](const CellList& list, const ParticleStorage& P, const ParticleStorage& B, int i, double mass) {
+            double lo[3];
+            list.cellLower(list.cellOf()[i], lo);
+            double d = P.z[i] - (lo[2] + 0.5 * a);
+            d -= box.L[2] * std::floor(d / box.L[2] + 0.5);
+            sum += mass * (P.vx[i] - B.vx[i]) * d;
+        };
+        for (int i = 0; i < solvent.size(); i++) add(cells, solvent, beforeSolvent, i, m);
+        for (int i = 0; i < solute.size(); i++) add(soluteCells, solute, beforeSolute, i, solute.mass[i]);
+        return sum;
+    }
+};
+
+}  // namespace
+
+// Without thermostat every cell keeps its mass-weighted momentum and its kinetic energy, counted with the
+// velocities its particles enter it with (the sheared image's vx + f rate Lz), solutes with their own masses; the
+// stress moment returned is the one computed by hand; and the result is the same bit for bit however the work is
+// split.
+TEST(BulkCollision, ShearedCellsWithSolutesConserveMomentumAndEnergy) {
+    ShearedBox s(3);
+    ASSERT_GT(s.solute.size(), 0);
+    int imaged = 0;
+    for (int i = 0; i < s.solute.size(); i++) imaged += s.soluteCells.imageOf()[i] != 0;
+    ASSERT_GT(imaged, 5);  // the test looks at solutes held through the sheared image
+    const auto before = s.cellSums();
+    const ParticleStorage solvent0 = s.solvent, solute0 = s.solute;
+    SRDParameters p;
+    p.kT = s.kT;
+    p.solventMass = s.m;
+    p.alpha = 2.27;
+    BulkCollision bulk;
+    ParticleArrays sv = s.solvent.view(), uv = s.solute.view();
+    double moment = 0;
+    ASSERT_TRUE(bulk.collide(p, s.cells, sv, &s.soluteCells, &uv, 11, 7, 3, Parts{3}, s.jump(), &moment));
+    const auto after = s.cellSums();
+    int changed = 0;
+    for (size_t c = 0; c < before.size(); c++) {
+        for (int q = 1; q < 4; q++) ASSERT_NEAR(after[c][q], before[c][q], 1e-11 * (1 + std::abs(before[c][q])));
+        ASSERT_NEAR(after[c][4], before[c][4], 1e-11 * before[c][4]);
+    }
+    for (int i = 0; i < s.solvent.size(); i++) changed += s.solvent.vx[i] != solvent0.vx[i];
+    ASSERT_GT(changed, s.solvent.size() / 2);
+    const double expected = s.moment(solvent0, solute0);
+    ASSERT_NEAR(moment, expected, 1e-10 * std::abs(expected));
+    ASSERT_GT(std::abs(expected), 1.0);  // a shear flow's collisions carry momentum across the cells
+    // One part or five: the same velocities and moment, bit for bit.
+    for (int parts : {1, 5}) {
+        ShearedBox t(3);
+        ParticleArrays tv = t.solvent.view(), tu = t.solute.view();
+        double m2 = 0;
+        BulkCollision other;
+        ASSERT_TRUE(other.collide(p, t.cells, tv, &t.soluteCells, &tu, 11, 7, parts, Parts{parts}, t.jump(), &m2));
+        ASSERT_EQ(m2, moment) << parts;
+        for (int i = 0; i < t.solvent.size(); i++) {
+            ASSERT_EQ(t.solvent.vx[i], s.solvent.vx[i]);
+            ASSERT_EQ(t.solvent.vz[i], s.solvent.vz[i]);
+        }
+        for (int i = 0; i < t.solute.size(); i++) ASSERT_EQ(t.solute.vx[i], s.solute.vx[i]);
+    }
+}
+
+// The rescaling thermostat sets every cell of two or more particles to exactly 3 (N_c - 1)/2 kT relative to its
+// mean velocity (with the image shift), keeping its momentum: an energy taken from absolute velocities, or
+// without the shift, would not.
+TEST(BulkCollision, RescalingThermostatSetsEveryShearedCellToKT) {
+    ShearedBox s(5);
+    const auto before = s.cellSums();
+    SRDParameters p;
+    p.kT = s.kT;
+    p.solventMass = s.m;
+    p.thermostat = Thermostat::Rescale;
+    BulkCollision bulk;
+    ParticleArrays sv = s.solvent.view(), uv = s.solute.view();
+    ASSERT_TRUE(bulk.collide(p, s.cells, sv, &s.soluteCells, &uv, 2, 9, 2, Parts{2}, s.jump()));
+    const auto after = s.cellSums();
+    std::vector<int> count(s.cells.numCells(), 0);
+    for (int i = 0; i < s.solvent.size(); i++) count[s.cells.cellOf()[i]]++;
+    for (int i = 0; i < s.solute.size(); i++) count[s.soluteCells.cellOf()[i]]++;
+    int tested = 0;
+    for (size_t c = 0; c < after.size(); c++) {
+        if (count[c] < 2) continue;
+        const auto& q = after[c];
+        const double K = 0.5 * (q[4] - (q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) / q[0]);
+        ASSERT_NEAR(K, 1.5 * (count[c] - 1) * s.kT, 1e-9 * K) << "cell " << c;
+        for (int d = 1; d < 4; d++) ASSERT_NEAR(q[d], before[c][d], 1e-11 * (1 + std::abs(before[c][d])));
+        tested++;
+    }
+    ASSERT_GT(tested, 100);
+}
