@@ -41,13 +41,6 @@ PIECE = 2.0          # tau per piece: a run killed at any moment loses at most o
 EARLY = 6.0          # tau: no early stop before this
 
 
-def settled_alpha(t, alpha):
-    """analysis.settled over the last quarter of the run (at least 2 tau): (settled, drift, noise)."""
-    if len(t) < 8:
-        return False, float("nan"), float("nan")
-    return analysis.settled(t, alpha, fraction=0.25, minimum=2.0)
-
-
 def onset(t, alpha, level=0.5, hold=1.0):
     """The first time (tau) from which alpha stays above ``level`` for at least ``hold`` tau, or nan."""
     above = alpha > level
@@ -79,15 +72,12 @@ def threshold_task(point):
         before = run.currentStep
         run.advance()
         simulated += (run.currentStep - before) * runs.DT / run.tau
-        t, alpha, _ = paper.trace(run.csv)
-        ok, _, _ = settled_alpha(t, alpha)
-        if taus >= EARLY and ok and analysis.classify_shape(alpha[t >= t[-1] * 0.75]) == "prolate":
+        row = paper.describe(*paper.trace(run.csv), tail=0.25)
+        if taus >= EARLY and row["settled"] and row["final_shape"] == "prolate":
             break
     t, alpha, theta = paper.trace(trace)
     row = paper.describe(t, alpha, theta, tail=0.25)
-    ok, drift, noise = settled_alpha(t, alpha)
-    row.update({"settled": int(ok), "alpha_drift": round(drift, 4), "alpha_noise": round(noise, 4),
-                "onset_tau": round(onset(t, alpha), 3), "turned": int(row["final_shape"] == "prolate"),
+    row.update({"onset_tau": round(onset(t, alpha), 3), "turned": int(row["final_shape"] == "prolate"),
                 "seconds_per_tau": round((time.time() - start) / simulated, 1) if simulated > 0 else float("nan")})
     return row
 

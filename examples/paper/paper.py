@@ -68,10 +68,17 @@ def describe(t, alpha, theta, tail=1 / 3):
 
     am, ae = mean_error(aa)
     tm, te = mean_error(th)
+    # Settled: alpha over the last quarter (at least 2 tau) drifts by less than its noise; otherwise the last state
+    # is a transient, reported as "not settled", never as a final state.
+    if len(t) >= 8:
+        ok, adrift, anoise = analysis.settled(t, alpha, fraction=0.25, minimum=min(2.0, t[-1] - t[0]))
+    else:
+        ok, adrift, anoise = False, float("nan"), float("nan")
     drift = float(np.polyfit(tt, np.unwrap(2 * th) / 2, 1)[0] * (tt[-1] - tt[0])) if len(tt) >= 3 else float("nan")
     return {"motion": motion, "final_shape": analysis.classify_shape(aa), "asphericity_mean": round(am, 4),
             "theta_drift": round(drift, 3),
             "asphericity_error": round(ae, 4), "inclination_mean": round(tm, 4), "inclination_error": round(te, 4),
+            "settled": int(ok), "alpha_drift": round(adrift, 4), "alpha_noise": round(anoise, 4),
             "taus_simulated": round(float(t[-1]), 3)}
 
 
@@ -174,8 +181,9 @@ def write_csv(path, rows, columns):
         w.writerows(rows)
 
 
-SHEAR_COLUMNS = ["eta_mb_star", "shear_rate_star", "start_shape", "motion", "final_shape", "asphericity_mean",
-                 "asphericity_error", "inclination_mean", "inclination_error", "theta_drift", "taus", "seed", "item"]
+SHEAR_COLUMNS = ["eta_mb_star", "shear_rate_star", "start_shape", "motion", "final_shape", "settled",
+                 "asphericity_mean", "asphericity_error", "alpha_drift", "alpha_noise", "inclination_mean",
+                 "inclination_error", "theta_drift", "taus", "seed", "item"]
 
 
 def update_shear_phases(rows, item):
