@@ -2,7 +2,7 @@
 """Why our shear results differ from the paper's: the runs that test each suspected cause, with seeds enough to
 give each effect an error.
 
-Two parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes_<part>/``:
+Three parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes_<part>/``:
 
 - ``threshold``: the discocyte-to-prolate threshold at the lowest membrane viscosity (eta*_mb = 0.4, the floor of
   the calibration) from gamma* = 0.5, 0.75, 1.0, 1.5 with several seeds, each run up to ``--taus`` (default 20)
@@ -17,10 +17,13 @@ Two parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes_
   Safran 1987), whatever the tension; Z_2 = 55/6 without membrane viscosity (plus the membrane's own term). If the
   flow's drive on our discocyte were 4-5 times too strong for its eta0 (as the phenomenological fit's A and
   zeta_alpha suggest), eta_eff would come out 4-5 times eta0.
+- ``capillary``: the mean velocity v_m of the solvent with the fluid vesicle inside (item 6's labels are the empty
+  capillary's Poiseuille value for the same body force), over tau 1-3 from the discocyte.
 
 Usage (from examples/paper/, PY = PYTHONPATH=../../build/lib/python3/dist-packages /usr/bin/python3):
     PY causes.py threshold [--seeds 11 12 13] [--rates 0.5 0.75 1.0 1.5] [--taus 20] [--workers 2]
     PY causes.py relaxation [--seeds 11 12 13] [--length 1500]
+    PY causes.py capillary [--seeds 11]
     PY causes.py threshold --plot-only
 Writes results/causes_threshold.csv, results/causes_relaxation.csv and figures/causes.png.
 """
@@ -206,6 +209,59 @@ def relaxation_task(point):
 
 
 # ---------------------------------------------------------------------------------------------------------------
+# the mean velocity in the capillary with the vesicle inside
+
+class FlowReporter:
+    """Every ``interval`` steps one row: t/tau, the mean solvent velocity along the capillary (all particles, inside
+    and outside the membrane: the flux through a cross-section over the tube's area) and the vesicle's centroid
+    velocity along it (nm/ps)."""
+
+    def __init__(self, path, interval, tau, append=False):
+        self._path, self._interval, self._tau = path, int(interval), tau
+        if not append or not os.path.exists(path):
+            with open(path, "w") as f:
+                f.write("t_over_tau,solvent_vz,vesicle_vz\n")
+
+    def describeNextReport(self, simulation):
+        return (self._interval - simulation.currentStep % self._interval, False, True, False, False, None)
+
+    def report(self, simulation, state):
+        import openmm
+        v = state.getVelocities(asNumpy=True).value_in_unit(openmm.unit.nanometer / openmm.unit.picosecond)
+        solvent = simulation.integrator.getSolventVelocities()
+        with open(self._path, "a") as f:
+            f.write("%.5g,%.6g,%.6g\n" % (state.getTime().value_in_unit(openmm.unit.picosecond) / self._tau,
+                                          float(np.mean(solvent[:, 2])), float(np.mean(v[:, 2]))))
+
+
+def capillary_flow_task(point):
+    """The fluid vesicle of item 6 (V* = 0.59 discocyte on the axis, eta*_mb = 3, R_cap = 8 nm) at the body force of
+    the empty capillary's v_m = label R_cap / tau (a sweep task): point = {vm_tau_over_rcap, seed, taus, average_from}.
+    Returns the mean solvent velocity with the vesicle inside over t >= average_from tau, in units of R_cap / tau
+    (the label is the empty tube's), its standard error from 4 blocks, and the vesicle's own mean velocity."""
+    d = point["directory"]
+    start = time.time()
+    run = runs.capillary(point["vm_tau_over_rcap"], taus=point["taus"], radius=8.0, eta_mb_star=3.0,
+                         vesicle=paper.vesicle("discocyte"), output=os.path.join(d, "trace"),
+                         threads=int(os.environ.get("PAPER_THREADS", "1")), seed=point["seed"],
+                         checkpoint=os.path.join(d, "run.chk"))
+    resumed = os.path.exists(run.checkpoint)
+    flow = os.path.join(d, "flow.csv")
+    run.reporters.append(FlowReporter(flow, int(round(0.05 * run.tau / runs.DT)), run.tau, append=resumed))
+    run.advance()
+    rows = reporters.read_rows(flow)
+    t = np.array([float(r["t_over_tau"]) for r in rows])
+    keep = t >= point["average_from"]
+    scale = 8.0 / run.tau
+    vz = np.array([float(r["solvent_vz"]) for r in rows])[keep] / scale
+    vv = np.array([float(r["vesicle_vz"]) for r in rows])[keep] / scale
+    blocks = np.array([b.mean() for b in np.array_split(vz, 4)])
+    t_all, alpha, _ = paper.trace(run.csv)
+    return {"vm_measured": round(float(vz.mean()), 4), "vm_error": round(float(blocks.std(ddof=1) / 2), 4),
+            "vesicle_velocity": round(float(vv.mean()), 4),
+            "asphericity_mean": round(float(alpha[t_all >= point["average_from"]].mean()), 4),
+            "seconds_per_tau": round((time.time() - start) / point["taus"], 1)}
+
 
 THRESHOLD_COLUMNS = ["eta_mb_star", "shear_rate_star", "seed", "taus_simulated", "final_shape", "turned", "settled",
                      "asphericity_mean", "asphericity_error", "alpha_drift", "alpha_noise", "onset_tau", "motion",
@@ -241,7 +297,7 @@ def plot(rows, table, crossing, error, png):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("part", choices=("threshold", "relaxation"))
+    parser.add_argument("part", choices=("threshold", "relaxation", "capillary"))
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     parser.add_argument("--rates", type=float, nargs="+", default=list(RATES))
     parser.add_argument("--taus", type=float, default=20.0, help="the longest run, in tau (threshold)")
@@ -264,6 +320,17 @@ def main():
         for g, k, n, p, e in table:
             print("gamma* = %g: %d of %d turned prolate (%.2f +- %.2f)" % (g, k, n, p, e))
         print("threshold (half turned within the runs) gamma* = %.3g +- %.2g" % (crossing, error))
+    elif a.part == "capillary":
+        name = "causes_capillary"
+        points = [{"vm_tau_over_rcap": v, "seed": s, "taus": 3.0, "average_from": 1.0} for v in (0.5, 1.0, 1.5, 2.0)
+                  for s in a.seeds]
+        rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if a.plot_only else
+                paper.run_sweep(capillary_flow_task, points, name, a.workers, a.scheduler))
+        paper.write_csv(os.path.join(paper.RESULTS, "causes_capillary.csv"),
+                        sorted(rows, key=lambda r: float(r["vm_tau_over_rcap"])), list(rows[0]) if rows else [])
+        for r in rows:
+            print("label %s: v_m with the vesicle %s +- %s R_cap/tau, vesicle %s" % (
+                r["vm_tau_over_rcap"], r["vm_measured"], r["vm_error"], r["vesicle_velocity"]))
     else:
         name = "causes_relaxation"
         points = [{"eta_mb_star": ETA, "seed": s, "length": a.length, "equilibrate": 100.0} for s in a.seeds]
