@@ -4,7 +4,7 @@
 # (benchmarks/coupled_step.py: the 642-vertex sphere in the 36 x 16 x 24 nm box, gamma* = 0.5, thermostat) and how
 # well the integrator keeps a vesicle's energy without solvent over the same 10 ps
 # (benchmarks/energy_conservation.py, default step energy tolerance). The defaults are mass 1 and 20 steps
-# (dt = h/20, physics.md); any other choice changes the model and needs its observables checked again.
+# (dt = h/20, docs/model.md section 1); any other choice changes the model and needs its observables checked again.
 # Usage: benchmarks/vertex_mass_scan.sh [BUILD_DIR] [MASSES] [STEPS]   e.g. build "1 4 25" "20 10 5"
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Track which solvent particles are inside a fluid vesicle at rest over a long run (physics.md section 4).
+"""Track which solvent particles are inside a fluid vesicle at rest over a long run (docs/model.md section 4).
 
 A 162-vertex vesicle (bonds about 1 nm, kappa = 20 kBT, tethers, area and volume constraints, bond flips) in a
 10^3 nm^3 box of solvent at n = 10, h = 0.1 ps, dt = h/20, thermostat on. The side of every solvent particle

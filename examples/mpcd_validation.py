@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Validate the MPCD solvent against SRD theory (physics.md sections 3 and 5), using the public API only.
+"""Validate the MPCD solvent against SRD theory (docs/model.md sections 3 and 5), using the public API only.
 
 1. Shear viscosity from the Lees–Edwards shear stress, for rotation angles 130 and 90 degrees.
 2. Poiseuille flow in a capillary and in a slit: curvature of the parabola and the wall slip.

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Item 5 of the paper: the phases over gamma* and eta*_mb from both starting shapes: (i) tank-treading
 discocyte, (ii) tank-treading prolate, (iii) tumbling prolate, (iv) tumbling with shape oscillations, and the
-transitions between them (physics.md section 7).
+transitions between them (docs/model.md section 7).
 
 Runs the grid below (points already run by items 2-4 are taken from results/shear_phases.csv, not run again),
 merges its finished runs into results/shear_phases.csv (with --plot-only, those finished so far) and draws

@@ -1,5 +1,5 @@
 """Shared parts of the scripts that reproduce Noguchi & Gompper, J. Phys.: Condens. Matter 17, S3439 (2005)
-(physics.md section 7): the prepared vesicles, the sweep tasks (one simulation per point, resumable from its own
+(docs/model.md section 7): the prepared vesicles, the sweep tasks (one simulation per point, resumable from its own
 checkpoint) and the writers of ``results/*.csv``.
 
 Each ``examples/paper/item*.py`` script runs its points through ``openmmvesicle.sweep`` into

@@ -14,7 +14,7 @@ namespace VesiclePlugin {
 
 /**
  * Multi-particle collision dynamics (MPCD) in its stochastic-rotation (SRD) form, with the System's particles
- * moved by velocity Verlet between collisions (physics.md sections 3 to 5).
+ * moved by velocity Verlet between collisions (docs/model.md sections 3 to 5).
  *
  * The solvent belongs to this integrator, not to the System: n point particles of mass m per cubic cell of
  * size a, filled at Context creation uniformly in the free volume with Maxwell–Boltzmann velocities at kT
@@ -138,7 +138,7 @@ public:
      * The number of times solvent particles bounced from membrane triangles so far. Every MembraneForce of the
      * System is impermeable to the solvent: a particle whose path crosses a triangle (its vertices moving
      * linearly over the collision interval) is bounced back relative to the local membrane velocity, and the
-     * momentum goes to the triangle's vertices (physics.md section 4).
+     * momentum goes to the triangle's vertices (docs/model.md section 4).
      */
     long long getNumMembraneBounces() const;
     /** The current Lees–Edwards offset of the image above the box along x (nm). */

@@ -126,7 +126,7 @@ public:
     void getVolumeConstraint(int membrane, double& kV, double& V0) const;
 
     /**
-     * Switch on Monte Carlo bond flips, which make the membrane fluid (physics.md section 1). Every interval
+     * Switch on Monte Carlo bond flips, which make the membrane fluid (docs/model.md section 1). Every interval
      * steps of whatever integrator runs the Context, attemptsPerBond times the number of bonds flips are tried
      * one after another: a bond ij shared by triangles (i, j, k) and (j, i, l), chosen uniformly, is replaced by
      * kl with probability min[1, exp(-dU/kT)], dU the change of the whole energy of this force. Flips are

@@ -1,4 +1,4 @@
-"""Shape measures of a membrane (physics.md section 6), from vertex positions or area and volume."""
+"""Shape measures of a membrane (docs/model.md section 6), from vertex positions or area and volume."""
 import math
 
 import numpy as np
@@ -55,7 +55,7 @@ def principal_axes(positions):
 
 
 def inclination_angle(positions, flow_axis=0, gradient_axis=2):
-    """Inclination angle theta (radians, in (-pi/2, pi/2]) of a membrane in shear flow (physics.md section 6).
+    """Inclination angle theta (radians, in (-pi/2, pi/2]) of a membrane in shear flow (docs/model.md section 6).
 
     theta is the angle from the flow direction to the longest principal axis of the gyration tensor of the
     positions projected onto the flow-gradient plane (its 2x2 flow-gradient block), counted positive towards
@@ -129,7 +129,7 @@ def classify_motion(times, angles, drift_tolerance=0.2):
 
 def classify_shape(alphas, threshold=0.5, low=0.4, high=0.6):
     """Classify a time series of asphericities (e.g. the last part of a run) as 'discocyte', 'prolate' or
-    'oscillating' (physics.md section 7: alpha about 0.2 for a discocyte, 0.8 for a prolate at V* = 0.59).
+    'oscillating' (docs/model.md section 7: alpha about 0.2 for a discocyte, 0.8 for a prolate at V* = 0.59).
 
     'oscillating': the series goes from below ``low`` to above ``high`` and back (or the reverse), i.e. it passes
     the band [low, high] at least twice, as the shape oscillations of a tumbling vesicle do; otherwise 'prolate'
@@ -201,7 +201,7 @@ def wham(samples, centres, stiffness, kT=1.0, bins=40, value_range=None, toleran
 
 def shape_model(alpha_grid, free_energy, shear_rate_star, alpha0, theta0, taus, dt=1e-3, zeta=100.0, A=12.0,
                 B=(1.1, -0.17), kT_over_kappa=0.05, noise=True, seed=0, every=50):
-    """Integrate the phenomenological model of Noguchi & Gompper (physics.md section 7) for alpha(t), theta(t):
+    """Integrate the phenomenological model of Noguchi & Gompper (docs/model.md section 7) for alpha(t), theta(t):
 
         zeta dalpha/dt = -dF/dalpha + A gamma* sin 2 theta + (noise),
         dtheta/dt = (gamma* / 2) (-1 + B(alpha) cos 2 theta) + (noise),   B(alpha) = B[0] + B[1] alpha,
@@ -286,7 +286,7 @@ def rotation_rate(positions, velocities, masses=None, vorticity_axis=1):
     to the centre of mass and r_perp the part of r across the axis.
 
     A tank-treading vesicle keeps theta steady while its membrane rotates: this is then the tank-treading
-    angular frequency (physics.md section 6), in the sense of the flow's own rotation: for shear
+    angular frequency (docs/model.md section 6), in the sense of the flow's own rotation: for shear
     v_x = rate * z (vorticity +rate about y) a rigid body would turn at +rate/2. Average it over many samples:
     single samples carry the thermal motion.
 
@@ -312,7 +312,7 @@ def rotation_rate(positions, velocities, masses=None, vorticity_axis=1):
 
 
 def inside(points, vertices, triangles, box=None, chunk=2000):
-    """Which points lie inside a closed, outward-oriented triangulated surface (physics.md section 6: the
+    """Which points lie inside a closed, outward-oriented triangulated surface (docs/model.md section 6: the
     number of solvent particles inside a vesicle is ``inside(...).sum()``).
 
     Winding number: the solid angles of the triangles seen from each point (Van Oosterom-Strackee) sum to

@@ -1,7 +1,7 @@
 """Builders: triangulated spheres, the membrane force of the paper's model, the RBC spring network, a System.
 
 Units are OpenMM's: nm, ps, amu, kJ/mol. Energies that the model gives in units of kBT (kappa, the
-constraint stiffnesses) are taken here in units of the ``kT`` argument, as physics.md states them.
+constraint stiffnesses) are taken here in units of the ``kT`` argument, as docs/model.md states them.
 Triangles are (M, 3) int arrays of vertex indices, counterclockwise seen from outside.
 """
 import math
@@ -148,7 +148,7 @@ def _check_index(value, name):
 
 def membrane_force(triangles, kT=1.0, kappa=20.0, area=None, volume=None, area_stiffness=5000.0,
                    volume_stiffness=5000.0, flips=None, offset=0, membrane=0, force=None):
-    """A :class:`openmmvesicle.MembraneForce` with the model of Noguchi and Gompper (physics.md section 1).
+    """A :class:`openmmvesicle.MembraneForce` with the model of Noguchi and Gompper (docs/model.md section 1).
 
     - tether and excluded volume with prefactor kT and the paper's lengths (l_min, l_c1, l_c0, l_max =
       0.67, 0.85, 1.15, 1.33 nm, b = 1 nm): setTetherParameters(kT);
@@ -166,7 +166,7 @@ def membrane_force(triangles, kT=1.0, kappa=20.0, area=None, volume=None, area_s
     1000 kT/nm^3 (162 vertices, V* = 0.59). The flat-bottomed tether network pulls its area in by an
     entropic tension: measured in a deflation to V* = 0.59 (``deflate``) with k_A = 1000 kT/nm^2, A fell by
     1.2 % (162 vertices) and 0.5 % (500 vertices), i.e. a tension of 5-12 kT/nm^2; at 5000 kT/nm^2 that is
-    0.1-0.25 %, well within the 1 % of physics.md.
+    0.1-0.25 %, well within the 1 % of docs/model.md section 1.
 
     Parameters
     ----------
@@ -239,7 +239,7 @@ def membrane_force(triangles, kT=1.0, kappa=20.0, area=None, volume=None, area_s
 
 
 def rbc_spring_network(triangles, positions, shear_modulus, offset=0, periodic_box=None):
-    """The red blood cell's elastic network (physics.md section 2) as an ``openmm.HarmonicBondForce``.
+    """The red blood cell's elastic network (docs/model.md section 2) as an ``openmm.HarmonicBondForce``.
 
     One harmonic bond per edge of the triangulation (openmmvesicle.mesh.edges), between particles
     offset + i and offset + j, with the rest length |r_i - r_j| of the given positions and the spring constant
@@ -376,7 +376,7 @@ def vesicle_system(vertices, triangles, box, mass=1.0, kT=1.0, kappa=20.0, reduc
 
 
 def asphericity_restraint(particles, target, stiffness, centre=(0.0, 0.0, 0.0)):
-    """An umbrella on the asphericity of a set of particles (physics.md section 6): a ``openmm.CustomCVForce`` of
+    """An umbrella on the asphericity of a set of particles (docs/model.md section 6): a ``openmm.CustomCVForce`` of
     energy (stiffness / 2) (alpha - target)^2, with alpha = 1 - 3 I2 / I1^2 from the invariants I1, I2 of the
     gyration tensor (1/N) sum (r - r_cm)(r - r_cm)^T of the particles, the same alpha as
     ``analysis.asphericity``. Its sums over the particles are CustomExternalForces of the unwrapped positions

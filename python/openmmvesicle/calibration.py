@@ -1,4 +1,4 @@
-"""Membrane viscosity as a function of the bond-flip rate: the measured calibration (physics.md section 1).
+"""Membrane viscosity as a function of the bond-flip rate: the measured calibration (docs/model.md section 1).
 
 The flip rate Gamma (attempts per bond per ps) sets the membrane's 2D shear viscosity eta_mb: fewer flips, more
 viscous. The papers do not tabulate it; ``data/membrane_viscosity.csv`` holds our measurements for the paper's

@@ -1,4 +1,4 @@
-"""Flow measurements on the MPCD solvent and the SRD theory they are compared with (physics.md sections 3, 5).
+"""Flow measurements on the MPCD solvent and the SRD theory they are compared with (docs/model.md sections 3, 5).
 
 Arrays are numpy (N, 3) in nm and nm/ps, as MPCDIntegrator.getSolventPositions/Velocities return them.
 """

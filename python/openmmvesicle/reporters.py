@@ -54,7 +54,7 @@ def membrane_triangles(force, context):
 def mean_curvature(positions, triangles):
     """The discrete mean curvature H (1/nm) at each vertex of a closed triangulated surface: |L_i| / (2 sigma_i) with
     the Gompper-Kroll (cotangent) Laplacian L_i = sum_j (sigma_ij / l_ij) r_ij and the dual area sigma_i of
-    physics.md section 1, signed positive where the surface bulges outward (a sphere of radius R: 1/R).
+    docs/model.md section 1, signed positive where the surface bulges outward (a sphere of radius R: 1/R).
 
     positions: (N, 3) nm; triangles: (M, 3) indices into positions, counterclockwise seen from outside.
     Returns an (N,) array (0 for vertices not in any triangle)."""

@@ -1,4 +1,4 @@
-"""Runs in a few lines: reduced parameters in, a ready ``openmm.app.Simulation`` out (physics.md sections 3-7).
+"""Runs in a few lines: reduced parameters in, a ready ``openmm.app.Simulation`` out (docs/model.md sections 3-7).
 
     from openmmvesicle import runs
     simulation = runs.shear(0.5, taus=2)     # the vesicle prepared (and cached) and everything in place

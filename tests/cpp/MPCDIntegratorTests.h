@@ -207,7 +207,7 @@ TEST(MPCDIntegrator, ThermostatHoldsTemperatureInShear) {
 }
 
 TEST(MPCDIntegrator, LeesEdwardsGivesLinearProfile) {
-    // Simple shear: <vx>(z) = rate (z - Lz/2), slope and zero at the box centre (physics.md section 5).
+    // Simple shear: <vx>(z) = rate (z - Lz/2), slope and zero at the box centre (docs/model.md section 5).
     STATISTICAL_TEST_ON_CPU_ONLY();
     const double L = 8.0, rate = 0.2;
     Fluid f(L);
@@ -257,7 +257,7 @@ TEST(MPCDIntegrator, LeesEdwardsGivesLinearProfile) {
 }
 
 TEST(MPCDIntegrator, ShearStressGivesTheViscosity) {
-    // physics.md: n = 10, alpha = 130 deg, h = 0.1 give eta = 0.486 + 8.214 = 8.700 (Kikuchi et al. 2003).
+    // docs/model.md section 3: n = 10, alpha = 130 deg, h = 0.1 give eta = 0.486 + 8.214 = 8.700 (Kikuchi et al. 2003).
     // 10^3 cells at shear rate 0.1: 600 collisions of equilibration, 8000 measured; the standard error of
     // the mean stress, from 20 block means, is about 1 % of eta.
     STATISTICAL_TEST_ON_CPU_ONLY();
@@ -286,14 +286,15 @@ TEST(MPCDIntegrator, ShearStressGivesTheViscosity) {
 }
 
 TEST(MPCDIntegrator, PoiseuilleFlowHasNoSlip) {
-    // physics.md section 5: v_z(r) = n m g (R^2 - r^2)/(4 eta) in a capillary, v_x(s) = n m g (H^2 - s^2)/(2 eta)
+    // docs/model.md section 5: v_z(r) = n m g (R^2 - r^2)/(4 eta) in a capillary, v_x(s) = n m g (H^2 - s^2)/(2 eta)
     // in a slit, with eta = 8.70 (n = 10, alpha = 130 deg, h = 0.1). Radius / half-width 4 nm, g = 0.1 nm/ps^2 (the
     // centre at 0.46 of the thermal speed; wall shear rate 0.23/ps, gamma h = 0.02: Newtonian), 600 collisions to
     // develop the flow (the slowest mode decays as exp(-5.8 eta t/(rho R^2)): e^-19), then 16 blocks of 400 with 40
     // snapshots each. sigma: the standard error of the block values (thermal flow fluctuations, correlated over ~30
     // collisions, dominate); measured at 8 seeds 0.6-1.6 % of the curvature, 0.25-0.5 % of the centre velocity for
-    // the wall velocity, with 10 blocks. Curvature within 2 % (the viscosity formula holds within ~1 % at lambda =
-    // 0.1 a, physics.md section 8; measured means +0.5 %) + 4 sigma, and 4 sigma < 7 %: a 10 % viscosity error fails.
+    // the wall velocity, with 10 blocks. Curvature within 2 % (the viscosity formula holds within ~1 % at
+    // lambda = 0.1 a, docs/model.md section 8; measured means +0.5 %) + 4 sigma, and 4 sigma < 7 %: a 10 % viscosity
+    // error fails.
     // The extrapolated wall velocity zero within 1 % of the centre velocity + 4 sigma (a slip length of 0.1 a is 5 %).
     // (It was 3 % + 3 sigma and 1 % + 3 sigma at g = 0.05, with "too noisy" at sigma > 2 %: that failed 4 seeds in 5.)
     STATISTICAL_TEST_ON_CPU_ONLY();
@@ -585,7 +586,7 @@ double windingNumber(const Vec3& p, const std::vector<Vec3>& x, const std::vecto
 } // namespace
 
 TEST(MPCDIntegrator, MembraneIsImpermeableAndConservesMomentum) {
-    // physics.md section 4: a 162-vertex vesicle (bonds ~1 nm, kappa = 20 kBT, tethers, bond flips) in the
+    // docs/model.md section 4: a 162-vertex vesicle (bonds ~1 nm, kappa = 20 kBT, tethers, bond flips) in the
     // solvent; solvent particles bounce from its moving triangles and give their momentum to the vertices.
     // Over 2000 MD steps (100 collisions) the number of solvent particles inside never changes, and solvent
     // plus membrane keep their total momentum (no thermostat, no walls).

@@ -80,7 +80,7 @@ const double RADIUS = 6.64;
 } // namespace
 
 TEST(MembraneForce, BendingEnergyOfSphere) {
-    // physics.md: on a triangulated sphere E_bend = 8 pi kappa (mesh area)/(4 pi R^2) to about 1e-4, and
+    // docs/model.md section 1: on a triangulated sphere E_bend = 8 pi kappa (mesh area)/(4 pi R^2) to about 1e-4, and
     // icospheres give E/(8 pi kappa) = 0.98129 (162 vertices) and 0.99526 (642 vertices).
     const double expected[] = {0.98129, 0.99526};
     for (int subdivisions : {2, 3}) {

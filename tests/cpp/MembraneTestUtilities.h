@@ -80,7 +80,7 @@ inline double meshVolume(const std::vector<Vec3>& x, const std::vector<Triangle>
 }
 
 /**
- * The Gompper–Kroll bending energy written bond by bond, as in physics.md, independently of the plugin:
+ * The Gompper–Kroll bending energy written bond by bond, as in docs/model.md section 1, independently of the plugin:
  * for bond ij with triangles (i, j, k) and (j, i, l), sigma_ij = l_ij (cot theta_k + cot theta_l)/2,
  * sigma_i = (1/4) sum_j sigma_ij l_ij, E = (kappa/2) sum_i |sum_j (sigma_ij/l_ij) r_ij|^2 / sigma_i.
  */

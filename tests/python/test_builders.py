@@ -38,7 +38,7 @@ def test_sphere_is_closed_outward_surface_with_even_bonds(n):
     assert np.linalg.norm(x.mean(axis=0)) < 0.05                  # measured <= 0.014 nm (N = 13)
     l = bond_lengths(x, t)
     assert l.mean() == pytest.approx(1.0, rel=1e-12)                # scaled exactly
-    # The tether is flat on [0.85, 1.15] and diverges at 0.67 and 1.33 (physics.md section 1). Measured:
+    # The tether is flat on [0.85, 1.15] and diverges at 0.67 and 1.33 (docs/model.md section 1). Measured:
     # >= 93 % of the bonds in the flat range and all within [0.71, 1.30] for N from 12 to 3000; the thresholds
     # below leave a margin for platform differences in Qhull's tie-breaking.
     assert np.mean((l >= 0.85) & (l <= 1.15)) >= 0.9
@@ -50,8 +50,8 @@ def test_sphere_is_closed_outward_surface_with_even_bonds(n):
 
 def test_sphere_radius_and_bond_length_scaling():
     x, t = builders.sphere(500)
-    # physics.md: about 500 vertices for R0 = 5.7 a. A closed mesh of N vertices has 2N - 4 triangles; were they
-    # equilateral with the mean bond l, R0 = sqrt((2N - 4) (sqrt(3)/4) l^2 / (4 pi)) = 5.858 nm for l = 1 nm.
+    # docs/model.md section 1: about 500 vertices for R0 = 5.7 a. A closed mesh of N vertices has 2N - 4 triangles;
+    # were they equilateral with the mean bond l, R0 = sqrt((2N - 4) (sqrt(3)/4) l^2 / (4 pi)) = 5.858 nm for l = 1 nm.
     # Edges that spread (relative std s, 6.6 % here) lower the area by O(s^2) ~ 0.5-1 %, R0 by half that:
     # within 1 %. (The paper's R0 = 5.7 then means a mean bond of 0.97-0.98 a.)
     e = mesh.edges(t)
@@ -78,8 +78,8 @@ def test_sphere_rejects_bad_input(args):
 
 def test_sphere_energy_in_membrane_force():
     # The sphere is a valid MembraneForce mesh with finite energy; its bending energy is close to the continuum
-    # sphere's 8 pi kappa (the icosphere of 642 vertices gives 0.99526 of it, physics.md; a less regular mesh
-    # gives a few per cent more, so 5 % is the tolerance), and its tether + repulsion energy is small because
+    # sphere's 8 pi kappa (the icosphere of 642 vertices gives 0.99526 of it, docs/model.md section 1; a less regular
+    # mesh gives a few per cent more, so 5 % is the tolerance), and its tether + repulsion energy is small because
     # almost every bond is in the flat range.
     x, t = builders.sphere(642)
     force = builders.membrane_force(t, kT=1.0, kappa=20.0)
@@ -171,7 +171,7 @@ def test_membrane_force_rejects_bad_input():
 
 
 def test_default_stiffness_keeps_area_and_volume_within_one_percent():
-    # physics.md: A and V within 1 % of their targets. A short Langevin run at kT = 1 from the targets
+    # docs/model.md section 1: A and V within 1 % of their targets. A short Langevin run at kT = 1 from the targets
     # (A0, V0 = the sphere's): the constraints' thermal fluctuation sqrt(kT/(k A0)) is 0.27 % for this 162-vertex
     # vesicle (A0 = 138 nm^2) and 0.26 % in V (V0 = 151 nm^3), so 1 % is 3.7 standard deviations (measured
     # maxima over the run: 0.60 % and 0.58 %; the seeds are fixed, so the run is reproducible). A much softer
@@ -333,7 +333,7 @@ def test_vesicle_system():
 
 
 def test_deflate_to_discocyte_at_paper_reduced_volume():
-    # physics.md section 7: at V* = 0.59 the discocyte is the equilibrium shape (asphericity about 0.2; a
+    # docs/model.md section 7: at V* = 0.59 the discocyte is the equilibrium shape (asphericity about 0.2; a
     # prolate would be about 0.8). A 162-vertex sphere, deflated over 10^4 Langevin steps (50 ps) with bond
     # flips and held for 5000 more, ends discoidal. A free deflation ended in the metastable prolate for 2-4 of
     # seeds 1-8 (asphericity 0.64-0.69); held flat while deflating (deflate's slab), seeds 1-8 all end at
@@ -353,7 +353,7 @@ def test_deflate_to_discocyte_at_paper_reduced_volume():
 def test_deflate_to_prolate_on_request():
     # The prolate is metastable at V* = 0.59: squeezed while deflating (10^4 steps), it stays elongated once
     # released (5000 steps): asphericity measured 0.69-0.70 (162 vertices), against 0.17-0.20 for the free
-    # deflation; physics.md gives about 0.8 for the paper's 500-vertex prolate.
+    # deflation; docs/model.md section 6 gives about 0.8 for the paper's 500-vertex prolate.
     from openmmvesicle import analysis, builders, mesh
     v, t = builders.sphere(162)
     area0 = mesh.area(v, t)
@@ -411,7 +411,7 @@ def _quenched_bending(x, t, seed=4):
 
 
 def test_bending_energies_of_discocyte_and_prolate_match_the_axisymmetric_shape_theory():
-    # physics.md section 7 (Seifert, Berndl, Lipowsky 1991): at V* = 0.59, E_bend / 8 pi kappa = 1.982 for the
+    # docs/model.md section 7 (Seifert, Berndl, Lipowsky 1991): at V* = 0.59, E_bend / 8 pi kappa = 1.982 for the
     # discocyte and 2.114 for the prolate. A triangulated membrane has a discretisation error of second order in
     # the bond length, i.e. ~1/N. Measured (cooled, seeds 1-3): discocyte 1.653-1.660 at N = 162, 1.8977-1.8983 at
     # N = 500 (1.959 at N = 1000); prolate 1.741-1.749 at 162 (too coarse for its ends: asphericity 0.63-0.71),

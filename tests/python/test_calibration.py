@@ -32,7 +32,7 @@ def test_table_is_complete_and_fewer_flips_are_more_viscous():
         assert ok.sum() >= 3, (method, medium)
         rate, eta, error = sub["flip_rate_per_ps"][ok], sub["eta_mb"][ok], sub["eta_mb_error"][ok]
         assert np.all(np.diff(rate) > 0) and np.all(eta > 0) and np.all(error >= 0)
-        # Physics (physics.md section 1): fewer flips, more viscous, by more than the combined errors.
+        # Physics (docs/model.md section 1): fewer flips, more viscous, by more than the combined errors.
         assert eta[0] - eta[-1] > 2 * math.hypot(error[0], error[-1])
         if method == "forced":
             assert np.all(error <= 0.15 * eta)      # the bound on every calibrated point

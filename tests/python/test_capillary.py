@@ -15,7 +15,7 @@ def test_vesicle_in_capillary_flow_is_carried_downstream_and_stays_impermeable(s
     # (50 ps). The body force acts on the solvent near the membrane as a kick per MD step (straight paths for
     # the contact test) and a particle bouncing from the wall is tested against the membrane again: before
     # both, one particle crossed within 2000 steps (measured). The same for a red blood cell (the fixed spring
-    # network of physics.md section 2 on the vertices, mu = 3.4 kT/nm^2, an OpenMM HarmonicBondForce in the
+    # network of docs/model.md section 2 on the vertices, mu = 3.4 kT/nm^2, an OpenMM HarmonicBondForce in the
     # System beside the MembraneForce): the network must ride along, keep the solvent out and hold its springs
     # (no spring stretched beyond l_max: they start as the mesh's bonds).
     v, t = mesh.icosphere(2)

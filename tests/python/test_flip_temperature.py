@@ -1,5 +1,5 @@
 """Bond flips sample exp(-U/kT) at the kT they are given: at two kT, the chain's mean energy against the exact
-Boltzmann mean over the triangulations it visits (physics.md section 1)."""
+Boltzmann mean over the triangulations it visits (docs/model.md section 1)."""
 import numpy as np
 import openmm
 import pytest

@@ -10,7 +10,7 @@ EXAMPLE = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "imper
 
 def test_no_solvent_crosses_the_membrane_in_1e5_steps():
     # 10^5 MD steps of dt = 0.005 ps (5000 collisions, 500 ps), bond flips on, thermostat on, counted every
-    # 5000 steps: no particle may change sides (physics.md section 4), per particle, not by count.
+    # 5000 steps: no particle may change sides (docs/model.md section 4), per particle, not by count.
     out = subprocess.run([sys.executable, EXAMPLE, "--steps", "100000", "--check", "5000"], check=True,
                          capture_output=True, text=True, timeout=3000).stdout
     print(out)

@@ -21,7 +21,7 @@ def context_for(system, positions, platform):
 
 
 def test_bending_energy_of_icosphere_matches_sphere(platform):
-    # physics.md: E_bend = 8 pi kappa (mesh area)/(4 pi R^2) to about 1e-4 on an icosphere.
+    # docs/model.md section 1: E_bend = 8 pi kappa (mesh area)/(4 pi R^2) to about 1e-4 on an icosphere.
     kappa = 20.0
     for n in (2, 3):
         v, t = ov.mesh.icosphere(n)

@@ -1,7 +1,7 @@
-"""Transport and velocity statistics of the MPCD solvent against SRD theory, at non-unit m, a and kT (physics.md
+"""Transport and velocity statistics of the MPCD solvent against SRD theory, at non-unit m, a and kT (docs/model.md
 sections 3, 5 and 8): self-diffusion, the thermostat's Maxwell-Boltzmann distribution in shear, Poiseuille flow in a
 capillary and a slit, and the Lamura walls as a heat bath. Each tolerance is a multiple of a standard error σ written
-next to it, plus the accuracy of the formula where physics.md states one; each "too noisy" assertion makes sure the
+next to it, plus the accuracy of the formula where docs/model.md states one; each "too noisy" assertion makes sure the
 tolerance stays below the 10 % error the test is meant to catch.
 
 These run on the CPU platform only: the Reference platform runs the same solvent code on one thread, and
@@ -46,9 +46,9 @@ def solvent(box, a, m, kT, n, alpha, h, seed, configure=None):
     (1.0, 1.0, 1.0, 5, 90.0, 1.0),  # lambda = a, another density and angle
 ])
 def test_self_diffusion_matches_theory_at_long_mean_free_path(a, m, kT, n, alpha_degrees, h):
-    # D = (kT h / 2m) [3n / (E (1 - cos alpha)) - 1] (physics.md section 3) is the molecular-chaos value: the
+    # D = (kT h / 2m) [3n / (E (1 - cos alpha)) - 1] (docs/model.md section 3) is the molecular-chaos value: the
     # velocity of a particle keeps the fraction g = 1 - (2/3)(1 - cos alpha) E/n of itself per collision, <v_0 v_k>
-    # = 3 (kT/m) g^k. It holds within ~1 % at lambda >~ a (physics.md section 8). Over w collisions the
+    # = 3 (kT/m) g^k. It holds within ~1 % at lambda >~ a (docs/model.md section 8). Over w collisions the
     # mean-square displacement is then 6 D w h - 6 (kT/m) h^2 g (1 - g^w)/(1 - g)^2 (the velocity-Verlet sum of
     # the geometric correlations; at alpha = 90 deg, n = 5, w = 10 the second term is 11 % of the first).
     # Measured: unwrapped solvent positions (the periodic image chosen by the displacement v h the particle
@@ -137,7 +137,7 @@ def test_thermostat_gives_maxwell_boltzmann_velocities_in_shear():
 
 @pytest.mark.parametrize("geometry", ["capillary", "slit"])
 def test_poiseuille_profile_at_non_unit_parameters(geometry):
-    # physics.md section 5 at m = 2.5, a = 0.8 nm, kT = 2.49 (n = 10, alpha = 130 deg, h = 0.1: lambda = 0.125 a):
+    # docs/model.md section 5 at m = 2.5, a = 0.8 nm, kT = 2.49 (n = 10, alpha = 130 deg, h = 0.1: lambda = 0.125 a):
     # v_z(r) = rho g (R^2 - r^2)/(4 eta) in a capillary, v_x(s) = rho g (H^2 - s^2)/(2 eta) in a slit, rho = n m/a^3,
     # eta from flows.srd_viscosity (28.1 amu/(nm ps) here). R = H = 4 nm (5 cells), g so that the centre moves at
     # ~0.7 of the thermal speed sqrt(kT/m) (wall shear rate 0.35/ps, gamma h = 0.035: Newtonian).

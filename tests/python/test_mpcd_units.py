@@ -1,5 +1,5 @@
 """The MPCD solvent at non-unit mass, cell size and kT, and at another angle and density: a missing factor of m, a or
-kT cannot hide behind m = a = kT = 1 (physics.md section 3)."""
+kT cannot hide behind m = a = kT = 1 (docs/model.md section 3)."""
 import math
 
 import numpy as np
@@ -52,7 +52,7 @@ def measured_viscosity(integrator, rate, blocks, collisions_per_block):
 ])
 def test_viscosity_matches_theory(a, m, kT, n, alpha_degrees):
     # eta = eta_kin + eta_coll (Kikuchi et al.), with the mass, cell size and kT where the formula puts them; at
-    # mean free paths lambda = h sqrt(kT/m) of 0.1-0.13 a it holds to about 1 % (physics.md section 8). The
+    # mean free paths lambda = h sqrt(kT/m) of 0.1-0.13 a it holds to about 1 % (docs/model.md section 8). The
     # tolerance: 4 standard errors of the block mean (measured 0.5 % and 1.1 % of eta, 10 blocks of 2000 collisions)
     # plus 2 % for the formula (measured +0.65 % and +1.85 %). A collision that dropped m from
     # the collisional part (eta_coll is proportional to m) would be 60 % off here; one that dropped a or kT, 25 %

@@ -57,7 +57,8 @@ def test_vesicle_reporter_rows_agree_with_the_analysis(tmp_path, capsys):
     assert float(last["asphericity"]) == pytest.approx(analysis.asphericity(p), abs=1e-6)
     assert int(last["inside"]) == analysis.inside(sim.integrator.getSolventPositions(), p, triangles,
                                                   np.array([16.0, 16, 16])).sum()
-    # Area and volume targets are the mesh's own at the start: small errors (stiff constraints, physics.md 1 %).
+    # Area and volume targets are the mesh's own at the start: small errors (stiff constraints, docs/model.md
+    # section 1: 1 %).
     assert abs(float(last["area_error"])) < 0.01 and abs(float(last["volume_error"])) < 0.01
     assert "steps/s" in capsys.readouterr().out
 

@@ -35,7 +35,7 @@ struct MPCDSettings {
 /**
  * The MPCD solvent of one Context and the collision step that couples it to the System's particles.
  *
- * It strings the pieces of internal/mpcd together in the order of physics.md section 3: stream for h
+ * It strings the pieces of internal/mpcd together in the order of docs/model.md section 3: stream for h
  * (walls, body force; mpcd/Streaming.h) and wrap (Lees–Edwards), draw the grid shift, bin solvent and
  * solutes (mpcd/CellList.h), collide (mpcd/SRDCollision.h). Streaming is split over particle ranges and the
  * collision over cell ranges among the executor's threads; all random numbers are functions of

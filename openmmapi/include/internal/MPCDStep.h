@@ -24,7 +24,7 @@ class MembraneForceImpl;
  * executor). Per MD step of length dt:
  *
  *  1. Velocity Verlet for the System's particles with the membranes' tether and excluded-volume terms (the
- *     steep, "fast" forces, physics.md section 8) integrated in sub-steps: an outer half kick with all other
+ *     steep, "fast" forces, docs/model.md section 8) integrated in sub-steps: an outer half kick with all other
  *     forces ("slow": bending, area and volume constraints, springs, any OpenMM force), then the fast forces over
  *     dt by velocity Verlet, then the slow half kick at the new positions (r-RESPA, Tuckerman et al. 1992). A fast
  *     sub-step that would cross a tether wall, or that changes the kinetic plus fast potential energy by more than

@@ -9,7 +9,7 @@
 namespace VesiclePlugin {
 
 /**
- * The geometry of the impermeable membrane for the MPCD solvent (physics.md section 4): where a solvent particle's
+ * The geometry of the impermeable membrane for the MPCD solvent (docs/model.md section 4): where a solvent particle's
  * path meets a moving triangle, and how the path goes on.
  *
  * Over a streaming step of length h the vertices move linearly from their positions at its start to those at

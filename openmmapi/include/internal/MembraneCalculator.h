@@ -122,7 +122,7 @@ public:
     /** The area, volume and each energy term of every membrane (serial). */
     std::vector<MembraneMeasurements> measure(const std::vector<OpenMM::Vec3>& positions);
     /**
-     * Monte Carlo bond flips (physics.md section 1), one after another: attempts times, a bond ij shared by
+     * Monte Carlo bond flips (docs/model.md section 1), one after another: attempts times, a bond ij shared by
      * triangles (i, j, k) and (j, i, l), chosen uniformly, is replaced by kl and the flip accepted with
      * probability min[1, exp(-dU/kT)], dU the change of the whole membrane energy. A flip is rejected when k and
      * l are already bonded, when a degree would leave 3..9, or when |r_k - r_l| >= l_max. Returns the number

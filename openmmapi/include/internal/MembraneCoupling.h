@@ -12,7 +12,7 @@
 namespace VesiclePlugin {
 
 /**
- * The coupling of the membranes and the MPCD solvent (physics.md section 4), apart from the collisions (where
+ * The coupling of the membranes and the MPCD solvent (docs/model.md section 4), apart from the collisions (where
  * the vertices are solutes like any other): the solvent cannot cross a membrane, and bond flips cannot carry
  * solvent across one. This is where a solvent particle bounces off a triangle (the contact geometry itself is
  * MembraneBounce).

@@ -1,7 +1,7 @@
 /*
  * CellList.h -- binning of MPCD particles into shifted collision cells.
  *
- * Physics (physics.md section 3; T. Ihle, D. M. Kroll, PRE 63, 020201 (2001)):
+ * Physics (docs/model.md section 3; T. Ihle, D. M. Kroll, PRE 63, 020201 (2001)):
  * the collision cells are cubes of edge a; before every collision the whole
  * grid is shifted by a random vector s with components uniform in [-a/2, a/2],
  * which restores Galilean invariance when the mean free path h sqrt(kT/m) is

@@ -23,7 +23,7 @@
  * and insideFraction(geom, lo, a) (below) gives the fluid volume fraction of a
  * cell (exact for Bulk and Slit, midpoint quadrature for Cylinder).
  *
- * No-slip walls: bounce-back v -> -v at the wall (physics.md section 5;
+ * No-slip walls: bounce-back v -> -v at the wall (docs/model.md section 5;
  * A. Lamura et al., EPL 56, 319 (2001)); together with the virtual particles
  * in cut cells (SRDCollision.h) it gives no slip at the wall.
  *

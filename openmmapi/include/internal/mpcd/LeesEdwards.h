@@ -4,7 +4,7 @@
  * Box: orthorhombic, positions wrapped into [0,Lx) x [0,Ly) x [0,Lz).
  *
  * Lees-Edwards (A. W. Lees, S. F. Edwards, J. Phys. C 5, 1921 (1972)); the
- * convention of physics.md section 5: flow x, gradient z, vorticity y, mean
+ * convention of docs/model.md section 5: flow x, gradient z, vorticity y, mean
  * flow v = (shearRate * (z - Lz/2), 0, 0) (zero at the box centre). The image
  * of the box above (z + Lz) is displaced in x by
  *     offset(t) = fmod(shearRate * Lz * t, Lx)   (taken in [0, Lx))

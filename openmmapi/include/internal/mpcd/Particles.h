@@ -3,7 +3,7 @@
  *
  * Positions x,y,z (nm), velocities vx,vy,vz (nm/ps), masses (amu) either one
  * uniform value (the MPCD solvent, mass m) or one per particle (solutes such as
- * membrane vertices, which join the collisions with their own mass; physics.md
+ * membrane vertices, which join the collisions with their own mass; docs/model.md
  * section 4). The arrays belong to the caller; the MPCD functions only read and
  * write through this view and never allocate.
  */

@@ -2,7 +2,7 @@
  * SRDCollision.h -- the stochastic rotation dynamics (SRD) collision step of
  * multi-particle collision dynamics.
  *
- * Physics (physics.md section 3; A. Malevanets, R. Kapral, JCP 110, 8605
+ * Physics (docs/model.md section 3; A. Malevanets, R. Kapral, JCP 110, 8605
  * (1999); G. Gompper et al., Adv. Polym. Sci. 221, 1 (2009)): in every
  * collision cell with particles i of mass m_i and velocities v_i,
  *     u   = (sum_i m_i v_i + P_virt) / (sum_i m_i + M_virt)     (cell mean)
@@ -15,7 +15,7 @@
  *
  * Solutes: a second particle set (e.g. membrane vertices, own masses) can be
  * binned with the same grid shift (its own CellList) and joins the cell mean
- * and the rotation (physics.md section 4).
+ * and the rotation (docs/model.md section 4).
  *
  * Lees-Edwards: a particle held through its sheared image (CellList slot
  * flag f = -1, 0, +1) enters with vx + f shearRate Lz; the shift is removed
@@ -42,7 +42,7 @@
  *    with the same shift; they enter u of the cells that hold them. This gives
  *    no slip (README); the Lamura scheme below does not at these parameters.
  *  - WallScheme::Lamura (A. Lamura, G. Gompper, T. Ihle, D. M. Kroll, EPL 56,
- *    319 (2001); physics.md section 5): a cell cut by the wall gets N_v virtual
+ *    319 (2001); docs/model.md section 5): a cell cut by the wall gets N_v virtual
  *    particles of mass m, total momentum P_virt drawn from a Gaussian of zero
  *    mean (wall at rest) and variance N_v m kT per component, where
  *    N_v = n - N_c if N_c < n (VirtualCount::FillToN, n =
@@ -76,7 +76,7 @@ enum class Thermostat { None, Rescale, MaxwellBoltzmann };
 /** Virtual particles at walls (see the header comment). */
 enum class WallScheme {
     Images,  ///< bounce-back images of the real particles near the wall (WallImages.h), default
-    Lamura   ///< Lamura et al.: Gaussian momentum with the wall's mean (physics.md; leaves slip)
+    Lamura   ///< Lamura et al.: Gaussian momentum with the wall's mean (docs/model.md section 5; leaves slip)
 };
 /** Lamura scheme only: how many virtual particles a cut cell gets. */
 enum class VirtualCount {

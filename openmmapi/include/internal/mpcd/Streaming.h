@@ -1,7 +1,7 @@
 /*
  * Streaming.h -- the MPCD streaming step in a confining geometry.
  *
- * Physics (physics.md sections 3 and 5): between collisions every solvent
+ * Physics (docs/model.md sections 3 and 5): between collisions every solvent
  * particle moves ballistically for the collision time h under an optional
  * constant body acceleration g (force / mass), with the exact kinematics
  *     r(h) = r + v h + g h^2 / 2,   v(h) = v + g h.
