@@ -4,9 +4,10 @@
 A 642-vertex icosphere with bonds of about 1 nm (the tether's flat bottom), bending rigidity 20 kBT,
 tether and excluded volume at kBT, and stiff global area and volume constraints. The target volume is
 lowered linearly from the sphere's to V* during a Langevin run at kBT = 1 kJ/mol (T = 120.27 K), then held.
-Bond flips (membrane fluidity) and the solvent come with later parts of the project, so the shape
-stays close to the triangulation it started from; the run shows the force at work and the quantities a
-user plots: reduced volume, area error, bending energy / 8 pi kappa and asphericity.
+It runs the membrane force alone under OpenMM's LangevinMiddleIntegrator, without bond flips (membrane
+fluidity) and without solvent, so the shape stays close to the triangulation it started from (for both, see
+examples/vesicle_in_shear.py); the run shows the force at work and the quantities a user plots: reduced
+volume, area error, bending energy / 8 pi kappa and asphericity.
 
     PYTHONPATH=<prefix>/lib/python3/dist-packages /usr/bin/python3 examples/vesicle_relaxation.py [--steps N]
 """

@@ -49,10 +49,9 @@ amu/(nm ps) (SRD at n = 10, alpha = 130 deg, h = 0.1).
 Each run starts with ``--equilibrate`` ps of Langevin dynamics at kT (friction 1/ps, flips on), because NVE
 from the built sphere (at its energy minimum) would settle near 0.8 kT. The step-energy tolerance is the
 integrator's default, 0.01 kT: with 0.1 kT this membrane loses about 13 kJ/mol per 10 ps in NVE (kinetic
-temperature 0.97 -> 0.87 kT in 50 ps, no flips, measured with this release; an older integrator, with 1 kT,
-heated it instead), with 0.01 kT the total energy stays within 3 kJ/mol over 50 ps. ``--series PREFIX`` saves the amplitude series per rate, and
+temperature 0.97 -> 0.87 kT in 50 ps, no flips), with 0.01 kT the total energy stays within 3 kJ/mol over 50 ps. ``--series PREFIX`` saves the amplitude series per rate, and
 ``--from-series PREFIX`` analyses saved series again without simulating. ``--pieces DIR`` makes the work
-resumable: each (rate, seed) run (a few minutes) is saved to DIR when it ends and loaded when it is there.
+resumable: each (rate, seed) run is saved to DIR when it ends and loaded when it is there.
 
 Units: nm, ps, amu, kJ/mol; eta_mb in amu/ps (= kJ/mol ps/nm^2).
 

@@ -201,7 +201,7 @@ TEST(MPCDIntegrator, ThermostatHoldsTemperatureInShear) {
     // 5120 particles: each estimate has a relative error sigma_1 = sqrt(2/(3N)) = 1.1 %. The thermostat draws every
     // cell's relative kinetic energy afresh at each collision, so samples 10 collisions apart are independent (only
     // the few slow flow modes, ~kT each of 3N kT, carry over): sigma = sigma_1/sqrt(40) = 0.18 %, tolerance 4 sigma
-    // (0.7 %; it was 3 %). A thermostat at 0.98 kT fails.
+    // (0.7 %). A thermostat at 0.98 kT fails.
     const double sigma = std::sqrt(2.0 / (3 * f.integrator->getNumSolventParticles())) / std::sqrt((double) samples);
     EXPECT_NEAR(sum / samples, 1.0, 4 * sigma);
 }
@@ -244,7 +244,7 @@ TEST(MPCDIntegrator, LeesEdwardsGivesLinearProfile) {
     // sigma: the standard error of the 10 block means (100 collisions each; the slab velocities' slowest mode, k =
     // 2 pi/L, decays in L^2 rho/(4 pi^2 eta) = 19 collisions, so blocks are nearly independent). A slab mean of 640
     // particles fluctuates by 1/sqrt(640) = 0.04 nm/ps per snapshot, 0.6 % of rate L/2 on the slope over ~25
-    // independent snapshots; measured sigma ~0.5 % of the rate. Tolerance 4 sigma (it was 10 %), and 4 sigma below
+    // independent snapshots; measured sigma ~0.5 % of the rate. Tolerance 4 sigma, and 4 sigma below
     // 5 % so that a Lees-Edwards velocity jump 5 % short fails. The intercept is the mean velocity relative to the
     // profile, which Lees-Edwards conserves exactly (a crossing changes v_x and z together, v_x - rate z stays): it
     // differs from 0 only through unequal slab counts, sigma ~1e-3 nm/ps (measured); a profile not centred on the
@@ -294,9 +294,8 @@ TEST(MPCDIntegrator, PoiseuilleFlowHasNoSlip) {
     // collisions, dominate); measured at 8 seeds 0.6-1.6 % of the curvature, 0.25-0.5 % of the centre velocity for
     // the wall velocity, with 10 blocks. Curvature within 2 % (the viscosity formula holds within ~1 % at
     // lambda = 0.1 a, docs/model.md section 8; measured means +0.5 %) + 4 sigma, and 4 sigma < 7 %: a 10 % viscosity
-    // error fails.
-    // The extrapolated wall velocity zero within 1 % of the centre velocity + 4 sigma (a slip length of 0.1 a is 5 %).
-    // (It was 3 % + 3 sigma and 1 % + 3 sigma at g = 0.05, with "too noisy" at sigma > 2 %: that failed 4 seeds in 5.)
+    // error fails. The extrapolated wall velocity zero within 1 % of the centre velocity + 4 sigma (a slip length of
+    // 0.1 a is 5 %). (At g = 0.05, with 3 % + 3 sigma and 1 % + 3 sigma, 4 seeds in 5 failed: hence g = 0.1, 4 sigma.)
     STATISTICAL_TEST_ON_CPU_ONLY();
     const double eta = 8.700, g = 0.1, W = 4.0;
     for (int geometry : {MPCDIntegrator::Capillary, MPCDIntegrator::Slit}) {
@@ -563,7 +562,7 @@ TEST(MPCDIntegrator, VesicleInSolventStaysWithinTetherLimits) {
         ASSERT_EQ(x[i], y[i]);
     // Equipartition: 3/2 kT per vertex. 20 samples 0.5 ps (5 collisions) apart of 162 vertices: sigma =
     // sqrt(2/(3 * 162 * 20)) = 1.4 % if independent; measured over 8 seeds: mean 1.018 (the tether sub-steps' small
-    // heating, README "Time step"), spread 1.7 %. Tolerance 4 sigma with sigma = 1.7 %: 6.8 % (it was 10 %).
+    // heating, docs/validation.md "Energy and temperature"), spread 1.7 %. Tolerance 4 sigma with sigma = 1.7 %: 6.8 %.
     EXPECT_NEAR(kinetic / (1.5 * vertices.size()), 1.0, 4 * 0.017);
     long long attempted, accepted;
     force->getBondFlipStatistics(context, attempted, accepted);

@@ -1,5 +1,5 @@
 """Checkpoints hold the triangulation under every integrator, and a run killed at a random moment restarts from its
-last checkpoint file bit for bit (issue 11, items 5 and 6)."""
+last checkpoint file bit for bit."""
 import os
 import random
 import signal

@@ -206,9 +206,9 @@ def test_langevin_friction_holds_the_vertices_at_a_non_unit_kt():
     integrator.setSolventDensity(0)
     integrator.setFriction(5.0)
     integrator.setRandomNumberSeed(4)
-    # The tether walls' sub-steps accept energy errors up to the tolerance, and those are biased up (README, "Time
-    # step"): at the default (kT) they heated these vertices by 2.8 %. A tenth of kT leaves the friction's own
-    # temperature.
+    # The tether walls' sub-steps accept energy errors up to the tolerance, and those are biased up
+    # (docs/validation.md, "Energy and temperature"): at a tolerance of kT they heated these vertices by 2.8 %. A
+    # tenth of kT leaves the friction's own temperature.
     integrator.setStepEnergyTolerance(0.1 * kT)
     context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"))
     context.setPositions(x)
@@ -273,7 +273,7 @@ def test_a_corrupted_checkpoint_raises_instead_of_crashing():
 
 @pytest.mark.parametrize("mass", [float("inf"), float("nan"), -1.0])
 def test_a_bad_particle_mass_raises_when_the_context_is_made(mass):
-    # A System read from a damaged XML file with mass="inf" ran for minutes before; now the integrator refuses it.
+    # A System read from a damaged XML file can hold mass="inf": the integrator refuses it at once.
     system, x, force = builders.vesicle_system(*builders.sphere(162), BOX, kT=KT)
     system.setParticleMass(5, mass)
     integrator = ov.MPCDIntegrator(KT, 0.1, math.radians(130), 0.005)

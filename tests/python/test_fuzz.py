@@ -1,4 +1,4 @@
-"""Fuzzing in CI (issue 11): a few hundred corrupted inputs of every reader, each loaded and stepped in a child
+"""Fuzzing in CI: a few hundred corrupted inputs of every reader, each loaded and stepped in a child
 process that must exit normally (scripts/fuzz.py; it runs many more outside CI)."""
 import os
 import sys
@@ -6,7 +6,7 @@ import sys
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "scripts"))
 import fuzz  # noqa: E402
 
-CASES_PER_TARGET = 30  # 300 corruptions in all, about 10 s on 2 cores
+CASES_PER_TARGET = 30  # 300 corruptions in all: few enough for CI (timing: docs/validation.md)
 
 
 def test_the_harness_names_a_crash_and_a_hang_and_goes_on():

@@ -204,7 +204,7 @@ def test_own_verlet_steps_conserve_energy_without_solvent():
     # 0.005 ps. Each sub-step may change the energy by at most the step tolerance (default 0.01 kT, = 0.025
     # kJ/mol); about 3000 sub-steps with errors of either sign at that limit would walk sqrt(3000) * 0.025 =
     # 1.4 kJ/mol, so |E - E0| stays below 2 kJ/mol (0.3 % of the kinetic energy, ~600 kJ/mol). Measured
-    # 0.38-0.47 for two seeds; with the former default tolerance of kT the energy rose by 130 kJ/mol.
+    # 0.38-0.47 for two seeds; with a tolerance of kT the energy rose by 130 kJ/mol.
     from openmmvesicle import builders
     kT = 2.49
     v, t = builders.sphere(162)

@@ -110,9 +110,10 @@ def test_collisions_conserve_momentum_with_solutes_at_non_unit_masses():
 @pytest.mark.parametrize("walls", ["capillary", "slit"])
 def test_mirror_image_walls_without_thermostat_conserve_energy(walls):
     # The default wall scheme (MirrorImages) and no thermostat: bounce-back and the collisions, image cells
-    # included, keep the solvent's kinetic energy to round-off (a fluid at rest, no body force). Before, the
-    # images, copies of real velocities with the capillary's heavier mass factor, heated the fluid without bound
-    # (2 -> 665 kT over 2000 collisions) and cooled a slit by 6 % over 4000. Non-unit m, a, kT.
+    # included, keep the solvent's kinetic energy to round-off (a fluid at rest, no body force). The images are
+    # copies of real velocities (with the capillary's heavier mass factor): without the energy rescaling of the
+    # cut cells they heat a capillary without bound (2 -> 665 kT over 2000 collisions) and cool a slit by 6 % over
+    # 4000. Non-unit m, a, kT.
     m, a, kT = 2.5, 0.8, 2.49
     system = openmm.System()
     lz = 6 * a if walls == "capillary" else 10 * a   # the capillary is along z, the slit's plates across it

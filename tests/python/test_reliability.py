@@ -1,4 +1,4 @@
-"""Bad input raises a clear OpenMMException naming what is wrong, never a crash or a hang (issue 11, item 1).
+"""Bad input raises a clear OpenMMException naming what is wrong, never a crash or a hang.
 The random corruptions are in test_fuzz.py; these are the cases by name."""
 import math
 import os
@@ -62,8 +62,8 @@ def test_a_non_finite_vertex_raises_under_a_standard_integrator_too():
 
 
 def test_a_step_that_cannot_make_progress_raises_naming_the_particle():
-    # An energy tolerance no sub-step can meet: every half is halved again, 2^21 sub-steps per step (minutes)
-    # before; now the step gives up after 4096 and names the fastest vertex.
+    # An energy tolerance no sub-step can meet: every half is halved again. Without a budget that would be 2^21
+    # sub-steps per step (minutes); the step gives up after 4096 and names the fastest vertex.
     context, integrator, x, _ = small()
     integrator.setStepEnergyTolerance(1e-300)
     context.setPositions((x - x.mean(axis=0)) * 0.8 + 4.0)  # bonds of 0.8 nm: in the repulsion's steep range
