@@ -55,7 +55,8 @@ def build(case, seed):
     integrator.setSolventDensity(10)
     integrator.setRandomNumberSeed(seed)
     # The cell thermostat conserves each cell's momentum (it scales the velocities relative to the cell's mean), so
-    # at rest the total momentum is conserved with it too; without it the NVE run heats slowly (README, "Time step").
+    # at rest the total momentum is conserved with it too; without it the NVE run heats slowly
+    # (docs/validation.md, "Soak runs").
     integrator.setThermostat(True)
     if case == "shear":
         integrator.setShearRate(0.5 / 80.6)

@@ -47,7 +47,7 @@ for REP in $(seq 1 $REPS); do
   # Loop time of T on P procs for S steps with N atoms  (2nd occurrence = timed run)
   read T P S N < <(grep '^Loop time of' $LOG | sed -n 2p | awk '{print $4, $6, $9, $12}')
   awk -v t=$T -v p=$P -v s=$S -v n=$N 'BEGIN{
-     printf "RESULT np=%d N=%d steps=%d loop_time=%.4f s  updates/s = %.4g  (N*steps/loop_time; collisions done = steps-1, see README)\n", p, n, s, t, n*s/t }'
+     printf "RESULT np=%d N=%d steps=%d loop_time=%.4f s  updates/s = %.4g  (N*steps/loop_time; collisions done = steps-1, see docs/performance.md)\n", p, n, s, t, n*s/t }'
   echo "$(grep 'CPU use' $LOG | sed -n 2p)"
   SUMMARY+="$(awk -v t=$T -v p=$P -v s=$S -v n=$N -v r=$REP -v ld="$(uptime | sed 's/.*load average: //')" 'BEGIN{printf "np=%d rep=%d loop=%.3fs updates/s=%.4g load_after=[%s]", p, r, t, n*s/t, ld}')"$'\n'
 done

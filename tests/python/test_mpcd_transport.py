@@ -199,7 +199,7 @@ def test_lamura_walls_are_a_heat_bath_at_kt():
     # with fresh Maxwell-Boltzmann virtual particles maps the canonical distribution at kT onto itself). The
     # default bounce-back images carry the fluid's own velocities and know nothing of kT: with them an
     # unthermostatted fluid never relaxes to kT (measured: a slit stays at 2.02 kT after 300 collisions, a capillary
-    # heats without bound, README "Tests"), so an ignored setWallScheme fails.
+    # heats without bound, docs/validation.md), so an ignored setWallScheme fails.
     # Relaxation: measured e-folding time ~80 collisions; after 600 the excess is e^-7.5 kT < 0.1 %.
     # sigma: 60 samples 10 collisions apart of N = 2827 particles: relative sqrt(2/(3N)) = 1.5 % each, correlated
     # over the ~80-collision exchange with the walls: ~8 independent, sigma ~0.55 %; tolerance 3 % (5 sigma).

@@ -45,7 +45,7 @@ def test_phase_diagram_and_velocity_profile(tmp_path):
 
 
 def test_membrane_viscosity_plot(tmp_path):
-    """The calibration figure of the README: every method of the shipped table drawn, the table returned."""
+    """The calibration figure of docs/membrane-viscosity.md: every method of the shipped table drawn, the table returned."""
     table = plots.membrane_viscosity(str(tmp_path / "eta.png"))
     assert is_png(tmp_path / "eta.png")
     assert {"forced", "relaxation"} <= set(table["method"]) and {"none", "solvent"} <= set(table["medium"])

@@ -40,7 +40,8 @@
  *  - WallScheme::Images (default): the caller passes the bounce-back images of
  *    the real particles near the wall (buildWallImages, WallImages.h) binned
  *    with the same shift; they enter u of the cells that hold them. This gives
- *    no slip (README); the Lamura scheme below does not at these parameters.
+ *    no slip (docs/validation.md); the Lamura scheme below does not at these
+ *    parameters.
  *  - WallScheme::Lamura (A. Lamura, G. Gompper, T. Ihle, D. M. Kroll, EPL 56,
  *    319 (2001); docs/model.md section 5): a cell cut by the wall gets N_v virtual
  *    particles of mass m, total momentum P_virt drawn from a Gaussian of zero

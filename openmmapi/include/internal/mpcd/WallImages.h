@@ -2,8 +2,9 @@
  * WallImages.h -- virtual particles at no-slip walls as bounce-back images of
  * the real particles (the default wall scheme, SRDParameters::wallScheme).
  *
- * Why (measured, see README): the Lamura virtual particles of docs/model.md
- * section 5 (momentum drawn with the wall's mean velocity, zero) leave a slip length of
+ * Why (measured: docs/validation.md, "The solvent"): the Lamura virtual
+ * particles of docs/model.md section 5 (momentum drawn with the wall's mean
+ * velocity, zero) leave a slip length of
  * about 0.15-0.2 a at n = 10, alpha = 130 deg, h = 0.1, whatever their number
  * (n - N_c or n times the outside volume, HOOMD style). In this
  * collision-dominated regime (eta_coll / eta = 0.94) the wall acts almost only
