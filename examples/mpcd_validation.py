@@ -6,7 +6,7 @@
 
     PYTHONPATH=<prefix>/lib/python3/dist-packages /usr/bin/python3 examples/mpcd_validation.py [--scale S]
 
---scale multiplies the run lengths (default 1: about a minute on one core).
+--scale multiplies the run lengths (default 1).
 """
 import argparse
 import math

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
-"""A V* = 0.59 vesicle in Lees-Edwards shear (docs/model.md sections 3-7): alpha, theta, rotation, V*, area and volume errors
-and the solvent inside to a CSV, alpha(t) and theta(t) to a PNG, and tank-treading or tumbling. The deflated vesicle
-is made once (about a minute) and cached. Usage: examples/vesicle_in_shear.py --shear 0.5 --taus 2"""
+"""A V* = 0.59 vesicle in Lees-Edwards shear (docs/model.md sections 3-7): alpha, theta, rotation, V*, area and
+volume errors and the solvent inside to a CSV, alpha(t) and theta(t) to a PNG, and tank-treading or tumbling. The
+deflated vesicle is made once (a Langevin deflation without solvent) and cached in the working directory, unless
+--vesicle gives one (examples/paper/data/vesicle_discocyte.npz is ready). Usage:
+examples/vesicle_in_shear.py --shear 0.5 --taus 2 [--output DIR/PREFIX]"""
 import argparse
 import json
 import time

@@ -42,7 +42,7 @@ steady state), with a block error (one block per piece; the pieces are long agai
 
 Units: nm, ps, amu, kJ/mol; eta_mb in amu/ps (= kJ/mol ps/nm^2).
 
-Example (a few minutes per piece on one core):
+Example (each piece is saved when it ends; costs: docs/membrane-viscosity.md):
     PYTHONPATH=build/lib/python3/dist-packages /usr/bin/python3 scripts/calibrate_membrane_viscosity_forced.py \\
         --medium none --rates 0.1 1 10 --pieces 4 --directory /tmp/forced
     ... --analyse --output forced.csv

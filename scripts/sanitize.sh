@@ -4,7 +4,7 @@
 # Python tests (pytest under Debian's python3 with libasan and libubsan preloaded), and the fuzzer for a while.
 # Any sanitizer report fails the run (halt_on_error, UBSan's -fno-sanitize-recover).
 #
-#     bash scripts/sanitize.sh            # everything (about 30-40 minutes on 2 shared cores)
+#     bash scripts/sanitize.sh            # everything (a second full build and the whole suite: docs/validation.md)
 #     bash scripts/sanitize.sh cpp        # the C++ tests only
 #
 # Leak detection is off: the Python interpreter and OpenMM's plugin registry keep their allocations to the end.

@@ -19,9 +19,9 @@ const double NEIGHBOR_SKIN = 0.3;
 
 // An evaluation is cut into parts, one per this many vertices (at most MAX_PARTS), each summed into its own
 // force buffer; the buffers are added in order. The number of parts depends on the membrane alone, so the result
-// is the same on any number of threads; a membrane of one part runs on the calling thread. (Measured with
-// OpenMM's ThreadPool, whose hand-offs cost tens of microseconds, a 642-vertex membrane was slower on two threads
-// than inline; with the CPU platform's SpinningExecutor, a few microseconds, two parts pay from about 640.)
+// is the same on any number of threads; a membrane of one part runs on the calling thread. Handing a part to
+// another thread has a fixed cost, so a part must hold enough vertices to pay for it: with the CPU platform's
+// SpinningExecutor two parts pay from about 640 vertices (measured: docs/performance.md, "Threads").
 const int VERTICES_PER_PART = 320;
 const int MAX_PARTS = 16;
 

@@ -74,8 +74,8 @@ class Run(app.Simulation):
 
 
 def prepared_vesicle(vertices=500, shape="discocyte", reduced_volume=0.59, path=None, seed=1):
-    """The deflated vesicle (positions, triangles): made once by ``builders.deflate`` (about a minute for 500
-    vertices) and kept in ``path`` (default ``vesicle_<shape>_v<V*>_<N>.npz`` in the working directory)."""
+    """The deflated vesicle (positions, triangles): made once by ``builders.deflate`` (a Langevin run without
+    solvent) and kept in ``path`` (default ``vesicle_<shape>_v<V*>_<N>.npz`` in the working directory)."""
     path = path or "vesicle_%s_v%03d_%d.npz" % (shape, round(100 * reduced_volume), vertices)
     if os.path.exists(path):
         x, t, _ = io.load_vesicle(path)

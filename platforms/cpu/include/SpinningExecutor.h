@@ -20,10 +20,10 @@
 namespace VesiclePlugin {
 
 /**
- * An Executor for the many short loops of an MD step: the calling thread runs part 0 itself and its
- * numThreads - 1 workers wait for the next loop by spinning, so handing a loop over costs about a microsecond
- * instead of the two thread wake-ups of OpenMM's ThreadPool (tens of microseconds each on a virtual machine,
- * several times per MD step of a vesicle in the solvent). A waiting thread pauses, then after YIELD_AFTER turns
+ * An Executor for the many short loops of an MD step: the calling thread runs parts of each loop itself and its
+ * numThreads - 1 workers wait for the next loop by spinning, so handing a loop over costs far less than the two
+ * thread wake-ups of OpenMM's ThreadPool, and an MD step of a vesicle in the solvent hands over several loops
+ * (measured: docs/performance.md, "Threads"). A waiting thread pauses, then after YIELD_AFTER turns
  * yields its core at every turn (more threads than free cores still make progress); a worker that has had no
  * loop for SPIN_TIME sleeps until the next one (an idle Context does not keep cores busy).
  *

@@ -2,7 +2,7 @@
 # The membrane-viscosity calibration of python/openmmvesicle/data/membrane_viscosity.csv: every run, then the
 # analysis that made the CSVs in this folder and the package's table. Each line is resumable (pieces with
 # checkpoints in $DIR); run it again to continue, or raise --pieces / add rates and seeds to extend.
-# Measured cost here: 3.3 CPU hours (two of these lines at a time on the 2 cores: about 1 h 45 min).
+# Its measured cost: docs/membrane-viscosity.md, "Cost" (run two of these lines at a time on 2 cores).
 #   bash scripts/data/membrane_viscosity/runs.sh [DIR]      (from the repository; default DIR /tmp/calibration)
 # The shipped calibration ran these in another order, with 5 pieces instead of 7 for the 0.25-amplitude runs in
 # the solvent at rates 0.2, 10 and 30 and for the solvent run at rate 0.2 (the table's notes hold the exact commands).
