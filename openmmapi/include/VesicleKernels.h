@@ -81,12 +81,12 @@ public:
     /** Check the System and the integrator's parameters against each other and fill the solvent. */
     virtual void initialize(const OpenMM::System& system, const MPCDIntegrator& integrator,
                             const std::vector<double>& positions, const std::vector<double>& velocities) = 0;
-    /** One velocity-Verlet step, followed by streaming and a collision when one is due. */
     /**
      * Called before each step's updateContextState(), where bond flips happen: the flips' veto must know which
      * solvent particles are near the membranes already at the first step.
      */
     virtual void prepareStep(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) = 0;
+    /** One velocity-Verlet step, followed by streaming and a collision when one is due. */
     virtual void execute(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator, bool& forcesValid) = 0;
     /** The kinetic energy of the System's particles (kJ/mol). */
     virtual double computeKineticEnergy(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) = 0;

@@ -7,7 +7,8 @@ namespace VesiclePlugin {
 
 /**
  * How the kernels' loops are run: fn(threadIndex) on each of numThreads() threads, then wait. The base class
- * runs it inline on one thread (the Reference platform); the CPU platform runs it on its ThreadPool.
+ * runs it inline on one thread (the Reference platform); the CPU platform runs it on its threads
+ * (SpinningExecutor).
  */
 struct Executor {
     virtual ~Executor() {}

@@ -44,9 +44,10 @@ struct MembraneModelParameters {
  *     the dual area sigma_i, gathered from the triangles around it, and the bending energy
  *     (kappa/2)|L_i|^2/sigma_i;
  *  4. finishTotals(): per membrane, A and V and the constraint prefactors (serial, cheap);
- *  5. forceStage(...): the gradients, into a force buffer of the caller (one per thread):
- *     per triangle the bending, area and volume terms, per bond the tether, per vertex the excluded
- *     volume over a Verlet pair list that updateNeighborList() rebuilds with a cell list when needed (serial).
+ *  5. triangleForces(t0, t1, ...), tetherTerms(e0, e1, ...), repulsionTerms(v0, v1, ...): the gradients, into a
+ *     force buffer per part of the evaluation: per triangle the bending, area and volume terms, per bond the
+ *     tether, per vertex the excluded volume over a Verlet pair list that updateNeighborList() rebuilds with a
+ *     cell list when needed (serial).
  *
  * Bending gradient. With u_i = kappa L_i/sigma_i and s_i = -kappa |L_i|^2/(2 sigma_i^2) held fixed,
  * dU_bend = sum_i (u_i . dL_i + s_i dsigma_i); both L_i and sigma_i are sums of per-triangle terms, so
@@ -65,10 +66,6 @@ public:
     const MembraneModelParameters& getParameters() const { return params; }
 
     /**
-     * Compute the energy and, if forces is not null, add the forces to (*forces)[particle]. Work is split over
-     * executor's threads; the result does not depend on the thread count except for the summation order.
-     */
-    /**
      * Which share of the tether and excluded-volume terms an evaluation includes. MPCDIntegrator integrates the
      * steep parts near the walls ("fast": within fastZone() of l_max or l_min, switched on smoothly over its
      * first third by a C2 quintic S) in sub-steps and everything else ("slow": the rest of these terms, bending,
@@ -77,6 +74,11 @@ public:
     enum class TetherPart { All, Fast, Slow };
     /** The width (nm) of the fast zone at l_max (bonds) or l_min (pairs): a third of l_max - l_c0 (l_c1 - l_min). */
     double fastZone(bool bonded) const { return (bonded ? params.lmax - params.lc0 : params.lc1 - params.lmin) / 3; }
+    /**
+     * Compute the energy and, if forces is not null, add the forces to (*forces)[particle] (the whole model:
+     * TetherPart::All). The work is split as in the overload below; the result does not depend on the number of
+     * threads.
+     */
     double compute(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>* forces, Executor& executor) {
         return compute(positions, forces, executor, TetherPart::All);
     }
