@@ -76,7 +76,7 @@ endif()
 if(VESICLE_BUILD_TESTS AND VESICLE_BUILD_PYTHON)
   # Install into a fresh prefix and use it from a clean environment.
   add_test(NAME install.check COMMAND bash ${CMAKE_SOURCE_DIR}/tests/install/check_install.sh ${CMAKE_BINARY_DIR})
-  # The main example, on a tiny run.
+  # The relaxation example (the force under OpenMM's Langevin integrator), on a tiny run.
   add_test(NAME example.vesicle_relaxation
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/examples/vesicle_relaxation.py --steps 200 --subdivisions 2)
   set_tests_properties(example.vesicle_relaxation PROPERTIES
