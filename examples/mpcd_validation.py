@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
-"""Validate the MPCD solvent against SRD theory (physics.md sections 3 and 5), using the public API only.
+"""Validate the MPCD solvent against SRD theory (docs/model.md sections 3 and 5), using the public API only.
 
 1. Shear viscosity from the Lees–Edwards shear stress, for rotation angles 130 and 90 degrees.
 2. Poiseuille flow in a capillary and in a slit: curvature of the parabola and the wall slip.
 
     PYTHONPATH=<prefix>/lib/python3/dist-packages /usr/bin/python3 examples/mpcd_validation.py [--scale S]
 
---scale multiplies the run lengths (default 1: about a minute on one core).
+--scale multiplies the run lengths (default 1).
 """
 import argparse
 import math

@@ -1,5 +1,5 @@
 """The MPCD solvent at non-unit mass, cell size and kT, and at another angle and density: a missing factor of m, a or
-kT cannot hide behind m = a = kT = 1 (physics.md section 3)."""
+kT cannot hide behind m = a = kT = 1 (docs/model.md section 3)."""
 import math
 
 import numpy as np
@@ -52,7 +52,7 @@ def measured_viscosity(integrator, rate, blocks, collisions_per_block):
 ])
 def test_viscosity_matches_theory(a, m, kT, n, alpha_degrees):
     # eta = eta_kin + eta_coll (Kikuchi et al.), with the mass, cell size and kT where the formula puts them; at
-    # mean free paths lambda = h sqrt(kT/m) of 0.1-0.13 a it holds to about 1 % (physics.md section 8). The
+    # mean free paths lambda = h sqrt(kT/m) of 0.1-0.13 a it holds to about 1 % (docs/model.md section 8). The
     # tolerance: 4 standard errors of the block mean (measured 0.5 % and 1.1 % of eta, 10 blocks of 2000 collisions)
     # plus 2 % for the formula (measured +0.65 % and +1.85 %). A collision that dropped m from
     # the collisional part (eta_coll is proportional to m) would be 60 % off here; one that dropped a or kT, 25 %
@@ -110,9 +110,10 @@ def test_collisions_conserve_momentum_with_solutes_at_non_unit_masses():
 @pytest.mark.parametrize("walls", ["capillary", "slit"])
 def test_mirror_image_walls_without_thermostat_conserve_energy(walls):
     # The default wall scheme (MirrorImages) and no thermostat: bounce-back and the collisions, image cells
-    # included, keep the solvent's kinetic energy to round-off (a fluid at rest, no body force). Before, the
-    # images, copies of real velocities with the capillary's heavier mass factor, heated the fluid without bound
-    # (2 -> 665 kT over 2000 collisions) and cooled a slit by 6 % over 4000. Non-unit m, a, kT.
+    # included, keep the solvent's kinetic energy to round-off (a fluid at rest, no body force). The images are
+    # copies of real velocities (with the capillary's heavier mass factor): without the energy rescaling of the
+    # cut cells they heat a capillary without bound (2 -> 665 kT over 2000 collisions) and cool a slit by 6 % over
+    # 4000. Non-unit m, a, kT.
     m, a, kT = 2.5, 0.8, 2.49
     system = openmm.System()
     lz = 6 * a if walls == "capillary" else 10 * a   # the capillary is along z, the slit's plates across it
