@@ -1,17 +1,17 @@
 #!/usr/bin/env python3
 """The cost of a membrane in the MPCD solvent: time per collision interval with and without a vesicle.
 
-Both runs share one box, one solvent (density n = 10, alpha = 130 degrees, h = 0.1 ps, dt = h/20, shear,
+All runs share one box, one solvent (density n = 10, alpha = 130 degrees, h = 0.1 ps, dt = h/20, shear,
 thermostat on) and one platform, and are measured one after the other in the same process:
 
-- solvent only: the System holds one massless particle;
+- solvent at rest and solvent only (in shear): the System holds one massless particle;
 - coupled: a spherical vesicle of N vertices (mean bond 1 nm, kappa = 20 kT, tether, area and volume
   constraints, bond flips at --flip-rate attempts per bond per ps, once per collision interval);
 - membrane alone: the same vesicle with no solvent (density 0), so only its MD steps, flips and collisions among
   its own vertices: what the coupled step would cost if the coupling to the solvent cost nothing.
 
-Prints the times per collision interval, the coupled-to-solvent ratio, the floor (solvent + membrane alone) /
-solvent that no coupling can beat, the membrane's extra cost per vertex and the particle updates per second of the
+Prints the times per collision interval, the coupled-to-solvent ratio (to the solvent in shear, and to the solvent
+at rest), the floor (solvent + membrane alone) / solvent that no coupling can beat, the membrane's extra cost per vertex and the particle updates per second of the
 solvent-only run (solvent particles x collisions / s).
 
     PYTHONPATH=build/lib/python3/dist-packages /usr/bin/python3 benchmarks/coupled_step.py --vertices 642
@@ -88,14 +88,19 @@ def main():
     args = p.parse_args()
     box = tuple(args.box)
     rate = args.shear / 80.6
-    ctx, integ = make_context(box, 0, rate, args.threads, args.platform, args.flip_rate, args.seed, steps=args.steps)
+    ctx, integ = make_context(box, 0, 0.0, args.threads, args.platform, args.flip_rate, args.seed, steps=args.steps)
     n_solvent = integ.getNumSolventParticles()
+    rest_time, _ = time_per_interval(integ, 5, args.intervals)
+    del ctx, integ
+    ctx, integ = make_context(box, 0, rate, args.threads, args.platform, args.flip_rate, args.seed, steps=args.steps)
     solvent_time, _ = time_per_interval(integ, 5, args.intervals)
     del ctx, integ
     print("box %s nm, %d solvent particles, %s %d thread(s), shear* %g" % (
         box, n_solvent, args.platform, args.threads, args.shear))
-    print("solvent only: %.2f ms per collision interval (%.3g particle updates/s)" % (
-        1e3 * solvent_time, n_solvent / solvent_time))
+    print("solvent at rest: %.2f ms per collision interval (%.3g particle updates/s)" % (
+        1e3 * rest_time, n_solvent / rest_time))
+    print("solvent only: %.2f ms per collision interval (%.3g particle updates/s; in shear, %.2f times at rest)" % (
+        1e3 * solvent_time, n_solvent / solvent_time, solvent_time / rest_time))
     shapes = [builders.sphere(n) for n in args.vertices]
     if args.vesicle:
         from openmmvesicle import io
@@ -111,10 +116,10 @@ def main():
                                   args.energy_tolerance, args.mass, args.steps, density=0)
         alone, _ = time_per_interval(integ, 5, args.intervals)
         del ctx, integ
-        print("%5d vertices: %.2f ms per collision interval (%.0f s per tau of 806 intervals), ratio %.2f, membrane "
-              "%.1f us per vertex per interval, %.2f halvings per MD step" % (
-                  n, 1e3 * coupled, 806 * coupled, coupled / solvent_time, 1e6 * (coupled - solvent_time) / n,
-                  halvings))
+        print("%5d vertices: %.2f ms per collision interval (%.0f s per tau of 806 intervals), ratio %.2f, %.2f to the "
+              "solvent at rest, membrane %.1f us per vertex per interval, %.2f halvings per MD step" % (
+                  n, 1e3 * coupled, 806 * coupled, coupled / solvent_time, coupled / rest_time,
+                  1e6 * (coupled - solvent_time) / n, halvings))
         print("       membrane alone (no solvent): %.2f ms per collision interval; floor (solvent + membrane alone) / "
               "solvent %.2f; the coupling to the solvent %.2f ms (%.2f times the solvent)" % (
                   1e3 * alone, (solvent_time + alone) / solvent_time, 1e3 * (coupled - solvent_time - alone),
