@@ -18,6 +18,31 @@
 #include <memory>
 #include <random>
 
+namespace VesiclePlugin {
+
+/**
+ * Runs MembraneCalculator stages on an OpenMM ThreadPool (the calling thread waits): what the CPU kernels
+ * would do without SpinningExecutor, for the comparison below.
+ */
+class ThreadPoolExecutor : public Executor {
+public:
+    explicit ThreadPoolExecutor(OpenMM::ThreadPool& pool) : pool(pool) {}
+    int numThreads() const override { return pool.getNumThreads(); }
+    void run(const std::function<void(int)>& fn) override {
+        if (pool.getNumThreads() == 1) {
+            fn(0); // no hand-off to a worker thread and back
+            return;
+        }
+        pool.execute([&fn](OpenMM::ThreadPool&, int thread) { fn(thread); });
+        pool.waitForThreads();
+    }
+
+private:
+    OpenMM::ThreadPool& pool;
+};
+
+}  // namespace VesiclePlugin
+
 using namespace OpenMM;
 using namespace VesiclePlugin;
 using namespace VesicleTest;

@@ -4,7 +4,7 @@ set -euo pipefail
 PACKAGES=(
   cmake g++ make ccache swig
   libopenmm-dev libopenmm-plugins python3-simtk
-  libeigen3-dev libgtest-dev libbenchmark-dev
+  libgtest-dev libbenchmark-dev
   python3-dev python3-numpy python3-scipy python3-pytest python3-distributed python3-matplotlib python3-vtk9
 )
 missing=()

@@ -44,7 +44,7 @@ void MPCDStep::initialize(const OpenMM::System& system, const MPCDIntegrator& in
     Vec3 a, b, c;
     system.getDefaultPeriodicBoxVectors(a, b, c);
     box = checkedBox(a, b, c);
-    fluid.initialize(MPCDSettings::fromIntegrator(integrator), box, positions, velocities);
+    solvent_.initialize(MPCDSettings::fromIntegrator(integrator), box, positions, velocities);
     frictionRandom.seed((uint64_t) (uint32_t) integrator.getRandomNumberSeed() * 0x9E3779B97F4A7C15ULL + 1);
     stepsPerCollision = integrator.getStepsPerCollision();
     stepsSinceCollision = 0;
@@ -95,8 +95,8 @@ void MPCDStep::checkState(const char* when) const {
     const std::vector<Vec3>& V = *v;
     // Positions are not wrapped (membranes are contiguous), but a particle 10^5 box lengths (10^8 cells) away is damaged input
     // (and its cell indices would overflow).
-    const double far = std::min(1e5 * std::max(box[0], std::max(box[1], box[2])), 1e8 * fluid.cellSize());
-    const double fastest = fluid.speedLimit();
+    const double far = std::min(1e5 * std::max(box[0], std::max(box[1], box[2])), 1e8 * solvent_.cellSize());
+    const double fastest = solvent_.speedLimit();
     for (size_t i = 0; i < masses.size(); i++) {
         if (!(std::isfinite(X[i][0]) && std::isfinite(X[i][1]) && std::isfinite(X[i][2])))
             throw OpenMMException("MPCDIntegrator: particle " + std::to_string(i) + " has a position that is not finite " +
@@ -122,11 +122,11 @@ void MPCDStep::checkState(const char* when) const {
 void MPCDStep::prepare(OpenMM::ContextImpl& context, const MPCDIntegrator& integrator) {
     checkState("at the start of a step");
     dt = integrator.getStepSize();
-    fluid.updateSettings(MPCDSettings::fromIntegrator(integrator));
+    solvent_.updateSettings(MPCDSettings::fromIntegrator(integrator));
     findMembranes(context, integrator.getIntegrationForceGroups());
     if (!vetoInstalled) {
         // Flips must not carry solvent across the membrane: the solvent vetoes them.
-        FlipVeto& veto = coupling.flipVeto(fluid);
+        FlipVeto& veto = coupling.flipVeto(solvent_);
         for (MembraneForceImpl* membrane : membranes)
             membrane->setFlipVeto(&veto);
         vetoInstalled = true;
@@ -136,17 +136,17 @@ void MPCDStep::prepare(OpenMM::ContextImpl& context, const MPCDIntegrator& integ
         // The near solvent for the rest of the interval, chosen now so that flips at the start of the step see
         // it (after new positions: everything is brought to the present first).
         const double now = stepsSinceCollision * dt;
-        if (now > fluid.streamedTime())
-            fluid.streamFree(now, coupling.streamed(*executor), *executor);
+        if (now > solvent_.streamedTime())
+            solvent_.streamFree(now, coupling.streamed(*executor), *executor);
         gatherCorners();
-        coupling.beginInterval(fluid, corners, *x, sheared(), *executor);
+        coupling.beginInterval(solvent_, corners, *x, sheared(), *executor);
         nearChosen = true;
         positionsReset = false;
     }
 }
 
 bool MPCDStep::sheared() const {
-    return fluid.leesEdwards().shearRate != 0 || fluid.shearOffset() != 0;
+    return solvent_.leesEdwards().shearRate != 0 || solvent_.shearOffset() != 0;
 }
 
 void MPCDStep::gatherCorners() {
@@ -180,8 +180,7 @@ double MPCDStep::computeFast(OpenMM::ContextImpl& context, std::string* failure,
     fastForces.assign(masses.size(), Vec3());
     double energy = 0;
     for (MembraneForceImpl* membrane : fastMembranes)
-        energy += steepOnly ? membrane->computeSteepTethers(context, fastForces, failure)
-                            : membrane->computeTethers(context, fastForces, failure);
+        energy += membrane->computeTethers(context, fastForces, failure);
     return energy;
 }
 
@@ -222,7 +221,7 @@ void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
                 X[i] += V[i] * dt;
             }
         }
-        fluid.confine(X, V, masses, stepX, dt, &freeParticles);
+        solvent_.confine(X, V, masses, stepX, dt, &freeParticles);
         // The chosen interactions fall into clusters that share no vertex: each is integrated on its own, so
         // that a sub-step halved near one wall redoes only that cluster.
         steepOnly = true;
@@ -318,7 +317,7 @@ void MPCDStep::advanceFast(OpenMM::ContextImpl& context, double tau, int depth) 
         X[i] += V[i] * tau;
     }
     // The walls of a capillary or slit hold the System's particles too (bounce-back, as the solvent).
-    fluid.confine(X, V, masses, savedX, tau, &active);
+    solvent_.confine(X, V, masses, savedX, tau, &active);
     std::string failure;
     const double energy = computeFast(context, &failure, steepOnly);
     if (failure.empty()) {
@@ -400,7 +399,7 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
     // stepStart to x; every vertex that felt no tether wall drifted at exactly its present velocity (streaming
     // it less often, against the vertices' mean motion over several steps, heated the vertices: measured
     // 1.024, 1.037 and 1.062 kT for every 2, 4 and 5 steps, 1.013 +- 0.007 kT for every step, 642 vertices).
-    coupling.streamStep(fluid, stepStart, *x, dt, (stepsSinceCollision + 1) * dt, V, masses, *executor);
+    coupling.streamStep(solvent_, stepStart, *x, dt, (stepsSinceCollision + 1) * dt, V, masses, *executor);
     computeForces(context, groups);
     for (size_t i = 0; i < masses.size(); i++)
         if (masses[i] > 0)
@@ -417,12 +416,12 @@ void MPCDStep::step(OpenMM::ContextImpl& context, const MPCDIntegrator& integrat
             }
     }
     if (++stepsSinceCollision == stepsPerCollision) {
-        fluid.streamAndCollide(*x, V, masses, coupling.streamed(*executor), *executor);
+        solvent_.streamAndCollide(*x, V, masses, coupling.streamed(*executor), *executor);
         stepsSinceCollision = 0;
         // The near solvent for the next interval, chosen now so that flips at the start of the next step
         // already see it.
         gatherCorners();
-        coupling.beginInterval(fluid, corners, *x, sheared(), *executor);
+        coupling.beginInterval(solvent_, corners, *x, sheared(), *executor);
     }
 }
 
@@ -438,7 +437,7 @@ void MPCDStep::createCheckpoint(const OpenMM::ContextImpl& context, std::ostream
     checkpoint::write(payload, stepsSinceCollision);
     checkpoint::write(payload, subdividedSteps);
     checkpoint::write(payload, (char) nearChosen);
-    fluid.writeCheckpoint(payload);
+    solvent_.writeCheckpoint(payload);
     coupling.writeCheckpoint(payload);
     MembraneForceImpl::writeAll(context, payload); // triangulations changed by bond flips
     payload << frictionRandom << ' ';
@@ -460,8 +459,8 @@ void MPCDStep::loadCheckpoint(OpenMM::ContextImpl& context, std::istream& in) {
     char started;
     checkpoint::read(stream, started);
     nearChosen = started != 0;
-    fluid.readCheckpoint(stream);
-    coupling.flipVeto(fluid);
+    solvent_.readCheckpoint(stream);
+    coupling.flipVeto(solvent_);
     coupling.readCheckpoint(stream, (int) masses.size());
     MembraneForceImpl::readAll(context, stream);
     stream >> frictionRandom;

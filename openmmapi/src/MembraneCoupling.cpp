@@ -38,7 +38,7 @@ constexpr size_t MIN_NEAR_FOR_THREADS = 4096;
 
 void MembraneCoupling::beginInterval(MPCDSolvent& solvent, const std::vector<int>& newCorners,
                                      const std::vector<Vec3>& positions, bool isSheared, Executor& executor) {
-    fluid = &solvent;
+    solvent_ = &solvent;
     // Without solvent there is nothing to bounce (and the membrane may then span the whole box).
     corners = solvent.numParticles() > 0 ? newCorners : std::vector<int>();
     sheared = isSheared;
@@ -166,7 +166,7 @@ void MembraneCoupling::bringUp(MPCDSolvent& solvent, size_t n) {
 
 const std::vector<int>& MembraneCoupling::streamed(Executor& executor) {
     activeList.clear();
-    if (fluid == nullptr)
+    if (solvent_ == nullptr)
         return activeList;
     // Each thread a range of the near entries; their lists are joined in the particles' order.
     Executor serial;
@@ -183,7 +183,7 @@ const std::vector<int>& MembraneCoupling::streamed(Executor& executor) {
         for (int n = begin; n < end; n++)
             if (nearSnapshot[n] > 0) {
                 w.moved = w.moved || nearSnapshot[n] + 1 != (int) snapshotTime.size();
-                bringUp(*fluid, n);
+                bringUp(*solvent_, n);
                 w.candidates.push_back(near[n]);
             }
     });
@@ -202,7 +202,7 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
                                   const std::vector<double>& masses, Executor& executor) {
     if (corners.empty() || solvent.numParticles() == 0)
         return;
-    fluid = &solvent;
+    solvent_ = &solvent;
     const double tStart = tEnd - dt;
     // Every particle that can meet the membrane in this step is near while no vertex has moved farther than the
     // margin (less the flips' tetrahedron heights) since they were chosen.
@@ -320,16 +320,16 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
 
 Vec3 MembraneCoupling::exchange(Vec3& u, double mass, const MembraneBounce::Contact& contact,
                                 std::vector<Vec3>& velocities, const std::vector<double>& masses) {
-    Vec3 wall;
+    Vec3 contactVelocity;
     double inverseM = 0;
     for (int q = 0; q < 3; q++) {
         const int vertex = contact.corners[q];
-        wall += velocities[vertex] * contact.weights[q];
+        contactVelocity += velocities[vertex] * contact.weights[q];
         if (masses[vertex] > 0)
             inverseM += contact.weights[q] * contact.weights[q] / masses[vertex];
     }
     const double mu = mass / (1 + mass * inverseM);
-    const Vec3 J = (u - wall) * (-2 * mu);
+    const Vec3 J = (u - contactVelocity) * (-2 * mu);
     u += J / mass;
     for (int q = 0; q < 3; q++) {
         const int vertex = contact.corners[q];
@@ -369,9 +369,9 @@ void MembraneCoupling::writeCheckpoint(std::ostream& out) const {
 
 void MembraneCoupling::readCheckpoint(std::istream& in, int numSystemParticles) {
     using OpenMM::OpenMMException;
-    if (fluid == nullptr)
+    if (solvent_ == nullptr)
         throw OpenMMException("MPCDIntegrator: internal error (coupling without solvent)");
-    const int64_t numSolvent = fluid->numParticles();
+    const int64_t numSolvent = solvent_->numParticles();
     checkpoint::readVector(in, corners, 3 * (int64_t) numSystemParticles * 3);
     for (int c : corners)
         if (c < 0 || c >= numSystemParticles)
@@ -401,13 +401,13 @@ void MembraneCoupling::readCheckpoint(std::istream& in, int numSystemParticles) 
     if (reach.size() != snapshotTime.size() || snapshotX.size() != snapshotTime.size() * vertices.size() ||
         (snapshotTime.empty() && !near.empty()))
         throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (vertex snapshots)");
-    const double h = fluid->collisionTime();
+    const double h = solvent_->collisionTime();
     for (size_t k = 0; k < snapshotTime.size(); k++)
         if (!(snapshotTime[k] >= 0 && snapshotTime[k] <= h * (1 + 1e-12)) || (k > 0 && !(snapshotTime[k] > snapshotTime[k - 1])) ||
             !(reach[k] >= 0 && std::isfinite(reach[k])))
             throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (vertex snapshots)");
-    nearTime = snapshotTime.empty() ? fluid->streamedTime() : snapshotTime.back();
-    const double limit = fluid->speedLimit();
+    nearTime = snapshotTime.empty() ? solvent_->streamedTime() : snapshotTime.back();
+    const double limit = solvent_->speedLimit();
     for (size_t q = 0; q < near.size(); q++)
         if (!(nearPathSpeed[q] >= 0 && nearPathSpeed[q] <= 3 * limit) || std::isnan(nearClearance[q]) ||
             nearSnapshot[q] < 0 || nearSnapshot[q] >= (int) snapshotTime.size())
@@ -421,7 +421,7 @@ void MembraneCoupling::readCheckpoint(std::istream& in, int numSystemParticles) 
 }
 
 FlipVeto& MembraneCoupling::flipVeto(MPCDSolvent& solvent) {
-    fluid = &solvent;
+    solvent_ = &solvent;
     veto.coupling = this;
     veto.binnedGeneration = -1;
     veto.upToDate = -1;
@@ -432,15 +432,15 @@ void MembraneCoupling::Veto::bin() {
     MembraneCoupling& c = *coupling;
     if (binnedGeneration == c.generation)
         return;
-    const mpcd::Box& box = c.fluid->getBox();
-    const double a = c.fluid->cellSize();
+    const mpcd::Box& box = c.solvent_->getBox();
+    const double a = c.solvent_->cellSize();
     for (int d = 0; d < 3; d++)
         n[d] = (int) std::lround(box.L[d] / a);
     auto cellOf = [&](double x, int d) {
         int k = (int) std::floor(x / a) % n[d];
         return k < 0 ? k + n[d] : k;
     };
-    mpcd::ParticleArrays p = c.fluid->particles();
+    mpcd::ParticleArrays p = c.solvent_->particles();
     cellStart.assign(n[0] * n[1] * n[2] + 1, 0);
     std::vector<int> cell(c.near.size());
     for (size_t q = 0; q < c.near.size(); q++) {
@@ -462,9 +462,9 @@ bool MembraneCoupling::Veto::forNearby(const Vec3& i, const Vec3& j, const Vec3&
                                        F&& visit) {
     bin();
     MembraneCoupling& c = *coupling;
-    const mpcd::Box& box = c.fluid->getBox();
-    const double a = c.fluid->cellSize();
-    mpcd::ParticleArrays p = c.fluid->particles();
+    const mpcd::Box& box = c.solvent_->getBox();
+    const double a = c.solvent_->cellSize();
+    mpcd::ParticleArrays p = c.solvent_->particles();
     Vec3 lo = i, hi = i;
     for (const Vec3& x : {j, k, l})
         for (int d = 0; d < 3; d++) {
@@ -505,15 +505,15 @@ bool MembraneCoupling::Veto::forNearby(const Vec3& i, const Vec3& j, const Vec3&
 
 bool MembraneCoupling::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
     MembraneCoupling& c = *coupling;
-    if (c.fluid == nullptr || c.near.empty())
+    if (c.solvent_ == nullptr || c.near.empty())
         return false;
     // The waiting particles are where they were at their own times: bring them all to the present.
     if (upToDate != c.generation) {
         const int latest = (int) c.snapshotTime.size() - 1;
         bool moved = false;
         for (size_t n = 0; n < c.near.size(); n++)
-            if (c.nearSnapshot[n] != latest && (c.nearSnapshot[n] > 0 || c.nearTime > c.fluid->streamedTime())) {
-                c.bringUp(*c.fluid, n);
+            if (c.nearSnapshot[n] != latest && (c.nearSnapshot[n] > 0 || c.nearTime > c.solvent_->streamedTime())) {
+                c.bringUp(*c.solvent_, n);
                 moved = true;
             }
         if (moved)

@@ -38,7 +38,7 @@ def _shear_run(point):
 
 
 def _finish(run, output):
-    run.simulation.step(run.steps)
+    run.step(run.steps)
     summary = run.summary()
     plots.shape_and_angle(run.csv, output + ".png")
     print(json.dumps(summary, indent=1))

@@ -66,15 +66,19 @@ def velocity_profile(positions, velocities, box_length, axis=2, component=0, bin
 
 
 def radial_profile(positions, velocities, centre, radius, bins=8, component=2):
-    """Mean velocity component in rings of equal width around an axis along z through centre (x, y).
+    """Mean velocity component in rings of equal width around an axis along z through centre (x, y), out to
+    ``radius`` (nm; particles farther out are left out): the measured profile of a capillary flow, to set beside
+    :func:`poiseuille_velocity`.
 
     Returns (ring mid-radii, mean velocity, counts).
     """
     p = np.asarray(positions)
+    v = np.asarray(velocities)[:, component]
     r = np.hypot(p[:, 0] - centre[0], p[:, 1] - centre[1])
-    index = np.clip((r / radius * bins).astype(int), 0, bins - 1)
+    inside = r < radius
+    index = np.clip((r[inside] / radius * bins).astype(int), 0, bins - 1)
     counts = np.bincount(index, minlength=bins)
-    sums = np.bincount(index, weights=np.asarray(velocities)[:, component], minlength=bins)
+    sums = np.bincount(index, weights=v[inside], minlength=bins)
     mids = (np.arange(bins) + 0.5) * radius / bins
     with np.errstate(invalid="ignore", divide="ignore"):
         return mids, sums / counts, counts

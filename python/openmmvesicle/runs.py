@@ -33,11 +33,6 @@ class Run(app.Simulation):
     ``parameters`` (what was asked for and derived: R0, eta0, flip rate, eta*_mb, ...) and ``checkpoint`` (a file
     for :meth:`advance`, or None)."""
 
-    @property
-    def simulation(self):
-        """The Simulation itself (for code that keeps a run and its Simulation apart)."""
-        return self
-
     def advance(self, every=None):
         """Run to ``steps``. With a ``checkpoint`` file (see :func:`shear`): resume from it if it exists, and save it
         every ``every`` steps (default: 20 times per run) and at the end, so that a run killed at any moment

@@ -184,3 +184,25 @@ def test_shape_modes_recover_a_known_deformation():
     assert u[2] == pytest.approx(0.03, abs=1e-3)
     with pytest.raises(ValueError):
         analysis.shape_modes(x[:3])
+
+
+def test_radial_profile_of_a_poiseuille_flow():
+    # Particles uniform in a disc of radius R = 4 nm (and some outside it, left out) moving with
+    # v_z = v_max (1 - r^2/R^2): each ring's mean is the profile averaged over the ring, (1 - (r1^2 + r0^2)/(2 R^2)),
+    # exactly, since the velocities carry no noise; the counts follow the rings' areas (sigma sqrt(count)).
+    from openmmvesicle import flows
+    rng = np.random.default_rng(2)
+    R, vmax, n = 4.0, 0.3, 200000
+    r = R * np.sqrt(rng.uniform(0, 1.2, n))      # 20 % of them beyond R
+    phi = rng.uniform(0, 2 * np.pi, n)
+    x = np.column_stack([5 + r * np.cos(phi), 6 + r * np.sin(phi), rng.uniform(0, 10, n)])
+    v = np.zeros((n, 3))
+    v[:, 2] = vmax * (1 - r ** 2 / R ** 2)
+    mids, mean, counts = flows.radial_profile(x, v, (5, 6), R, bins=8)
+    edges = np.linspace(0, R, 9)
+    expected = vmax * (1 - (edges[1:] ** 2 + edges[:-1] ** 2) / (2 * R ** 2))
+    np.testing.assert_allclose(mids, 0.5 * (edges[1:] + edges[:-1]))
+    np.testing.assert_allclose(mean, expected, atol=2e-3 * vmax)   # the rings' finite samples, not noise in v
+    share = counts / (n / 1.2)
+    np.testing.assert_allclose(share, (edges[1:] ** 2 - edges[:-1] ** 2) / R ** 2, atol=4 * np.sqrt(0.125 / n))
+    assert counts.sum() < n                      # the particles beyond R are not in the outer ring

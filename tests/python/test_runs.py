@@ -19,8 +19,8 @@ def test_shear_run_reports_and_summarises(tmp_path, small_vesicle):
     import openmm.app
     assert isinstance(run, openmm.app.Simulation)  # a ready Simulation
     assert run.parameters["tau"] == pytest.approx(8.70 * run.parameters["R0"] ** 3 / 20, rel=1e-3)
-    run.simulation.step(run.steps)
-    assert run.simulation.integrator.getShearRate() == pytest.approx(0.5 / run.tau)
+    run.step(run.steps)
+    assert run.integrator.getShearRate() == pytest.approx(0.5 / run.tau)
     summary = run.summary()
     assert summary["rows"] >= 2 and summary["inside_first"] == summary["inside_last"] > 1000
     assert (tmp_path / "s.pvd").exists() and (tmp_path / "s_00000.vtp").exists()
@@ -29,10 +29,10 @@ def test_shear_run_reports_and_summarises(tmp_path, small_vesicle):
 def test_capillary_run_sets_the_mean_velocity(tmp_path, small_vesicle):
     run = runs.capillary(1.0, taus=0.1, radius=6.0, length=20.0, vesicle=small_vesicle, rbc=True,
                          output=str(tmp_path / "c"), threads=1)
-    g = run.simulation.integrator.getBodyAcceleration()[2]
+    g = run.integrator.getBodyAcceleration()[2]
     # v_m = n m g R^2 / (8 eta0) = R / tau for v_m tau / R = 1.
     assert 10 * g * 36.0 / (8 * run.parameters["eta0"]) == pytest.approx(6.0 / run.tau, rel=1e-12)
-    run.simulation.step(run.steps)
+    run.step(run.steps)
     assert run.summary()["rows"] >= 1
 
 
@@ -66,22 +66,22 @@ def test_a_run_stopped_and_resumed_from_its_checkpoint_ends_exactly_as_an_uninte
                           threads=1, checkpoint=checkpoint)
 
     whole = make("whole")
-    whole.simulation.step(whole.steps)
-    reference = whole.simulation.context.getState(getPositions=True, getVelocities=True)
+    whole.step(whole.steps)
+    reference = whole.context.getState(getPositions=True, getVelocities=True)
     chk = str(tmp_path / "part.chk")
     first = make("part", chk)
-    first.simulation.reporters.append(__import__("openmm.app", fromlist=["app"]).CheckpointReporter(chk, 100))
-    first.simulation.step(350)  # stopped between checkpoints: the last one is at step 300
+    first.reporters.append(__import__("openmm.app", fromlist=["app"]).CheckpointReporter(chk, 100))
+    first.step(350)  # stopped between checkpoints: the last one is at step 300
     del first
     second = make("part", chk)
     second.advance()
-    state = second.simulation.context.getState(getPositions=True, getVelocities=True)
-    assert second.simulation.currentStep == whole.steps
+    state = second.context.getState(getPositions=True, getVelocities=True)
+    assert second.currentStep == whole.steps
     np.testing.assert_array_equal(state.getPositions(asNumpy=True)._value, reference.getPositions(asNumpy=True)._value)
     np.testing.assert_array_equal(state.getVelocities(asNumpy=True)._value,
                                   reference.getVelocities(asNumpy=True)._value)
-    np.testing.assert_array_equal(second.simulation.integrator.getSolventPositions(),
-                                  whole.simulation.integrator.getSolventPositions())
+    np.testing.assert_array_equal(second.integrator.getSolventPositions(),
+                                  whole.integrator.getSolventPositions())
     # The CSV goes on after the resume (rows past the last checkpoint are written again by the resumed run).
     steps = [int(l.split(",")[0]) for l in open(tmp_path / "part.csv").read().splitlines()[1:]]
     every = steps[0]

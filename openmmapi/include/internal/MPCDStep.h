@@ -64,8 +64,8 @@ public:
             positionsReset = true;
     }
 
-    MPCDSolvent& solvent() { return fluid; }
-    const MPCDSolvent& solvent() const { return fluid; }
+    MPCDSolvent& solvent() { return solvent_; }
+    const MPCDSolvent& solvent() const { return solvent_; }
     double kineticEnergy() const;
     long long numSubdividedSteps() const { return subdividedSteps; }
     long long numMembraneBounces() const { return coupling.numBounces(); }
@@ -103,7 +103,7 @@ private:
     /** The most fast sub-steps one MD step may take before it counts as making no progress (and raises). */
     static constexpr long long MAX_SUBSTEPS_PER_STEP = 1 << 12;
 
-    MPCDSolvent fluid;
+    MPCDSolvent solvent_;
     MembraneCoupling coupling;
     std::vector<double> masses;
     OpenMM::Vec3 box;

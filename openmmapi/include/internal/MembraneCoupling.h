@@ -102,7 +102,7 @@ private:
     MembraneBounce surface;
     std::vector<int> corners;
     bool sheared = false;
-    MPCDSolvent* fluid = nullptr;
+    MPCDSolvent* solvent_ = nullptr;
     // The near particles (storage indices, increasing), and for each: the snapshot at whose time its stored
     // position is (0: it waits with the bulk, at the solvent's streamedTime()), its clearance then and a bound on
     // its speed for the rest of the interval.

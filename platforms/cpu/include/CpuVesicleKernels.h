@@ -8,27 +8,6 @@
 namespace VesiclePlugin {
 
 /**
- * Runs MembraneCalculator stages on an OpenMM ThreadPool (the calling thread waits). The kernels use
- * SpinningExecutor instead; MembraneForceBenchmark compares the two.
- */
-class ThreadPoolExecutor : public Executor {
-public:
-    explicit ThreadPoolExecutor(OpenMM::ThreadPool& pool) : pool(pool) {}
-    int numThreads() const override { return pool.getNumThreads(); }
-    void run(const std::function<void(int)>& fn) override {
-        if (pool.getNumThreads() == 1) {
-            fn(0); // no hand-off to a worker thread and back
-            return;
-        }
-        pool.execute([&fn](OpenMM::ThreadPool&, int thread) { fn(thread); });
-        pool.waitForThreads();
-    }
-
-private:
-    OpenMM::ThreadPool& pool;
-};
-
-/**
  * The executor of the CPU kernels of a Context: as many threads as the platform's "Threads" property, the
  * process's SpinningExecutor for that count (shared by the force and integrator kernels).
  */
