@@ -2,7 +2,7 @@
 """Why our shear results differ from the paper's: the runs that test each suspected cause, with seeds enough to
 give each effect an error.
 
-Three parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes_<part>/``:
+Four parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes_<part>/``:
 
 - ``threshold``: the discocyte-to-prolate threshold at the lowest membrane viscosity (eta*_mb = 0.4, the floor of
   the calibration) from gamma* = 0.5, 0.75, 1.0, 1.5 with several seeds, each run up to ``--taus`` (default 20)
@@ -17,6 +17,10 @@ Three parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/cause
   Safran 1987), whatever the tension; Z_2 = 55/6 without membrane viscosity (plus the membrane's own term). If the
   flow's drive on our discocyte were 4-5 times too strong for its eta0 (as the phenomenological fit's A and
   zeta_alpha suggest), eta_eff would come out 4-5 times eta0.
+- ``spectrum``: the bending rigidity that the shapes feel, kappa_eff, from the static spectrum <|u_lm|^2> of the
+  same quasi-sphere's thermal fluctuations, l = 2 .. 7 (membrane alone under Langevin friction: a property of the
+  Boltzmann distribution); the reduced shear rate scales as 1/kappa, so a membrane softer than its nominal
+  kappa = 20 kT would turn prolate at a lower nominal gamma*.
 - ``capillary``: the mean velocity v_m of the solvent with the fluid vesicle inside (item 6's labels are the empty
   capillary's Poiseuille value for the same body force), over tau 1-3 from the discocyte.
 
@@ -24,6 +28,7 @@ Usage (from examples/paper/, PY = PYTHONPATH=../../build/lib/python3/dist-packag
     PY causes.py threshold [--seeds 11 12 13] [--rates 0.5 0.75 1.0 1.5] [--taus 20] [--workers 2]
     PY causes.py relaxation [--seeds 11 12 13] [--length 1500]
     PY causes.py capillary [--seeds 11]
+    PY causes.py spectrum [--seeds 11 12] [--length 4000]
     PY causes.py threshold --plot-only
 Writes results/causes_threshold.csv, results/causes_relaxation.csv and figures/causes.png.
 """
@@ -35,7 +40,7 @@ import time
 import numpy as np
 
 import paper
-from openmmvesicle import analysis, flows, io, reporters, runs
+from openmmvesicle import analysis, flows, io, mesh, reporters, runs
 
 ETA = 0.4
 RATES = (0.5, 0.75, 1.0, 1.5)
@@ -209,6 +214,78 @@ def relaxation_task(point):
 
 
 # ---------------------------------------------------------------------------------------------------------------
+# the bending rigidity the shapes feel: the static spectrum of the quasi-sphere
+
+SPECTRUM_LMAX = 7
+
+
+def spectrum_fit(l, power, power_error):
+    """Fit <|u_l|^2> = kT / (kappa (l-1)(l+2)[l(l+1) + sigma]) + c (c: the mesh's white noise) to the mean power of
+    each degree; returns (kappa / kT, sigma, c) and their standard errors."""
+    from scipy.optimize import curve_fit
+    l = np.asarray(l, dtype=float)
+
+    def model(l, kappa, sigma, c):
+        return 1.0 / (kappa * (l - 1) * (l + 2) * (l * (l + 1) + sigma)) + c
+
+    values, covariance = curve_fit(model, l, power, p0=(20.0, 1.0, 1e-6), sigma=power_error, absolute_sigma=True)
+    return values, np.sqrt(np.diag(covariance))
+
+
+def spectrum_task(point):
+    """The membrane alone (no solvent; Langevin friction 1/ps, flips at the rate of eta*_mb) of the V* = 0.98
+    quasi-sphere, kappa = 20 kT (a sweep task): point = {eta_mb_star, seed, length (ps), equilibrate (ps)}; the
+    amplitudes u_lm up to l = SPECTRUM_LMAX every 0.5 ps. The static spectrum is a property of the Boltzmann
+    distribution alone, so the solvent is not needed for it. Returns the fitted kappa_eff / kT and tension with
+    their errors (each degree's power with its error from 10 blocks)."""
+    import openmm
+    from openmmvesicle import MPCDIntegrator, builders, calibration
+    d = point["directory"]
+    out = os.path.join(d, "spectrum.npz")
+    dt = runs.DT
+    if not os.path.exists(out):
+        x, t, _ = io.load_vesicle(quasi_sphere())
+        r0 = analysis.equivalent_radius(mesh.area(x, t))
+        eta0 = flows.srd_viscosity(runs.DENSITY, runs.KT, 1.0, runs.H, runs.ALPHA)[2]
+        rate = calibration.flip_rate(point["eta_mb_star"], eta0, r0)
+        size = float(math.ceil(2 * np.ptp(x, axis=0).max() + 4))
+        system, x, force = builders.vesicle_system(x, t, (size, size, size), kT=runs.KT, kappa=runs.KAPPA,
+                                                   flips=(rate * 20 * dt, 20))
+        force.setBondFlipSeed(int(point["seed"]))
+        integrator = MPCDIntegrator(runs.KT, 20 * dt, math.pi / 2, dt)
+        integrator.setSolventDensity(0)
+        integrator.setFriction(1.0)
+        integrator.setRandomNumberSeed(int(point["seed"]))
+        context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"), {"Threads": "1"})
+        context.setPositions(x)
+        context.setVelocitiesToTemperature(runs.KT / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+            openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), int(point["seed"]))
+        integrator.step(int(round(point["equilibrate"] / dt)))
+        every = int(round(0.5 / dt))
+        power = []
+        start = time.time()
+        for _ in range(int(round(point["length"] / 0.5))):
+            integrator.step(every)
+            p = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
+            _, u = analysis.shape_spectrum(p, SPECTRUM_LMAX)
+            power.append([np.mean(u[l] ** 2) for l in range(2, SPECTRUM_LMAX + 1)])
+        np.savez(out, power=np.array(power), seconds=time.time() - start)
+    data = np.load(out)
+    power = data["power"]
+    blocks = np.array([b.mean(axis=0) for b in np.array_split(power, 10)])
+    mean, error = blocks.mean(axis=0), blocks.std(axis=0, ddof=1) / math.sqrt(10)
+    l = np.arange(2, SPECTRUM_LMAX + 1)
+    (kappa, sigma, c), (dk, ds, dc) = spectrum_fit(l, mean, error)
+    row = {"kappa_eff_over_kT": round(float(kappa), 3), "kappa_error": round(float(dk), 3),
+           "tension_reduced": round(float(sigma), 3), "tension_error": round(float(ds), 3),
+           "noise_floor": float(c), "samples": int(len(power)), "seconds": round(float(data["seconds"]), 1)}
+    for k, li in enumerate(l):
+        row["power_l%d" % li] = float(mean[k])
+        row["power_error_l%d" % li] = float(error[k])
+    return row
+
+
+# ---------------------------------------------------------------------------------------------------------------
 # the mean velocity in the capillary with the vesicle inside
 
 class FlowReporter:
@@ -297,7 +374,7 @@ def plot(rows, table, crossing, error, png):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("part", choices=("threshold", "relaxation", "capillary"))
+    parser.add_argument("part", choices=("threshold", "relaxation", "capillary", "spectrum"))
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     parser.add_argument("--rates", type=float, nargs="+", default=list(RATES))
     parser.add_argument("--taus", type=float, default=20.0, help="the longest run, in tau (threshold)")
@@ -320,6 +397,16 @@ def main():
         for g, k, n, p, e in table:
             print("gamma* = %g: %d of %d turned prolate (%.2f +- %.2f)" % (g, k, n, p, e))
         print("threshold (half turned within the runs) gamma* = %.3g +- %.2g" % (crossing, error))
+    elif a.part == "spectrum":
+        name = "causes_spectrum"
+        points = [{"eta_mb_star": ETA, "seed": s, "length": a.length, "equilibrate": 100.0} for s in a.seeds]
+        rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if a.plot_only else
+                paper.run_sweep(spectrum_task, points, name, a.workers, a.scheduler))
+        paper.write_csv(os.path.join(paper.RESULTS, "causes_spectrum.csv"), rows, list(rows[0]) if rows else [])
+        for r in rows:
+            print("seed %s: kappa_eff = %s +- %s kT, tension %s +- %s" % (r["seed"], r["kappa_eff_over_kT"],
+                                                                       r["kappa_error"], r["tension_reduced"],
+                                                                       r["tension_error"]))
     elif a.part == "capillary":
         name = "causes_capillary"
         points = [{"vm_tau_over_rcap": v, "seed": s, "taus": 3.0, "average_from": 1.0} for v in (0.5, 1.0, 1.5, 2.0)

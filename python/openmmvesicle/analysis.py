@@ -6,7 +6,7 @@ import numpy as np
 from .mesh import positions_nm
 
 __all__ = ["reduced_volume", "equivalent_radius", "gyration_tensor", "asphericity", "principal_axes",
-           "inclination_angle", "classify_motion", "classify_shape", "settled", "shape_modes", "wham", "shape_model", "fit_shape_model", "inside", "rotation_rate", "toroidal_fields",
+           "inclination_angle", "classify_motion", "classify_shape", "settled", "shape_spectrum", "shape_modes", "wham", "shape_model", "fit_shape_model", "inside", "rotation_rate", "toroidal_fields",
            "toroidal_amplitudes"]
 
 
@@ -201,31 +201,42 @@ def _real_harmonics(theta, phi, lmax):
     return np.column_stack(columns)
 
 
-def shape_modes(positions, l=2, lmax=None):
-    """Shape-mode amplitudes of a quasi-spherical membrane: the radius about the vertices' centroid written as
-    r(Omega) = R [1 + sum_lm u_lm Y_lm(Omega)] with real orthonormal spherical harmonics, fitted by least squares
-    to the vertices with all degrees 1..``lmax`` (default l + 2) so that neighbouring degrees do not leak into l.
+def shape_spectrum(positions, lmax=6):
+    """All shape-mode amplitudes of a quasi-spherical membrane up to degree ``lmax``: the radius about the vertices'
+    centroid written as r(Omega) = R [1 + sum_lm u_lm Y_lm(Omega)] with real orthonormal spherical harmonics,
+    fitted by least squares to the vertices.
 
     The u_lm are the amplitudes of the Milner-Safran theory of a fluctuating quasi-spherical vesicle (Milner and
-    Safran, Phys. Rev. A 36, 4371 (1987)): at equilibrium <|u_lm|^2> = kT / (kappa (l+2)(l-1)[l(l+1) + sigma]) and
-    each decays at a rate omega_l with omega_l <|u_lm|^2> = kT / (eta R^3 Z_l), whatever the tension sigma.
+    Safran, Phys. Rev. A 36, 4371 (1987)): at equilibrium <|u_lm|^2> = kT / (kappa (l+2)(l-1)[l(l+1) + sigma]) with
+    sigma the reduced tension, and each decays at a rate omega_l with omega_l <|u_lm|^2> = kT / (eta R^3 Z_l)
+    whatever the tension (Z_2 = 55/6 for equal viscosities inside and out and no membrane viscosity).
 
-    positions: (N, 3) in nm (or an OpenMM Quantity); returns (R in nm, the 2l + 1 amplitudes u_l,-l..u_l,l)."""
-    x = positions_nm(positions, "shape_modes", minimum=4)
-    l = int(l)
-    lmax = l + 2 if lmax is None else int(lmax)
-    if not 1 <= l <= lmax:
-        raise ValueError("shape_modes: need 1 <= l <= lmax, got l = %r, lmax = %r" % (l, lmax))
+    positions: (N, 3) in nm (or an OpenMM Quantity), N >= (lmax + 1)^2; returns (R in nm, [u_l for l = 0 .. lmax]),
+    u_l the 2l + 1 amplitudes u_l,-l .. u_l,l (u_0 is the fit's constant, sqrt(4 pi))."""
+    x = positions_nm(positions, "shape_spectrum", minimum=4)
+    lmax = int(lmax)
+    if lmax < 1:
+        raise ValueError("shape_spectrum: lmax must be >= 1, got %r" % lmax)
     if (lmax + 1) ** 2 > len(x):
-        raise ValueError("shape_modes: %d vertices cannot resolve degree %d" % (len(x), lmax))
+        raise ValueError("shape_spectrum: %d vertices cannot resolve degree %d" % (len(x), lmax))
     d = x - x.mean(axis=0)
     r = np.linalg.norm(d, axis=1)
     theta = np.arccos(np.clip(d[:, 2] / r, -1, 1))
     phi = np.arctan2(d[:, 1], d[:, 0])
-    basis = _real_harmonics(theta, phi, lmax)
-    coefficients = np.linalg.lstsq(basis, r, rcond=None)[0]
+    coefficients = np.linalg.lstsq(_real_harmonics(theta, phi, lmax), r, rcond=None)[0]
     radius = coefficients[0] / math.sqrt(4 * math.pi)   # Y_00 = 1 / sqrt(4 pi)
-    return float(radius), coefficients[l * l:(l + 1) ** 2] / radius
+    return float(radius), [coefficients[l * l:(l + 1) ** 2] / radius for l in range(lmax + 1)]
+
+
+def shape_modes(positions, l=2, lmax=None):
+    """The degree-l amplitudes u_l,-l .. u_l,l of :func:`shape_spectrum`, fitted with all degrees up to ``lmax``
+    (default l + 2) so that neighbouring degrees do not leak into l. Returns (R in nm, the 2l + 1 amplitudes)."""
+    l = int(l)
+    lmax = l + 2 if lmax is None else int(lmax)
+    if not 1 <= l <= lmax:
+        raise ValueError("shape_modes: need 1 <= l <= lmax, got l = %r, lmax = %r" % (l, lmax))
+    radius, u = shape_spectrum(positions, lmax)
+    return radius, u[l]
 
 
 def wham(samples, centres, stiffness, kT=1.0, bins=40, value_range=None, tolerance=1e-10, iterations=200000):
