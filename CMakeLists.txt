@@ -41,7 +41,7 @@ set(CMAKE_BUILD_WITH_INSTALL_RPATH ON)
 set(VESICLE_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
 # ---- main library: public API, ForceImpls, shared physics, serialization proxies ----
-file(GLOB VESICLE_API_SOURCES openmmapi/src/*.cpp openmmapi/src/mpcd/*.cpp serialization/src/*.cpp)
+file(GLOB VESICLE_API_SOURCES openmmapi/src/*.cpp openmmapi/src/membrane/*.cpp openmmapi/src/mpcd/*.cpp serialization/src/*.cpp)
 add_library(VesiclePlugin SHARED ${VESICLE_API_SOURCES})
 target_include_directories(VesiclePlugin PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/openmmapi/include>
