@@ -1,7 +1,8 @@
-// The SRD collision pieces on their own (no Context): the sort-free bulk collision in Lees-Edwards shear with
-// solutes of their own masses, against what the collision must conserve and against a hand computation of its
-// stress moment.
+// The MPCD pieces on their own (no Context): the cell list's Lees-Edwards image flags, the confining geometries'
+// bounce-back, and the sort-free bulk collision in shear with solutes of their own masses, against what the
+// collision must conserve and against a hand computation of its stress moment.
 #include "internal/mpcd/CellList.h"
+#include "internal/mpcd/Geometry.h"
 #include "internal/mpcd/SRDCollision.h"
 #include <gtest/gtest.h>
 #include <array>
@@ -171,4 +172,72 @@ TEST(BulkCollision, RescalingThermostatSetsEveryShearedCellToKT) {
         tested++;
     }
     ASSERT_GT(tested, 100);
+}
+
+// A particle whose cell straddles the Lees-Edwards boundary is held through its sheared image: below the shifted
+// grid's first row (z - s_z < 0) it belongs to the top row, flag +1, found at x + offset; above the last row, flag
+// -1 at x - offset; elsewhere 0.
+TEST(CellList, LeesEdwardsImageFlags) {
+    const Box box(6.0, 5.0, 4.0);
+    CellList cells;
+    cells.setGrid(box, 1.0);
+    const double shift[3] = {0.0, 0.0, 0.3};
+    cells.setShift(shift);
+    ParticleStorage s;
+    s.resize(3);
+    const double z[3] = {0.1, 2.0, 3.95}, x[3] = {1.2, 1.2, 1.2};
+    for (int i = 0; i < 3; i++) s.x[i] = x[i], s.y[i] = 0.5, s.z[i] = z[i], s.vx[i] = s.vy[i] = s.vz[i] = 0;
+    cells.reserve(3);
+    ParticleArrays p = s.view();
+    const double offset = 2.5;
+    cells.assign(p, offset, 0, 3);
+    ASSERT_EQ(cells.imageOf()[0], 1);    // z - s_z = -0.2: the top row, through the image above
+    ASSERT_EQ(cells.imageOf()[1], 0);
+    ASSERT_EQ(cells.imageOf()[2], 0);    // z - s_z = 3.65 < 4: the last row itself
+    int ix, iy, iz;
+    cells.cellCoords(cells.cellOf()[0], ix, iy, iz);
+    ASSERT_EQ(iz, 3);
+    ASSERT_EQ(ix, 3);                    // x + offset = 3.7 in cells of 1 nm (shift 0)
+    cells.cellCoords(cells.cellOf()[1], ix, iy, iz);
+    ASSERT_EQ(iz, 1);
+    ASSERT_EQ(ix, 1);
+}
+
+// Bounce-back at a wall at rest: a particle heading for the wall stops on it at the time it reaches it, with its
+// velocity reversed (v -> -v: no slip), and the time left is returned; one that does not reach it moves on.
+TEST(Geometry, SlitAndCylinderBounceBack) {
+    const Box box(10.0, 10.0, 10.0);
+    const double none[3] = {0, 0, 0};
+    const Slit slit(box, 3.0);                   // fluid |z - 5| <= 3
+    double r[3] = {1.0, 2.0, 7.5}, v[3] = {0.2, -0.1, 1.0};
+    double left = slit.detectCollision(r, v, 1.0, none);
+    ASSERT_NEAR(left, 0.5, 1e-12);               // reaches z = 8 after 0.5
+    ASSERT_NEAR(r[2], 8.0, 1e-9);
+    ASSERT_NEAR(r[0], 1.1, 1e-12);
+    ASSERT_EQ(v[0], -0.2);
+    ASSERT_EQ(v[2], -1.0);
+    ASSERT_FALSE(slit.isOutside(r));
+    double r2[3] = {1.0, 2.0, 5.0}, v2[3] = {0, 0, 1.0};
+    ASSERT_EQ(slit.detectCollision(r2, v2, 1.0, none), 0.0);
+    ASSERT_NEAR(r2[2], 6.0, 1e-12);
+    // The cylinder of radius 3 about (5, 5): from the axis outwards along x at speed 2 it hits at t = 1.5.
+    const Cylinder cylinder(box, 3.0);
+    double r3[3] = {5.0, 5.0, 1.0}, v3[3] = {2.0, 0.0, 0.4};
+    left = cylinder.detectCollision(r3, v3, 2.0, none);
+    ASSERT_NEAR(left, 0.5, 1e-12);
+    ASSERT_NEAR(r3[0], 8.0, 1e-9);
+    ASSERT_NEAR(r3[2], 1.6, 1e-12);
+    ASSERT_EQ(v3[0], -2.0);
+    ASSERT_EQ(v3[2], -0.4);
+    ASSERT_FALSE(cylinder.isOutside(r3));
+    const double outside[3] = {8.5, 5.0, 1.0};
+    ASSERT_TRUE(cylinder.isOutside(outside));
+    // A cell cut by the slit's wall at z = 8 through its middle holds half fluid (exact for plates).
+    const double lo[3] = {2.0, 2.0, 7.5};
+    ASSERT_TRUE(slit.cellCut(lo, 1.0));
+    ASSERT_NEAR(insideFraction(slit, box, lo, 1.0), 0.5, 1e-12);
+    // A cell on the cylinder's axis is all fluid and not cut.
+    const double axis[3] = {4.5, 4.5, 3.0};
+    ASSERT_FALSE(cylinder.cellCut(axis, 1.0));
+    ASSERT_NEAR(insideFraction(cylinder, box, axis, 1.0), 1.0, 1e-12);
 }
