@@ -6,8 +6,8 @@ Four parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes
 
 - ``threshold``: the discocyte-to-prolate threshold at the lowest membrane viscosity (eta*_mb = 0.4, the floor of
   the calibration) from gamma* = 0.5, 0.75, 1.0, 1.5 with several seeds, each run up to ``--taus`` (default 20)
-  in pieces of 2 tau. A run stops early once it has turned prolate and settled (at least 6 tau simulated; a
-  prolate at this eta*_mb does not turn back within the runs here). The threshold is the rate at which half of the
+  in pieces of 2 tau. A run stops early (after at least 6 tau) once it is a settled prolate, or has been a prolate
+  for 4 tau since its onset (at this eta*_mb no prolate has turned back in any run). The threshold is the rate at which half of the
   seeds have turned within the run length, with a binomial error on each rate's fraction.
   Every row says whether the run settled (``analysis.settled`` on alpha over the last quarter, at least 2 tau):
   a run that has not settled is reported as not settled, never as a final state.
@@ -43,10 +43,11 @@ import paper
 from openmmvesicle import analysis, flows, io, mesh, reporters, runs
 
 ETA = 0.4
-RATES = (0.5, 0.75, 1.0, 1.5)
+RATES = (0.5, 0.75, 1.0, 1.5)   # run in this order
 SEEDS = (11, 12, 13)
 PIECE = 2.0          # tau per piece: a run killed at any moment loses at most one checkpoint interval of it
 EARLY = 6.0          # tau: no early stop before this
+HOLD = 4.0           # tau as a prolate after the onset that end a run early
 
 
 def onset(t, alpha, level=0.5, hold=1.0):
@@ -80,8 +81,13 @@ def threshold_task(point):
         before = run.currentStep
         run.advance()
         simulated += (run.currentStep - before) * runs.DT / run.tau
-        row = paper.describe(*paper.trace(run.csv), tail=0.25)
-        if taus >= EARLY and row["settled"] and row["final_shape"] == "prolate":
+        t, alpha, theta = paper.trace(run.csv)
+        row = paper.describe(t, alpha, theta, tail=0.25)
+        turned_at = onset(t, alpha)
+        # Turned and prolate for HOLD tau since: the question "turned within the run length" is answered (at this
+        # eta*_mb no prolate has turned back); whether its shape has settled is reported as it is.
+        if taus >= EARLY and ((row["settled"] and row["final_shape"] == "prolate") or
+                              (turned_at == turned_at and t[-1] - turned_at >= HOLD)):
             break
     t, alpha, theta = paper.trace(trace)
     row = paper.describe(t, alpha, theta, tail=0.25)
@@ -91,9 +97,8 @@ def threshold_task(point):
 
 
 def threshold_points(rates, seeds, taus):
-    # The rates next to the transition first: they need the whole run length; the fast turners stop early.
-    order = sorted(rates, key=lambda g: abs(g - 0.75))
-    return [{"eta_mb_star": ETA, "shear_rate_star": g, "seed": s, "max_taus": taus} for g in order for s in seeds]
+    # The rates in the order given (the sweep runs them so: the ones next to the transition first).
+    return [{"eta_mb_star": ETA, "shear_rate_star": g, "seed": s, "max_taus": taus} for g in rates for s in seeds]
 
 
 def binomial_threshold(rows):
