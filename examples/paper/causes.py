@@ -2,7 +2,7 @@
 """Why our shear results differ from the paper's: the runs that test each suspected cause, with seeds enough to
 give each effect an error.
 
-Four parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes_<part>/``:
+Five parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes_<part>/``:
 
 - ``threshold``: the discocyte-to-prolate threshold at the lowest membrane viscosity (eta*_mb = 0.4, the floor of
   the calibration) from gamma* = 0.5, 0.75, 1.0, 1.5 with several seeds, each run up to ``--taus`` (default 20)
@@ -21,6 +21,8 @@ Four parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes
   same quasi-sphere's thermal fluctuations, l = 2 .. 7 (membrane alone under Langevin friction: a property of the
   Boltzmann distribution); the reduced shear rate scales as 1/kappa, so a membrane softer than its nominal
   kappa = 20 kT would turn prolate at a lower nominal gamma*.
+- ``figure2``: item 4's two rates (eta*_mb = 1.62, gamma* = 1.84 and 2.76, from the prolate) in a box 1.5 times
+  the default in every direction.
 - ``capillary``: the mean velocity v_m of the solvent with the fluid vesicle inside (item 6's labels are the empty
   capillary's Poiseuille value for the same body force), over tau 1-3 from the discocyte.
 
@@ -29,6 +31,7 @@ Usage (from examples/paper/, PY = PYTHONPATH=../../build/lib/python3/dist-packag
     PY causes.py relaxation [--seeds 11 12 13] [--length 1500]
     PY causes.py capillary [--seeds 11]
     PY causes.py spectrum [--seeds 11 12] [--length 4000]
+    PY causes.py figure2 [--seeds 3 4 5] [--taus 60]
     PY causes.py threshold --plot-only
 Writes results/causes_threshold.csv, results/causes_relaxation.csv and figures/causes.png.
 """
@@ -128,6 +131,7 @@ def binomial_threshold(rows):
 
 QUASI_SPHERE = 0.98
 RELAX_BOX = (24, 24, 24)
+LARGE_BOX = (54, 24, 36)   # 1.5 times the shear runs' default (36, 16, 24) in every direction
 
 
 class ModeReporter:
@@ -379,7 +383,7 @@ def plot(rows, table, crossing, error, png):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("part", choices=("threshold", "relaxation", "capillary", "spectrum"))
+    parser.add_argument("part", choices=("threshold", "relaxation", "capillary", "spectrum", "figure2"))
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     parser.add_argument("--rates", type=float, nargs="+", default=list(RATES))
     parser.add_argument("--taus", type=float, default=20.0, help="the longest run, in tau (threshold)")
@@ -402,6 +406,18 @@ def main():
         for g, k, n, p, e in table:
             print("gamma* = %g: %d of %d turned prolate (%.2f +- %.2f)" % (g, k, n, p, e))
         print("threshold (half turned within the runs) gamma* = %.3g +- %.2g" % (crossing, error))
+    elif a.part == "figure2":
+        # Item 4's rates at eta*_mb = 1.62 from the prolate, in a box 1.5 times the default one in every direction
+        # (the default box's runs are item 4's own): does the box decide whether the prolate turns into a lasting
+        # tank-treading discocyte (1.84) and keeps tumbling (2.76)?
+        name = "causes_figure2"
+        points = [dict(paper.shear_point(1.62, g, "prolate", a.taus, s), box=list(LARGE_BOX)) for s in a.seeds
+                  for g in (1.84, 2.76)]
+        rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if a.plot_only else
+                paper.run_sweep(paper.shear_task, points, name, a.workers, a.scheduler))
+        paper.write_csv(os.path.join(paper.RESULTS, "causes_figure2.csv"), rows, list(rows[0]) if rows else [])
+        for r in rows:
+            print(r["shear_rate_star"], r["seed"], r["motion"], r["final_shape"], r["settled"], r["taus_simulated"])
     elif a.part == "spectrum":
         name = "causes_spectrum"
         points = [{"eta_mb_star": ETA, "seed": s, "length": a.length, "equilibrate": 100.0} for s in a.seeds]
