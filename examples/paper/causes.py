@@ -381,6 +381,54 @@ def plot(rows, table, crossing, error, png):
     paper.save_figure(fig, png)
 
 
+def plot_relaxation(directories, png):
+    """The l = 2 autocorrelation of each relaxation run with its fit, and what eta_eff = eta0 and 4.5 eta0 would
+    give with the run's own static amplitude."""
+    plt = paper.pyplot()
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    eta0 = flows.srd_viscosity(runs.DENSITY, runs.KT, 1.0, runs.H, runs.ALPHA)[2]
+    for k, d in enumerate(directories):
+        rows = reporters.read_rows(os.path.join(d, "modes.csv"))
+        tp = np.array([float(r["time_ps"]) for r in rows])
+        keep = tp >= 100.0
+        u = np.array([[float(r[c]) for c in ("u2m2", "u2m1", "u20", "u21", "u22")] for r in rows])[keep]
+        radius = float(np.mean([float(r["radius"]) for r in rows]))
+        a, omega, lag, c = relaxation_fit(tp[keep], u)
+        sel = lag <= 4 / omega
+        ax.semilogy(lag[sel], c[sel], ".", ms=3, label="run %d" % (k + 1))
+        ax.semilogy(lag[sel], a * np.exp(-omega * lag[sel]), "-", lw=0.8, color="k" if k == 0 else None)
+        if k == 0:
+            for factor, style in ((1.0, "--"), (4.5, ":")):
+                w = runs.KT / (factor * eta0 * a * radius ** 3 * 55 / 6)
+                ax.semilogy(lag[sel], a * np.exp(-w * lag[sel]), style, color="tab:red",
+                            label=r"$\eta_{eff}$ = %g $\eta_0$ (Milner-Safran)" % factor)
+    ax.set_xlabel("lag (ps)")
+    ax.set_ylabel(r"$\langle u_{2m}(0) u_{2m}(t)\rangle$")
+    ax.legend(fontsize=7)
+    ax.set_title("quasi-sphere V* = %.2f at rest in the solvent" % QUASI_SPHERE, fontsize=8)
+    paper.save_figure(fig, png)
+
+
+def plot_spectrum(rows, png):
+    plt = paper.pyplot()
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    l = np.arange(2, SPECTRUM_LMAX + 1)
+    for r in rows:
+        p = np.array([float(r["power_l%d" % li]) for li in l])
+        e = np.array([float(r["power_error_l%d" % li]) for li in l])
+        ax.errorbar(l, p, e, fmt="o", ms=3, capsize=2, label="seed %s: $\\kappa_{eff}$ = %s $\\pm$ %s kT" % (
+            r["seed"], r["kappa_eff_over_kT"], r["kappa_error"]))
+        k, sg, c = float(r["kappa_eff_over_kT"]), float(r["tension_reduced"]), float(r["noise_floor"])
+        ll = np.linspace(2, SPECTRUM_LMAX, 50)
+        ax.plot(ll, 1 / (k * (ll - 1) * (ll + 2) * (ll * (ll + 1) + sg)) + c, "-", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_xlabel("l")
+    ax.set_ylabel(r"$\langle |u_{lm}|^2 \rangle$")
+    ax.legend(fontsize=7)
+    ax.set_title(r"static spectrum, nominal $\kappa$ = 20 kT", fontsize=8)
+    paper.save_figure(fig, png)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("part", choices=("threshold", "relaxation", "capillary", "spectrum", "figure2"))
@@ -424,6 +472,8 @@ def main():
         rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if a.plot_only else
                 paper.run_sweep(spectrum_task, points, name, a.workers, a.scheduler))
         paper.write_csv(os.path.join(paper.RESULTS, "causes_spectrum.csv"), rows, list(rows[0]) if rows else [])
+        if rows:
+            plot_spectrum(rows, os.path.join(paper.FIGURES, "causes_spectrum.png"))
         for r in rows:
             print("seed %s: kappa_eff = %s +- %s kT, tension %s +- %s" % (r["seed"], r["kappa_eff_over_kT"],
                                                                        r["kappa_error"], r["tension_reduced"],
@@ -445,6 +495,9 @@ def main():
         rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if a.plot_only else
                 paper.run_sweep(relaxation_task, points, name, a.workers, a.scheduler))
         paper.write_csv(os.path.join(paper.RESULTS, "causes_relaxation.csv"), rows, list(rows[0]) if rows else [])
+        if rows:
+            plot_relaxation([paper.point_folder(os.path.join(paper.RUNS, name), r) for r in rows],
+                            os.path.join(paper.FIGURES, "causes_relaxation.png"))
         for r in rows:
             print(r)
 
