@@ -23,7 +23,7 @@ if(VESICLE_NATIVE)
   add_compile_options(-march=native)
 endif()
 
-include(cmake/FindOpenMMDebian.cmake)
+include(cmake/FindOpenMM.cmake)
 # Debian's interpreter, which sees python3-simtk and numpy (not a pyenv python3 first on PATH).
 if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3)
@@ -45,11 +45,12 @@ file(GLOB VESICLE_API_SOURCES openmmapi/src/*.cpp openmmapi/src/mpcd/*.cpp seria
 add_library(VesiclePlugin SHARED ${VESICLE_API_SOURCES})
 target_include_directories(VesiclePlugin PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/openmmapi/include>
-  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/serialization/include>
-  ${OPENMM_INCLUDE_DIR})
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/serialization/include>)
+# OpenMM's headers as system ones, here and in every target that links this one: their own warnings are not ours.
+target_include_directories(VesiclePlugin SYSTEM PUBLIC ${OPENMM_INCLUDE_DIR})
 target_link_libraries(VesiclePlugin PUBLIC ${OPENMM_LIBRARY})
 target_compile_options(VesiclePlugin PRIVATE ${VESICLE_WARNINGS})
-set_target_properties(VesiclePlugin PROPERTIES INSTALL_RPATH "$ORIGIN")
+vesicle_install_rpath(VesiclePlugin "$ORIGIN")
 
 if(VESICLE_BUILD_TESTS)
   enable_testing()

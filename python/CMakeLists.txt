@@ -20,8 +20,8 @@ set_property(TARGET vesicleplugin_python PROPERTY SWIG_DEPENDS openmm_bases.i
   ${CMAKE_SOURCE_DIR}/openmmapi/include/MembraneForce.h ${CMAKE_SOURCE_DIR}/openmmapi/include/MPCDIntegrator.h)
 set_target_properties(vesicleplugin_python PROPERTIES
   OUTPUT_NAME _vesicleplugin PREFIX ""
-  LIBRARY_OUTPUT_DIRECTORY ${PACKAGE_DIR}
-  INSTALL_RPATH "$ORIGIN/../../..")
+  LIBRARY_OUTPUT_DIRECTORY ${PACKAGE_DIR})
+vesicle_install_rpath(vesicleplugin_python "$ORIGIN/../../..")
 target_include_directories(vesicleplugin_python PRIVATE ${Python3_INCLUDE_DIRS} ${NUMPY_INCLUDE_DIR})
 target_link_libraries(vesicleplugin_python PRIVATE VesiclePlugin)
 target_compile_options(vesicleplugin_python PRIVATE -Wno-unused-parameter -Wno-missing-field-initializers)

@@ -9,6 +9,7 @@
 #include "openmm/Vec3.h"
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <string>
 #include <utility>
@@ -19,11 +20,17 @@ namespace VesicleTest {
 using OpenMM::Vec3;
 typedef std::array<int, 3> Triangle;
 
-/** Load Debian's OpenMM plugins and ours (VESICLE_PLUGIN_DIR is set by CMake). */
+/**
+ * Load OpenMM's plugins and ours (VESICLE_PLUGIN_DIR and VESICLE_OPENMM_PLUGINS_DIR are set by CMake). OpenMM's come
+ * from OPENMM_PLUGIN_DIR when it is set, else from the folder found at build time: an OpenMM built from source looks
+ * by default in /usr/local/openmm/lib/plugins, not in its own prefix (Debian's default is the folder found).
+ */
 inline void loadPlugins() {
     static bool loaded = false;
     if (!loaded) {
-        OpenMM::Platform::loadPluginsFromDirectory(OpenMM::Platform::getDefaultPluginsDirectory());
+        OpenMM::Platform::loadPluginsFromDirectory(std::getenv("OPENMM_PLUGIN_DIR") != nullptr
+                                                       ? OpenMM::Platform::getDefaultPluginsDirectory()
+                                                       : std::string(VESICLE_OPENMM_PLUGINS_DIR));
         OpenMM::Platform::loadPluginsFromDirectory(VESICLE_PLUGIN_DIR);
         loaded = true;
     }
