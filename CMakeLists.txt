@@ -76,10 +76,11 @@ endif()
 
 if(VESICLE_BUILD_TESTS AND VESICLE_BUILD_PYTHON)
   # Install into a fresh prefix and use it from a clean environment.
-  add_test(NAME install.check COMMAND bash ${CMAKE_SOURCE_DIR}/tests/install/check_install.sh ${CMAKE_BINARY_DIR})
+  add_test(NAME install.check
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/install/check_install.sh ${CMAKE_BINARY_DIR} "${OPENMM_PYTHONPATH}")
   # The main example, on a tiny run.
   add_test(NAME example.vesicle_relaxation
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/examples/vesicle_relaxation.py --steps 200 --subdivisions 2)
   set_tests_properties(example.vesicle_relaxation PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/${VESICLE_PYTHON_DIR}")
+    ENVIRONMENT "PYTHONPATH=${VESICLE_TEST_PYTHONPATH}")
 endif()

@@ -4,7 +4,47 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
 find_package(SWIG 4.0 REQUIRED)
 include(UseSWIG)
 
+# The Python module openmm of the OpenMM found above: an OpenMM built from source installs it under its prefix, where
+# the interpreter does not look. OPENMM_PYTHONPATH is that folder when the interpreter does not import this very
+# module by itself (then it goes on the tests' PYTHONPATH, and on a user's), else empty (Debian's).
+get_filename_component(OPENMM_PREFIX ${OPENMM_INCLUDE_DIR} DIRECTORY)
+set(PYVER python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR})
+find_path(OPENMM_PYTHON_DIR openmm/__init__.py
+  PATHS ${OPENMM_PREFIX}/lib/${PYVER}/site-packages ${OPENMM_PREFIX}/lib64/${PYVER}/site-packages
+        ${OPENMM_PREFIX}/local/lib/${PYVER}/dist-packages ${OPENMM_PREFIX}/lib/python3/dist-packages
+  NO_DEFAULT_PATH)
+set(OPENMM_PYTHONPATH)
+if(OPENMM_PYTHON_DIR)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=PYTHONPATH ${Python3_EXECUTABLE} -c
+      "import os, openmm; print(os.path.dirname(os.path.dirname(os.path.realpath(openmm.__file__))))"
+    OUTPUT_VARIABLE default_openmm OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  get_filename_component(openmm_python_dir ${OPENMM_PYTHON_DIR} REALPATH)
+  if(NOT default_openmm STREQUAL openmm_python_dir)
+    set(OPENMM_PYTHONPATH ${OPENMM_PYTHON_DIR})
+  endif()
+  message(STATUS "OpenMM's Python module: ${OPENMM_PYTHON_DIR}")
+else()
+  message(WARNING "No Python module openmm under ${OPENMM_PREFIX}: the package openmmvesicle builds, but its tests "
+    "need the one of this OpenMM on PYTHONPATH")
+endif()
+# PYTHONPATH of the tests (and the example test above this folder): the build tree's package, then OpenMM's.
+set(VESICLE_TEST_PYTHONPATH ${CMAKE_BINARY_DIR}/${VESICLE_PYTHON_DIR} ${OPENMM_PYTHONPATH})
+string(REPLACE ";" ":" VESICLE_TEST_PYTHONPATH "${VESICLE_TEST_PYTHONPATH}")
+set(VESICLE_TEST_PYTHONPATH ${VESICLE_TEST_PYTHONPATH} PARENT_SCOPE)
+set(OPENMM_PYTHONPATH ${OPENMM_PYTHONPATH} PARENT_SCOPE)
+
 set(PACKAGE_DIR ${CMAKE_BINARY_DIR}/${VESICLE_PYTHON_DIR}/openmmvesicle)
+# The package knows which openmm it was built against, for its import to name the right one when another comes first.
+set(OPENMM_PYTHON_VERSION "")
+if(OPENMM_PYTHON_DIR)
+  file(STRINGS ${OPENMM_PYTHON_DIR}/openmm/version.py version_line REGEX "^short_version = ")
+  string(REGEX REPLACE "^short_version = '(.*)'$" "\\1" OPENMM_PYTHON_VERSION "${version_line}")
+endif()
+file(CONFIGURE OUTPUT ${PACKAGE_DIR}/_openmm_build.py CONTENT
+"\"\"\"The OpenMM that this package was built against (written by CMake).\"\"\"
+VERSION = \"${OPENMM_PYTHON_VERSION}\"
+PYTHONPATH = \"${OPENMM_PYTHONPATH}\"
+")
 set_property(SOURCE vesicleplugin.i PROPERTY CPLUSPLUS ON)
 execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy; print(numpy.get_include())"
   OUTPUT_VARIABLE NUMPY_INCLUDE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
@@ -50,6 +90,6 @@ if(VESICLE_BUILD_TESTS)
     add_test(NAME python.${name}
       COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test})
     set_tests_properties(python.${name} PROPERTIES
-      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/${VESICLE_PYTHON_DIR}")
+      ENVIRONMENT "PYTHONPATH=${VESICLE_TEST_PYTHONPATH}")
   endforeach()
 endif()

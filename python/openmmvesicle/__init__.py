@@ -1,6 +1,6 @@
 """openmm-vesicle: Noguchi–Gompper vesicles and red blood cells in MPCD flow, as an OpenMM plugin.
 
-Importing this package imports ``openmm`` (which loads Debian's OpenMM plugins) and then loads this
+Importing this package imports ``openmm`` (which loads OpenMM's own plugins) and then loads this
 package's kernel plugins, so that ``openmm.Context`` finds the Reference and CPU kernels of
 :class:`MembraneForce`. Units are OpenMM's: nm, ps, amu, kJ/mol.
 """
@@ -8,7 +8,19 @@ import os as _os
 
 import openmm as _openmm
 
+from . import _openmm_build
+
 _PLUGIN_DIR = _os.path.normpath(_os.path.join(_os.path.dirname(__file__), "..", "..", "..", "plugins"))
+
+
+def _check_openmm(imported_version):
+    """The plugins link the libOpenMM they were built against: under another version's openmm module they would
+    register their kernels with a second copy of OpenMM, and fail far from the cause."""
+    built = _openmm_build.VERSION
+    if built and imported_version != built:
+        hint = " (it is in %s: put that on PYTHONPATH)" % _openmm_build.PYTHONPATH if _openmm_build.PYTHONPATH else ""
+        raise ImportError("openmmvesicle: built against OpenMM %s%s, but imported openmm %s from %s"
+                          % (built, hint, imported_version, _os.path.dirname(_openmm.__file__)))
 
 
 def _load_plugins():
@@ -20,6 +32,7 @@ def _load_plugins():
         raise ImportError("openmmvesicle: could not load its plugins:\n" + "\n".join(failures))
 
 
+_check_openmm(_openmm.version.short_version)
 _load_plugins()
 
 from .vesicleplugin import MembraneForce, MembraneMeasurements, MPCDIntegrator  # noqa: E402

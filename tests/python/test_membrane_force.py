@@ -105,11 +105,22 @@ context = openmm.Context(system, openmm.VerletIntegrator(0.001), openmm.Platform
 context.setPositions(np.load(sys.argv[2] + '/x.npy'))
 print(context.getState(getEnergy=True).getPotentialEnergy().value_in_unit(openmm.unit.kilojoule_per_mole))
 """
+    # The child sees PYTHONPATH without this package's folder, but with the rest, which may hold the openmm that the
+    # plugins were built against.
+    package_dir = os.path.dirname(os.path.dirname(os.path.abspath(ov.__file__)))
+    path = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep)
+            if p and os.path.abspath(p) != package_dir]
     out = subprocess.run([sys.executable, "-c", script, ov.PLUGIN_DIR, str(tmp_path)], capture_output=True, text=True,
-                         env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
+                         env=dict(os.environ, PYTHONPATH=os.pathsep.join(path)))
     assert out.returncode == 0, out.stderr
     c, i = context_for(system, x, openmm.Platform.getPlatformByName("Reference"))
     assert float(out.stdout.split()[-1]) == pytest.approx(energy(c), rel=1e-14)
+
+
+def test_import_refuses_an_openmm_of_another_version_than_the_one_built_against():
+    ov._check_openmm(openmm.version.short_version)
+    with pytest.raises(ImportError, match="built against OpenMM"):
+        ov._check_openmm("0.0")
 
 
 def test_cpu_equals_reference():

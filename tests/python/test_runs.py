@@ -1,8 +1,19 @@
 """runs.shear and runs.capillary give ready Simulations with reporters (smoke runs of a few hundred steps)."""
+import os
+
 import numpy as np
 import pytest
 
+import openmmvesicle
 from openmmvesicle import builders, io, runs
+
+
+def command_environment():
+    """The environment of a command run in another directory: the package as this test imported it, by absolute path,
+    before the rest of PYTHONPATH, which may hold the openmm that the package was built against."""
+    package_dir = os.path.dirname(os.path.dirname(os.path.abspath(openmmvesicle.__file__)))
+    rest = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([package_dir] + rest))
 
 
 @pytest.fixture
@@ -39,11 +50,7 @@ def test_capillary_run_sets_the_mean_velocity(tmp_path, small_vesicle):
 def test_command_line_help_sweep_and_plot(tmp_path, small_vesicle):
     import subprocess
     import sys
-    import os
-    import openmmvesicle
-    env = dict(os.environ)
-    # The package as this test imported it, by absolute path (the commands run in another directory).
-    env["PYTHONPATH"] = os.path.dirname(os.path.dirname(os.path.abspath(openmmvesicle.__file__)))
+    env = command_environment()
     help_text = subprocess.run([sys.executable, "-m", "openmmvesicle", "--help"], capture_output=True, text=True,
                                check=True, env=env).stdout
     assert "shear" in help_text and "capillary" in help_text and "sweep" in help_text and "plot" in help_text
@@ -89,12 +96,9 @@ def test_a_run_stopped_and_resumed_from_its_checkpoint_ends_exactly_as_an_uninte
 
 
 def test_command_line_sweep_on_a_local_dask_cluster(tmp_path, small_vesicle):
-    import os
     import subprocess
     import sys
-    import openmmvesicle
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.path.dirname(os.path.dirname(os.path.abspath(openmmvesicle.__file__)))
+    env = command_environment()
     directory = str(tmp_path / "sweep")
     subprocess.run([sys.executable, "-m", "openmmvesicle", "sweep", "--shear", "0.5", "1.0", "--taus", "0.2",
                     "--vesicle", small_vesicle, "--directory", directory, "--threads", "1", "--workers", "2",
