@@ -23,7 +23,7 @@ if(VESICLE_NATIVE)
   add_compile_options(-march=native)
 endif()
 
-include(cmake/FindOpenMMDebian.cmake)
+include(cmake/FindOpenMM.cmake)
 # Debian's interpreter, which sees python3-simtk and numpy (not a pyenv python3 first on PATH).
 if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3)
@@ -45,11 +45,12 @@ file(GLOB VESICLE_API_SOURCES openmmapi/src/*.cpp openmmapi/src/membrane/*.cpp o
 add_library(VesiclePlugin SHARED ${VESICLE_API_SOURCES})
 target_include_directories(VesiclePlugin PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/openmmapi/include>
-  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/serialization/include>
-  ${OPENMM_INCLUDE_DIR})
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/serialization/include>)
+# OpenMM's headers as system ones, here and in every target that links this one: their own warnings are not ours.
+target_include_directories(VesiclePlugin SYSTEM PUBLIC ${OPENMM_INCLUDE_DIR})
 target_link_libraries(VesiclePlugin PUBLIC ${OPENMM_LIBRARY})
 target_compile_options(VesiclePlugin PRIVATE ${VESICLE_WARNINGS})
-set_target_properties(VesiclePlugin PROPERTIES INSTALL_RPATH "$ORIGIN")
+vesicle_install_rpath(VesiclePlugin "$ORIGIN")
 
 if(VESICLE_BUILD_TESTS)
   enable_testing()
@@ -75,12 +76,13 @@ endif()
 
 if(VESICLE_BUILD_TESTS AND VESICLE_BUILD_PYTHON)
   # Install into a fresh prefix and use it from a clean environment.
-  add_test(NAME install.check COMMAND bash ${CMAKE_SOURCE_DIR}/tests/install/check_install.sh ${CMAKE_BINARY_DIR})
+  add_test(NAME install.check
+    COMMAND bash ${CMAKE_SOURCE_DIR}/tests/install/check_install.sh ${CMAKE_BINARY_DIR} "${OPENMM_PYTHONPATH}")
   # The relaxation example (the force under OpenMM's Langevin integrator), on a tiny run.
   add_test(NAME example.vesicle_relaxation
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/examples/vesicle_relaxation.py --steps 200 --subdivisions 2)
   set_tests_properties(example.vesicle_relaxation PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/${VESICLE_PYTHON_DIR}")
+    ENVIRONMENT "PYTHONPATH=${VESICLE_TEST_PYTHONPATH}")
 endif()
 
 if(VESICLE_BUILD_TESTS)
@@ -88,6 +90,6 @@ if(VESICLE_BUILD_TESTS)
   add_executable(TestMPCDPieces tests/cpp/TestMPCDPieces.cpp)
   target_link_libraries(TestMPCDPieces PRIVATE VesiclePlugin GTest::gtest_main)
   target_compile_options(TestMPCDPieces PRIVATE ${VESICLE_WARNINGS})
-  set_target_properties(TestMPCDPieces PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
+  vesicle_install_rpath(TestMPCDPieces "$ORIGIN/../lib")
   gtest_discover_tests(TestMPCDPieces DISCOVERY_TIMEOUT 60)
 endif()
