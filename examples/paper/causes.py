@@ -2,7 +2,7 @@
 """Why our shear results differ from the paper's: the runs that test each suspected cause, with seeds enough to
 give each effect an error.
 
-Five parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes_<part>/``:
+Six parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes_<part>/``:
 
 - ``threshold``: the discocyte-to-prolate threshold at the lowest membrane viscosity (eta*_mb = 0.4, the floor of
   the calibration) from gamma* = 0.5, 0.75, 1.0, 1.5 with several seeds, each run up to ``--taus`` (default 20)
@@ -11,6 +11,9 @@ Five parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes
   seeds have turned within the run length, with a binomial error on each rate's fraction.
   Every row says whether the run settled (``analysis.settled`` on alpha over the last quarter, at least 2 tau):
   a run that has not settled is reported as not settled, never as a final state.
+- ``orientation``: the same from a discocyte whose axis of symmetry starts along the gradient (the disc in the
+  flow-vorticity plane, tilted by the flow) instead of along the vorticity (the disc in the flow-gradient plane,
+  the default of runs.shear), in a box 20 nm wide along the vorticity.
 - ``relaxation``: the viscosity that governs a vesicle's shape, measured from the thermal fluctuations of a
   quasi-spherical vesicle (V* = 0.98) at rest in the same solvent, with the same membrane and flips: the l = 2
   shape modes' autocorrelation decays at omega_2 with omega_2 <|u_2m|^2> = kT / (eta_eff R^3 Z_2) (Milner and
@@ -28,6 +31,7 @@ Five parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/causes
 
 Usage (from examples/paper/, PY = PYTHONPATH=../../build/lib/python3/dist-packages /usr/bin/python3):
     PY causes.py threshold [--seeds 11 12 13] [--rates 0.5 0.75 1.0 1.5] [--taus 20] [--workers 2]
+    PY causes.py orientation [--rates 1.0 1.5 2.0 0.75]
     PY causes.py relaxation [--seeds 11 12 13] [--length 1500]
     PY causes.py capillary [--seeds 11]
     PY causes.py spectrum [--seeds 11 12] [--length 4000]
@@ -65,7 +69,7 @@ def onset(t, alpha, level=0.5, hold=1.0):
 
 def threshold_task(point):
     """One shear run from the discocyte (a sweep task): point = {eta_mb_star, shear_rate_star, seed, max_taus}
-    (+ "box"); runs in pieces of PIECE tau from the checkpoint in its directory, stopping early once it is a
+    (+ "box", "symmetry_axis": runs.shear's); runs in pieces of PIECE tau from the checkpoint in its directory, stopping early once it is a
     settled prolate. Returns paper.describe's row plus settled, drift, noise, the onset of the prolate and
     whether the run turned."""
     d = point["directory"]
@@ -80,7 +84,8 @@ def threshold_task(point):
         run = runs.shear(point["shear_rate_star"], taus=taus, eta_mb_star=point["eta_mb_star"],
                          vesicle=paper.vesicle("discocyte"), output=os.path.join(d, "trace"),
                          threads=int(os.environ.get("PAPER_THREADS", "1")), seed=point["seed"],
-                         checkpoint=os.path.join(d, "run.chk"), box=tuple(point.get("box", paper.SHEAR_BOX)))
+                         checkpoint=os.path.join(d, "run.chk"), box=tuple(point.get("box", paper.SHEAR_BOX)),
+                         symmetry_axis=point.get("symmetry_axis", "vorticity"))
         before = run.currentStep
         run.advance()
         simulated += (run.currentStep - before) * runs.DT / run.tau
@@ -131,7 +136,8 @@ def binomial_threshold(rows):
 
 QUASI_SPHERE = 0.98
 RELAX_BOX = (24, 24, 24)
-LARGE_BOX = (54, 24, 36)   # 1.5 times the shear runs' default (36, 16, 24) in every direction
+LARGE_BOX = (54, 24, 36)
+ORIENTATION_BOX = (36, 20, 24)   # 1.5 times the shear runs' default (36, 16, 24) in every direction
 
 
 class ModeReporter:
@@ -354,21 +360,22 @@ THRESHOLD_COLUMNS = ["eta_mb_star", "shear_rate_star", "seed", "taus_simulated",
                      "inclination_mean", "inclination_error", "seconds_per_tau"]
 
 
-def plot(rows, table, crossing, error, png):
+def plot(rows, table, crossing, error, png, name="causes_threshold"):
     plt = paper.pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(9, 3.6))
     for r in sorted(rows, key=lambda r: (float(r["shear_rate_star"]), int(r["seed"]))):
-        t, alpha, _ = paper.trace(os.path.join(paper.point_folder(os.path.join(paper.RUNS, "causes_threshold"), r),
-                                               "trace.csv"))
+        t, alpha, _ = paper.trace(os.path.join(paper.point_folder(os.path.join(paper.RUNS, name), r), "trace.csv"))
         g = float(r["shear_rate_star"])
-        colour = {0.5: "tab:blue", 0.75: "tab:orange", 1.0: "tab:green", 1.5: "tab:red"}.get(g, "k")
+        colour = {0.5: "tab:blue", 0.75: "tab:orange", 1.0: "tab:green", 1.5: "tab:red", 2.0: "tab:purple"}.get(g, "k")
         left.plot(t, alpha, color=colour, lw=0.7, ls="-" if int(r["settled"]) else ":",
                   label=r"$\dot\gamma^*$ = %g" % g if int(r["seed"]) == min(int(q["seed"]) for q in rows) else None)
     left.set_xlabel(r"$t/\tau$")
     left.set_ylabel(r"$\alpha$")
     left.set_ylim(0, 1)
     left.legend(fontsize=7)
-    left.set_title(r"from the discocyte, $\eta^*_{mb}$ = %g (dotted: not settled)" % ETA, fontsize=8)
+    left.set_title(r"%s, $\eta^*_{mb}$ = %g (dotted: not settled)" % (
+        "axis of symmetry along the gradient" if name == "causes_orientation" else "from the discocyte", ETA),
+        fontsize=8)
     g = [x[0] for x in table]
     right.errorbar(g, [x[3] for x in table], [x[4] for x in table], fmt="o-", capsize=3, label="ours")
     right.axvline(1.4, color="k", ls="--", lw=0.8, label=r"paper, $\eta^*_{mb}$ = 0")
@@ -431,7 +438,8 @@ def plot_spectrum(rows, png):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("part", choices=("threshold", "relaxation", "capillary", "spectrum", "figure2"))
+    parser.add_argument("part", choices=("threshold", "orientation", "relaxation", "capillary", "spectrum",
+                                         "figure2"))
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     parser.add_argument("--rates", type=float, nargs="+", default=list(RATES))
     parser.add_argument("--taus", type=float, default=20.0, help="the longest run, in tau (threshold)")
@@ -440,17 +448,23 @@ def main():
     parser.add_argument("--scheduler", default=None)
     parser.add_argument("--plot-only", action="store_true")
     a = parser.parse_args()
-    if a.part == "threshold":
-        name = "causes_threshold"
+    if a.part in ("threshold", "orientation"):
+        name = "causes_" + a.part
+        points = threshold_points(a.rates, a.seeds, a.taus)
+        if a.part == "orientation":
+            # The discocyte's axis of symmetry along the gradient (the disc in the flow-vorticity plane), seeds
+            # outermost so that every rate has a first run before any has a second; 20 nm along the vorticity
+            # for the disc's diameter.
+            points = [dict(p, symmetry_axis="gradient", box=list(ORIENTATION_BOX)) for s in a.seeds
+                      for p in points if p["seed"] == s]
         if a.plot_only:
             rows = [r for r in paper.sweep.load_results(os.path.join(paper.RUNS, name))]
         else:
-            rows = paper.run_sweep(threshold_task, threshold_points(a.rates, a.seeds, a.taus), name, a.workers,
-                                   a.scheduler)
+            rows = paper.run_sweep(threshold_task, points, name, a.workers, a.scheduler)
         table, crossing, error = binomial_threshold(rows)
-        paper.write_csv(os.path.join(paper.RESULTS, "causes_threshold.csv"),
+        paper.write_csv(os.path.join(paper.RESULTS, name + ".csv"),
                         sorted(rows, key=lambda r: (float(r["shear_rate_star"]), int(r["seed"]))), THRESHOLD_COLUMNS)
-        plot(rows, table, crossing, error, os.path.join(paper.FIGURES, "causes_threshold.png"))
+        plot(rows, table, crossing, error, os.path.join(paper.FIGURES, name + ".png"), name)
         for g, k, n, p, e in table:
             print("gamma* = %g: %d of %d turned prolate (%.2f +- %.2f)" % (g, k, n, p, e))
         print("threshold (half turned within the runs) gamma* = %.3g +- %.2g" % (crossing, error))

@@ -121,14 +121,18 @@ def _flip_rate(eta_mb_star, flip_rate, eta0, r0):
 
 def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=500, shape="discocyte",
           box=(36, 16, 24), vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None,
-          checkpoint=None):
+          checkpoint=None, symmetry_axis="vorticity"):
     """A V* = 0.59 vesicle in Lees-Edwards simple shear at reduced rate gamma* = gamma tau (flow x, gradient z).
 
     eta_mb_star (the calibrated membrane viscosity) or flip_rate (bond-flip attempts per bond per ps; default 30:
     near the floor of the calibration, eta*_mb = 0.35 in the solvent) sets the membrane viscosity; ``vesicle`` a prepared npz file
     (default: made and cached by :func:`prepared_vesicle`); ``output`` the prefix of the reporters' files
     (default ``shear_<gamma*>``); ``mesh_every`` writes VTK frames every that many steps (None: none);
-    ``checkpoint`` a file that :meth:`Run.advance` resumes from and saves to (the reporters then append).
+    ``checkpoint`` a file that :meth:`Run.advance` resumes from and saves to (the reporters then append);
+    ``symmetry_axis`` where the vesicle's shortest axis (a discocyte's axis of symmetry) starts: "vorticity" (y:
+    the disc lies in the flow-gradient plane, its long axis along the flow) or "gradient" (z: the disc lies in
+    the flow-vorticity plane and the flow tilts it; its long axis along the flow, the middle one along the
+    vorticity, which needs a box wide enough along y for the disc's diameter).
     Returns a :class:`Run` (an openmm.app.Simulation)."""
     if vesicle is not None:
         x, t, _ = io.load_vesicle(vesicle)
@@ -139,7 +143,11 @@ def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=
     tau = eta0 * r0 ** 3 / (KAPPA * KT)
     rate = _flip_rate(eta_mb_star, flip_rate, eta0, r0)
     interval = int(round(H / DT))
-    system, x, force = builders.vesicle_system(builders.align(x), t, box, kT=KT, kappa=KAPPA,
+    if symmetry_axis not in ("vorticity", "gradient"):
+        raise ValueError("shear: symmetry_axis must be 'vorticity' or 'gradient', got %r" % (symmetry_axis,))
+    shortest = 1 if symmetry_axis == "vorticity" else 2
+    system, x, force = builders.vesicle_system(builders.align(x, longest=0, shortest=shortest), t, box, kT=KT,
+                                               kappa=KAPPA,
                                                flips=(rate * interval * DT, interval))
     force.setBondFlipSeed(seed)
     integrator = _integrator(seed)

@@ -105,3 +105,18 @@ def test_command_line_sweep_on_a_local_dask_cluster(tmp_path, small_vesicle):
                     "--scheduler", "local"], capture_output=True, text=True, check=True, env=env, cwd=str(tmp_path))
     from openmmvesicle import sweep
     assert sorted(float(r["shear"]) for r in sweep.load_results(directory)) == [0.5, 1.0]
+
+
+@pytest.mark.parametrize("axis, shortest", [("vorticity", 1), ("gradient", 2)])
+def test_shear_run_places_the_discocytes_symmetry_axis(tmp_path, axis, shortest):
+    # The prepared V* = 0.59 discocyte starts with its long axis along the flow (x) and its shortest axis, the disc's
+    # axis of symmetry, along the vorticity (y) or the gradient (z).
+    from openmmvesicle import analysis
+    disc = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "paper", "data", "vesicle_discocyte.npz")
+    run = runs.shear(0.5, taus=0.01, vesicle=disc, box=(36, 20, 24), output=str(tmp_path / axis), threads=1,
+                     symmetry_axis=axis)
+    x = run.context.getState(getPositions=True).getPositions(asNumpy=True)._value
+    _, axes = analysis.principal_axes(x)
+    assert abs(axes[0][0]) > 0.999 and abs(axes[2][shortest]) > 0.999
+    with pytest.raises(ValueError, match="symmetry_axis"):
+        runs.shear(0.5, taus=0.01, vesicle=disc, output=str(tmp_path / "bad"), symmetry_axis="flow")
