@@ -109,6 +109,28 @@ def threshold_points(rates, seeds, taus):
     return [{"eta_mb_star": ETA, "shear_rate_star": g, "seed": s, "max_taus": taus} for g in rates for s in seeds]
 
 
+def rows_from_traces(name, points):
+    """The rows of the threshold runs from their traces (finished or not; ``finished``: the sweep has its row,
+    i.e. the run reached its length or stopped early as a prolate), with each point's parameters."""
+    directory = os.path.join(paper.RUNS, name)
+    done = {r["point"] for r in paper.sweep.load_results(directory)}
+    rows = []
+    for point in points:
+        trace = os.path.join(directory, paper.sweep._folder(point), "trace.csv")
+        if not os.path.exists(trace):
+            continue
+        t, alpha, theta = paper.trace(trace)
+        if len(t) < 8:
+            continue
+        row = dict(point)
+        row.setdefault("symmetry_axis", "vorticity")
+        row.update(paper.describe(t, alpha, theta, tail=0.25))
+        row.update({"onset_tau": round(onset(t, alpha), 3), "turned": int(row["final_shape"] == "prolate"),
+                    "finished": int(paper.sweep.point_key(point) in done), "trace": trace})
+        rows.append(row)
+    return rows
+
+
 def binomial_threshold(rows):
     """Per rate: (rate, turned, runs, fraction, its binomial standard error); and the rate at which the fraction
     crosses 1/2 (linear between neighbouring rates) with the half-distance of the bracketing rates as its error."""
@@ -355,16 +377,16 @@ def capillary_flow_task(point):
             "seconds_per_tau": round((time.time() - start) / point["taus"], 1)}
 
 
-THRESHOLD_COLUMNS = ["eta_mb_star", "shear_rate_star", "seed", "taus_simulated", "final_shape", "turned", "settled",
-                     "asphericity_mean", "asphericity_error", "alpha_drift", "alpha_noise", "onset_tau", "motion",
-                     "inclination_mean", "inclination_error", "seconds_per_tau"]
+THRESHOLD_COLUMNS = ["eta_mb_star", "shear_rate_star", "symmetry_axis", "seed", "taus_simulated", "finished",
+                     "final_shape", "turned", "settled", "asphericity_mean", "asphericity_error", "alpha_drift",
+                     "alpha_noise", "onset_tau", "motion", "inclination_mean", "inclination_error"]
 
 
 def plot(rows, table, crossing, error, png, name="causes_threshold"):
     plt = paper.pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(9, 3.6))
     for r in sorted(rows, key=lambda r: (float(r["shear_rate_star"]), int(r["seed"]))):
-        t, alpha, _ = paper.trace(os.path.join(paper.point_folder(os.path.join(paper.RUNS, name), r), "trace.csv"))
+        t, alpha, _ = paper.trace(r["trace"])
         g = float(r["shear_rate_star"])
         colour = {0.5: "tab:blue", 0.75: "tab:orange", 1.0: "tab:green", 1.5: "tab:red", 2.0: "tab:purple"}.get(g, "k")
         left.plot(t, alpha, color=colour, lw=0.7, ls="-" if int(r["settled"]) else ":",
@@ -458,10 +480,11 @@ def main():
             points = [dict(p, symmetry_axis="gradient", box=list(ORIENTATION_BOX)) for s in a.seeds
                       for p in points if p["seed"] == s]
         if a.plot_only:
-            rows = [r for r in paper.sweep.load_results(os.path.join(paper.RUNS, name))]
+            rows = rows_from_traces(name, points)
         else:
-            rows = paper.run_sweep(threshold_task, points, name, a.workers, a.scheduler)
-        table, crossing, error = binomial_threshold(rows)
+            paper.run_sweep(threshold_task, points, name, a.workers, a.scheduler)
+            rows = rows_from_traces(name, points)
+        table, crossing, error = binomial_threshold([r for r in rows if r["finished"] or r["turned"]])
         paper.write_csv(os.path.join(paper.RESULTS, name + ".csv"),
                         sorted(rows, key=lambda r: (float(r["shear_rate_star"]), int(r["seed"]))), THRESHOLD_COLUMNS)
         plot(rows, table, crossing, error, os.path.join(paper.FIGURES, name + ".png"), name)
