@@ -158,8 +158,8 @@ def binomial_threshold(rows):
 
 QUASI_SPHERE = 0.98
 RELAX_BOX = (24, 24, 24)
-LARGE_BOX = (54, 24, 36)
-ORIENTATION_BOX = (36, 20, 24)   # 1.5 times the shear runs' default (36, 16, 24) in every direction
+LARGE_BOX = (54, 24, 36)         # 1.5 times the items' (36, 16, 24) in every direction
+ORIENTATION_BOX = (36, 20, 24)   # 20 nm along the vorticity: room for the disc's diameter
 
 
 class ModeReporter:

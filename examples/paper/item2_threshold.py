@@ -22,9 +22,9 @@ RATES = [round(float(g), 2) for g in np.arange(0.5, 3.001, 0.25)]
 PROLATE_RATES = (0.5, 1.5, 2.5)
 
 
-def points(taus, seed):
-    return ([paper.shear_point(ETA, g, "discocyte", taus, seed) for g in RATES] +
-            [paper.shear_point(ETA, g, "prolate", min(taus, 6.0), seed) for g in PROLATE_RATES])
+def points(taus, seed, setup="recorded"):
+    return ([paper.shear_point(ETA, g, "discocyte", taus, seed, setup) for g in RATES] +
+            [paper.shear_point(ETA, g, "prolate", min(taus, 6.0), seed, setup) for g in PROLATE_RATES])
 
 
 def threshold(rows, eta=ETA):
@@ -60,14 +60,14 @@ def plot(rows, png):
 def main():
     parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=8.0)
     a = parser.parse_args()
-    rows = paper.rows_of(paper.shear_task, points(a.taus, a.seed), "item2", a)
-    paper.update_shear_phases(rows, "2")
+    rows = paper.rows_of(paper.shear_task, points(a.taus, a.seed, a.setup), "item2", a)
+    paper.update_shear_phases(rows, "2", a)
     g, dg = threshold(rows)
-    paper.write_csv(os.path.join(paper.RESULTS, "shear_threshold.csv"),
+    paper.write_csv(paper.result_path("shear_threshold.csv", a),
                     [{"eta_mb_star": ETA, "threshold_shear_rate_star": g, "uncertainty": dg,
                       "runs": sum(r["start_shape"] == "discocyte" for r in rows)}],
                     ["eta_mb_star", "threshold_shear_rate_star", "uncertainty", "runs"])
-    plot(rows, os.path.join(paper.FIGURES, "item2_threshold.png"))
+    plot(rows, paper.figure_path("item2_threshold.png", a))
     for r in sorted(rows, key=lambda r: (r["start_shape"], float(r["shear_rate_star"]))):
         print(r["start_shape"], r["shear_rate_star"], r["motion"], r["final_shape"], r["asphericity_mean"],
               r["inclination_mean"])

@@ -17,8 +17,8 @@ import paper
 ETAS = (0.4, 1.0, 1.62, 2.4, 3.0)
 
 
-def points(taus, shear, seed, etas=ETAS):
-    return [paper.shear_point(e, shear, s, taus, seed)
+def points(taus, shear, seed, etas=ETAS, setup="recorded"):
+    return [paper.shear_point(e, shear, s, taus, seed, setup)
             for s in ("discocyte", "prolate") for e in etas]
 
 
@@ -47,9 +47,9 @@ def main():
     parser.add_argument("--shear", type=float, default=1.0)
     parser.add_argument("--etas", type=float, nargs="+", default=list(ETAS), help="eta*_mb values to run")
     a = parser.parse_args()
-    rows = paper.rows_of(paper.shear_task, points(a.taus, a.shear, a.seed, a.etas), "item3", a)
-    paper.update_shear_phases(rows, "3")
-    plot(rows, os.path.join(paper.FIGURES, "item3_inclination.png"))
+    rows = paper.rows_of(paper.shear_task, points(a.taus, a.shear, a.seed, a.etas, a.setup), "item3", a)
+    paper.update_shear_phases(rows, "3", a)
+    plot(rows, paper.figure_path("item3_inclination.png", a))
     for r in sorted(rows, key=lambda r: (r["start_shape"], float(r["eta_mb_star"]))):
         print(r["start_shape"], r["eta_mb_star"], r["motion"], r["final_shape"], r["inclination_mean"], "+-",
               r["inclination_error"], r["asphericity_mean"])

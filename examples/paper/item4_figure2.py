@@ -14,8 +14,8 @@ RATES = (1.84, 2.76)
 ETA = 1.62
 
 
-def points(taus, seed):
-    return [paper.shear_point(ETA, g, "prolate", taus, seed) for g in RATES]
+def points(taus, seed, setup="recorded"):
+    return [paper.shear_point(ETA, g, "prolate", taus, seed, setup) for g in RATES]
 
 
 def plot(directory, rows, png):
@@ -45,14 +45,14 @@ def plot(directory, rows, png):
 def main():
     parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=60.0)
     a = parser.parse_args()
-    directory = os.path.join(paper.RUNS, "item4")
-    rows = paper.rows_of(paper.shear_task, points(a.taus, a.seed), "item4", a)
+    directory = os.path.join(paper.RUNS, "item4" + paper.suffix(a))
+    rows = paper.rows_of(paper.shear_task, points(a.taus, a.seed, a.setup), "item4", a)
     rows = sorted(rows, key=lambda r: (int(r["seed"]), float(r["shear_rate_star"])))
-    paper.update_shear_phases(rows, "4")
+    paper.update_shear_phases(rows, "4", a)
     # The figure shows every seed run so far (a sweep of one seed returns its own rows only).
     everything = [dict(r, **paper.describe(*paper.trace(os.path.join(paper.point_folder(directory, r), "trace.csv"))))
                   for r in paper.sweep.load_results(directory)]
-    plot(directory, everything, os.path.join(paper.FIGURES, "item4_figure2.png"))
+    plot(directory, everything, paper.figure_path("item4_figure2.png", a))
     for r in rows:
         print(r["seed"], r["shear_rate_star"], r["motion"], r["final_shape"], r["asphericity_mean"],
               r["inclination_mean"])

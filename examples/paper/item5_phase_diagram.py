@@ -33,18 +33,18 @@ def phase(row):
     return "?"
 
 
-def existing():
-    path = os.path.join(paper.RESULTS, "shear_phases.csv")
+def existing(args):
+    path = paper.result_path("shear_phases.csv", args)
     if not os.path.exists(path):
         return []
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
 
 
-def points(taus, seed):
+def points(taus, seed, args):
     have = {(round(float(r["eta_mb_star"]), 3), round(float(r["shear_rate_star"]), 3), r["start_shape"])
-            for r in existing()}
-    return [paper.shear_point(e, g, s, taus, seed)
+            for r in existing(args)}
+    return [paper.shear_point(e, g, s, taus, seed, args.setup)
             for s in ("discocyte", "prolate") for e in ETAS for g in RATES if (e, g, s) not in have]
 
 
@@ -52,12 +52,12 @@ def main():
     parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=10.0)
     a = parser.parse_args()
     # The grid's finished runs (with --plot-only those already there) into results/shear_phases.csv.
-    paper.update_shear_phases(paper.rows_of(paper.shear_task, points(a.taus, a.seed), "item5", a), "5")
-    rows = existing()
+    paper.update_shear_phases(paper.rows_of(paper.shear_task, points(a.taus, a.seed, a), "item5", a), "5", a)
+    rows = existing(a)
     if not rows:
         raise SystemExit("item5: results/shear_phases.csv has no rows yet")
     # Marker = motion, colour = final shape: (i) blue o, (ii) red o, (iii) x, (iv) purple x.
-    plots.phase_diagram(rows, os.path.join(paper.FIGURES, "item5_phase_diagram.png"), panels="start_shape")
+    plots.phase_diagram(rows, paper.figure_path("item5_phase_diagram.png", a), panels="start_shape")
     counts = {}
     for r in rows:
         counts[phase(r)] = counts.get(phase(r), 0) + 1

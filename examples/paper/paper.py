@@ -82,7 +82,11 @@ def describe(t, alpha, theta, tail=1 / 3):
             "taus_simulated": round(float(t[-1]), 3)}
 
 
-SHEAR_BOX = (36, 16, 24)   # nm: the default box of the shear runs (runs.shear)
+SHEAR_BOX = (36, 16, 24)   # nm: the box of the shear runs recorded so far (items 2-5)
+# The setup of the shear runs from now on (runs.shear's defaults): the discocyte's axis of symmetry along the
+# gradient in a box 20 nm wide along the vorticity. Their points carry both, so that they never mix with the rows
+# recorded with the axis along the vorticity in the 16 nm box.
+SETUP = {"symmetry_axis": "gradient", "box": [36, 20, 24]}
 # Shear runs whose vesicle outgrew the default box, (eta*_mb, gamma*, start shape, seed) -> the box they run in.
 # MPCDIntegrator keeps every membrane 1 nm from its periodic images, so a discocyte 14.0 nm across along the
 # vorticity (y) does not fit 16 nm: item 5's prolate at eta*_mb = 3, gamma* = 1.5 (after 5.2 tau) and item 4's
@@ -90,10 +94,15 @@ SHEAR_BOX = (36, 16, 24)   # nm: the default box of the shear runs (runs.shear)
 WIDER = {(3.0, 1.5, "prolate", 3): [36, 20, 24], (1.62, 1.84, "prolate", 4): [36, 20, 24]}
 
 
-def shear_point(eta_mb_star, shear_rate_star, start_shape, taus, seed):
-    """The sweep point of a shear run (with its "box" if it is one of WIDER)."""
+def shear_point(eta_mb_star, shear_rate_star, start_shape, taus, seed, setup="recorded"):
+    """The sweep point of a shear run: with setup "new", runs.shear's defaults (SETUP: the discocyte's axis of
+    symmetry along the gradient, 20 nm along the vorticity); with "recorded", the setup of the rows recorded so
+    far (the axis along the vorticity, the 16 nm box, or the box of WIDER)."""
     point = {"eta_mb_star": eta_mb_star, "shear_rate_star": shear_rate_star, "start_shape": start_shape,
              "taus": taus, "seed": seed}
+    if setup == "new":
+        point.update(SETUP)
+        return point
     box = WIDER.get((eta_mb_star, shear_rate_star, start_shape, seed))
     if box is not None:
         point["box"] = box
@@ -111,7 +120,8 @@ def shear_task(point):
     run = runs.shear(point["shear_rate_star"], taus=point["taus"], eta_mb_star=point["eta_mb_star"],
                      vesicle=vesicle(point["start_shape"]), output=os.path.join(d, "trace"),
                      threads=int(os.environ.get("PAPER_THREADS", "1")),
-                     seed=point["seed"], checkpoint=os.path.join(d, "run.chk"), box=tuple(point.get("box", SHEAR_BOX)))
+                     seed=point["seed"], checkpoint=os.path.join(d, "run.chk"), box=tuple(point.get("box", SHEAR_BOX)),
+                     symmetry_axis=point.get("symmetry_axis", "vorticity"))
     done_before = os.path.exists(run.checkpoint)
     run.advance()
     row = describe(*trace(run.csv))
@@ -143,6 +153,7 @@ def bracket(kept, turned):
 def rows_of(task, points, name, args):
     """The rows of sweep ``name``: with ``--plot-only`` those already in runs/<name>/results.csv, else the sweep
     of ``points`` run (resumed) first; SystemExit if there are none."""
+    name += suffix(args)
     if args.plot_only:
         rows = sweep.load_results(os.path.join(RUNS, name))
         if task is shear_task:
@@ -186,10 +197,28 @@ SHEAR_COLUMNS = ["eta_mb_star", "shear_rate_star", "start_shape", "motion", "fin
                  "inclination_error", "theta_drift", "taus", "seed", "item"]
 
 
-def update_shear_phases(rows, item):
-    """Merge a sweep's rows into ``results/shear_phases.csv`` (one row per run; a run already there, same
-    eta*_mb, gamma*, start shape and seed, is replaced)."""
-    path = os.path.join(RESULTS, "shear_phases.csv")
+def suffix(args):
+    """"_new" for the runs of the new setup (``--setup new``, the default; see SETUP), "" for the recorded ones: the
+    sweep folders, tables and figures of the two setups never mix."""
+    return "_new" if getattr(args, "setup", "recorded") == "new" else ""
+
+
+def result_path(name, args):
+    """results/<name> of the setup of ``args`` (see :func:`suffix`)."""
+    base, ext = os.path.splitext(name)
+    return os.path.join(RESULTS, base + suffix(args) + ext)
+
+
+def figure_path(name, args):
+    """figures/<name> of the setup of ``args`` (see :func:`suffix`)."""
+    base, ext = os.path.splitext(name)
+    return os.path.join(FIGURES, base + suffix(args) + ext)
+
+
+def update_shear_phases(rows, item, args=None):
+    """Merge a sweep's rows into ``results/shear_phases.csv`` (``shear_phases_new.csv`` for the new setup; one row
+    per run; a run already there, same eta*_mb, gamma*, start shape and seed, is replaced)."""
+    path = result_path("shear_phases.csv", args)
     old = []
     if os.path.exists(path):
         with open(path, newline="") as f:
@@ -212,6 +241,11 @@ def common_arguments(parser, workers=2, taus=None, seed=3):
         parser.add_argument("--taus", type=float, default=taus, help="run length in tau (default %g)" % taus)
     parser.add_argument("--scheduler", default=None, help='a Dask scheduler address, or "local"')
     parser.add_argument("--plot-only", action="store_true", help="no new runs: tables and figures from what exists")
+    parser.add_argument("--setup", choices=("new", "recorded"), default="new",
+                        help="new (default): runs.shear's setup (the discocyte's axis of symmetry along the gradient, "
+                             "20 nm along the vorticity), its own folders, tables (*_new.csv) and figures "
+                             "(*_new.png); recorded: the setup of the committed runs (the axis along the vorticity, "
+                             "16 nm), to redraw their tables and figures")
     return parser
 
 

@@ -120,8 +120,8 @@ def _flip_rate(eta_mb_star, flip_rate, eta0, r0):
 
 
 def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=500, shape="discocyte",
-          box=(36, 16, 24), vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None,
-          checkpoint=None, symmetry_axis="vorticity"):
+          box=(36, 20, 24), vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None,
+          checkpoint=None, symmetry_axis="gradient"):
     """A V* = 0.59 vesicle in Lees-Edwards simple shear at reduced rate gamma* = gamma tau (flow x, gradient z).
 
     eta_mb_star (the calibrated membrane viscosity) or flip_rate (bond-flip attempts per bond per ps; default 30:
@@ -129,10 +129,13 @@ def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=
     (default: made and cached by :func:`prepared_vesicle`); ``output`` the prefix of the reporters' files
     (default ``shear_<gamma*>``); ``mesh_every`` writes VTK frames every that many steps (None: none);
     ``checkpoint`` a file that :meth:`Run.advance` resumes from and saves to (the reporters then append);
-    ``symmetry_axis`` where the vesicle's shortest axis (a discocyte's axis of symmetry) starts: "vorticity" (y:
-    the disc lies in the flow-gradient plane, its long axis along the flow) or "gradient" (z: the disc lies in
-    the flow-vorticity plane and the flow tilts it; its long axis along the flow, the middle one along the
-    vorticity, which needs a box wide enough along y for the disc's diameter).
+    ``symmetry_axis`` where the vesicle's shortest axis (a discocyte's axis of symmetry) starts: "gradient" (z,
+    the default: the disc lies in the flow-vorticity plane, its long axis along the flow, and the flow tilts it
+    into the tank-treading orientation of an oblate vesicle, its axis of symmetry in the flow-gradient plane) or
+    "vorticity" (y: the disc lies in the flow-gradient plane, where the flow stretches it within its plane, and it
+    turns prolate at about half the shear rate). The default box is 20 nm along the vorticity y, room for the
+    disc's diameter (14 nm for the papers' vesicle) plus the 1 nm that MPCDIntegrator keeps between a membrane
+    and its periodic images.
     Returns a :class:`Run` (an openmm.app.Simulation)."""
     if vesicle is not None:
         x, t, _ = io.load_vesicle(vesicle)
