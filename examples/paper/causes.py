@@ -141,8 +141,10 @@ def binomial_threshold(rows):
     for g in sorted(by):
         k, n = sum(by[g]), len(by[g])
         p = k / n
-        # The standard error of a binomial fraction, with a floor of one run's worth so that 0/3 and 3/3 carry one.
-        err = math.sqrt(max(p * (1 - p), 1.0 / n * (1 - 1.0 / n)) / n)
+        # The Agresti-Coull standard error (the fraction's error with two runs of each outcome added), so that
+        # 0 of 3 and 3 of 3 carry an error too.
+        q = (k + 2.0) / (n + 4.0)
+        err = math.sqrt(q * (1 - q) / (n + 4.0))
         table.append((g, k, n, p, err))
     crossing, error = float("nan"), float("nan")
     for (g0, _, _, p0, _), (g1, _, _, p1, _) in zip(table, table[1:]):
