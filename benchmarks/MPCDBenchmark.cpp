@@ -1,6 +1,8 @@
 // MPCD solvent speed and the independence of a membrane MD sub-step from the solvent size.
-//  - Collision/<platform>/<threads>/<cells per edge>: one streaming + SRD collision per step (h = dt), n = 10,
-//    thermostat on; reports particle updates per second (one update = one particle streamed and collided once).
+//  - Collision/<platform>/<threads>/<cells per edge>/<sheared>: one streaming + SRD collision per step (h = dt),
+//    n = 10, thermostat on, at rest (0) or in Lees-Edwards shear at gamma* = 0.5 of the papers' vesicle (1: 0.5/86
+//    per ps, the shear runs' case, with the stress measurement they make); reports particle updates per second (one
+//    update = one particle streamed and collided once).
 //  - SubStep/<box edge>: one velocity-Verlet step of a 642-vertex membrane between collisions (h = 20 dt, the
 //    collision steps untimed), in boxes of 16^3 and 48^3 cells at n = 10 (4.1e4 and 1.1e6 solvent particles).
 // Run: build/bin/MPCDBenchmark
@@ -23,12 +25,15 @@ void Collision(benchmark::State& state, const char* platform) {
     loadPlugins();
     const int threads = (int) state.range(0);
     const double L = (double) state.range(1);
+    const bool sheared = state.range(2) != 0;
     System system;
     system.setDefaultPeriodicBoxVectors(Vec3(L, 0, 0), Vec3(0, L, 0), Vec3(0, 0, L));
     system.addParticle(0.0);
     MPCDIntegrator integrator(1.0, 0.1, 130.0 * M_PI / 180.0, 0.1);
     integrator.setThermostat(true);
     integrator.setRandomNumberSeed(1);
+    if (sheared)
+        integrator.setShearRate(0.5 / 86.0);
     std::map<std::string, std::string> properties;
     if (std::string(platform) == "CPU")
         properties["Threads"] = std::to_string(threads);
@@ -84,7 +89,9 @@ void SubStep(benchmark::State& state) {
 
 } // namespace
 
-BENCHMARK_CAPTURE(Collision, Reference, "Reference")->Args({1, 32})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(Collision, CPU, "CPU")->Args({1, 32})->Args({2, 32})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(Collision, Reference, "Reference")->Args({1, 32, 0})->Args({1, 32, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(Collision, CPU, "CPU")->Args({1, 32, 0})->Args({2, 32, 0})->Args({1, 32, 1})->Args({2, 32, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(SubStep)->Arg(16)->Arg(48)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -2,6 +2,8 @@
 # MPCD particle-updates per second of openmm-vesicle (Reference, CPU 1 and 2 threads) and of LAMMPS's
 # fix srd (serial and 2 MPI ranks) on the same fluid, in one run: 32^3 cells, n = 10 (327680 particles),
 # h = 0.1, kT = 1, random grid shift, cell thermostat. One update = one particle streamed and collided once.
+# openmm-vesicle's lines end in /0 for the fluid at rest and /1 for the same fluid in Lees-Edwards shear (the shear
+# runs' case, with their stress measurement); LAMMPS's fluid is at rest.
 # LAMMPS's fix srd always rotates by 90 degrees about a random axis (no 130-degree option) and uses its own
 # rescaling thermostat; its cost per update is comparable, its physics not identical.
 # Usage: benchmarks/mpcd_vs_lammps.sh [BUILD_DIR]   (installs Debian's lammps package if it is missing)
