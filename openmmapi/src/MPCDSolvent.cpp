@@ -72,11 +72,7 @@ MPCDSettings MPCDSettings::fromIntegrator(const MPCDIntegrator& integrator) {
         fail("the collision time must be positive");
     if (!(dt > 0 && std::isfinite(dt)))
         fail("the step size must be positive");
-    if (!isMultiple(s.h, dt) || std::round(s.h / dt) < 1) {
-        std::stringstream m;
-        m << "the collision time " << s.h << " ps is not an integer multiple of the step size " << dt << " ps";
-        fail(m.str());
-    }
+    integrator.getStepsPerCollision(); // h an integer multiple of dt: the integrator's own check, one tolerance
     if (!(s.alpha > 0 && s.alpha <= M_PI))
         fail("the rotation angle must be in (0, pi] radians, got " + std::to_string(s.alpha));
     if (!(s.cellSize > 0 && std::isfinite(s.cellSize)))

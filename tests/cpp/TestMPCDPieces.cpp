@@ -3,6 +3,7 @@
 // collision must conserve and against a hand computation of its stress moment.
 #include "internal/mpcd/CellList.h"
 #include "internal/mpcd/Geometry.h"
+#include "internal/mpcd/Random.h"
 #include "internal/mpcd/SRDCollision.h"
 #include <gtest/gtest.h>
 #include <array>
@@ -240,4 +241,67 @@ TEST(Geometry, SlitAndCylinderBounceBack) {
     const double axis[3] = {4.5, 4.5, 3.0};
     ASSERT_FALSE(cylinder.cellCut(axis, 1.0));
     ASSERT_NEAR(insideFraction(cylinder, box, axis, 1.0), 1.0, 1e-12);
+}
+
+// Lees-Edwards: the image above moves at +rate Lz along x, displaced by offset(t) = rate Lz t (mod Lx); a particle
+// leaving through the top comes back at the bottom with x - offset and vx - rate Lz (through the bottom the
+// opposite), and a change of the rate keeps the offset continuous.
+TEST(LeesEdwards, WrapShiftsPositionAndVelocity) {
+    const Box box(6.0, 5.0, 4.0);
+    LeesEdwards le(0.3);
+    const double t = 7.0;
+    const double offset = le.offset(box, t), jump = le.velocityJump(box);
+    ASSERT_NEAR(offset, std::fmod(0.3 * 4.0 * 7.0, 6.0), 1e-12);
+    ASSERT_NEAR(jump, 1.2, 1e-15);
+    ASSERT_NEAR(le.meanVx(box, 3.0), 0.3, 1e-15);           // rate (z - Lz/2)
+    double x = 1.0, y = 2.0, z = 4.3, vx = 0.5;
+    wrapParticle(box, offset, jump, x, y, z, vx);            // out through the top
+    ASSERT_NEAR(z, 0.3, 1e-12);
+    ASSERT_NEAR(x, std::fmod(1.0 - offset + 12.0, 6.0), 1e-12);
+    ASSERT_NEAR(vx, 0.5 - 1.2, 1e-15);
+    double x2 = 5.5, y2 = -0.5, z2 = -0.2, vx2 = -0.1;
+    wrapParticle(box, offset, jump, x2, y2, z2, vx2);        // out through the bottom (and through y = 0)
+    ASSERT_NEAR(z2, 3.8, 1e-12);
+    ASSERT_NEAR(x2, std::fmod(5.5 + offset, 6.0), 1e-12);
+    ASSERT_NEAR(y2, 4.5, 1e-12);
+    ASSERT_NEAR(vx2, -0.1 + 1.2, 1e-15);
+    le.changeRate(box, 0.1, t);
+    ASSERT_NEAR(le.offset(box, t), offset, 1e-12);
+    ASSERT_NEAR(le.offset(box, t + 2.0), std::fmod(offset + 0.1 * 4.0 * 2.0, 6.0), 1e-12);
+}
+
+// The counter-based streams are pure functions of (seed, step, id, purpose): the same key gives the same numbers,
+// another id, step or purpose other ones; uniform() has mean 1/2 and variance 1/12 (4 sigma over 10^5 draws),
+// unitVector() lies on the unit sphere with zero mean, and CellRNG's normal() has variance 1.
+TEST(Random, CounterStreamsAreReproducibleAndUniform) {
+    CounterRNG a(42, 7, 3, PurposeCollision), b(42, 7, 3, PurposeCollision), c(42, 7, 4, PurposeCollision),
+        d(42, 8, 3, PurposeCollision), e(42, 7, 3, PurposeGridShift);
+    const double first = a.uniform();
+    ASSERT_EQ(first, b.uniform());
+    ASSERT_NE(first, c.uniform());
+    ASSERT_NE(first, d.uniform());
+    ASSERT_NE(first, e.uniform());
+    const int n = 100000;
+    double sum = 0, sum2 = 0, vx = 0, norm = 0;
+    CounterRNG r(1, 2, 3, PurposeCollision);
+    for (int i = 0; i < n; i++) {
+        const double u = r.uniform();
+        sum += u;
+        sum2 += u * u;
+    }
+    ASSERT_NEAR(sum / n, 0.5, 4 * std::sqrt(1.0 / 12 / n));
+    ASSERT_NEAR(sum2 / n - (sum / n) * (sum / n), 1.0 / 12, 4 * std::sqrt(1.0 / 180 / n));
+    double gauss2 = 0;
+    for (int i = 0; i < n; i++) {
+        CellRNG cell(9, i, uint32_t(i % 977), PurposeCollision);
+        double x, y, z;
+        cell.unitVector(x, y, z);
+        vx += x;
+        norm = std::max(norm, std::abs(x * x + y * y + z * z - 1));
+        const double g = cell.normal();
+        gauss2 += g * g;
+    }
+    ASSERT_LT(norm, 1e-12);
+    ASSERT_NEAR(vx / n, 0.0, 4 * std::sqrt(1.0 / 3 / n));
+    ASSERT_NEAR(gauss2 / n, 1.0, 4 * std::sqrt(2.0 / n));
 }
