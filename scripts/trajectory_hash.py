@@ -44,9 +44,13 @@ def main():
             for spec in args.platforms:
                 platform, threads = spec.split("/")
                 out = os.path.join(tmp, "%s_%s_%s" % (case, platform, threads))
-                make = runs.shear if case == "shear" else runs.capillary
-                run = make(1.0, taus=1.0, vesicle=VESICLE, output=out, platform=platform, threads=int(threads),
-                           seed=7)
+                # Fixed setups (not the functions' defaults, which may change), so that fingerprints compare.
+                if case == "shear":
+                    run = runs.shear(1.0, taus=1.0, vesicle=VESICLE, output=out, platform=platform,
+                                     threads=int(threads), seed=7, box=(36, 16, 24), symmetry_axis="vorticity")
+                else:
+                    run = runs.capillary(1.0, taus=1.0, vesicle=VESICLE, output=out, platform=platform,
+                                         threads=int(threads), seed=7)
                 run.reporters.clear()
                 run.step(args.steps)
                 print("%-9s %-9s %s threads: %s" % (case, platform, threads, fingerprint(run)), flush=True)
