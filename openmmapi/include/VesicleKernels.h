@@ -17,6 +17,8 @@ class ContextImpl;
 namespace VesiclePlugin {
 
 struct FlipVeto;
+class Executor;
+class MembraneCalculator;
 
 /**
  * The kernel that computes MembraneForce: the only thing a platform implements for it.
@@ -31,27 +33,12 @@ public:
     /** Add the forces (if includeForces) to the Context's force array and return the energy (kJ/mol). */
     virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
     /**
-     * Add only the tether and excluded-volume forces to forces (indexed by System particle) and return their
-     * energy, infinite (with failure set to a message naming the pair) if a bond or pair has crossed its limit.
+     * The calculator that holds this Context's triangulation and parameters, and the threads its stages run on:
+     * what MPCDIntegrator's tether sub-steps use directly (through MembraneForceImpl), with the Context's
+     * positions, without a call of the kernel per sub-step.
      */
-    virtual double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
-                                  std::string* failure) = 0;
-    /**
-     * Choose the tether interactions that can act while no vertex moves farther than half its margin (nm), and
-     * append the System particles they involve to particles. margins holds a margin per System particle (its
-     * own speed's); on return each vertex of this force holds the largest margin of itself and its bonded
-     * neighbours, which the choice assumed.
-     */
-    virtual void selectSteepTethers(OpenMM::ContextImpl& context, std::vector<double>& margins, std::vector<int>& particles) = 0;
-    /** computeTethers() over those alone: all, or (cluster >= 0) one cluster's (see getSteepCluster()). */
-    virtual double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
-                                       std::string* failure, int cluster = -1) = 0;
-    /** The number of clusters (groups sharing no vertex) of the interactions chosen by selectSteepTethers(). */
-    virtual int getNumSteepClusters(OpenMM::ContextImpl& context) = 0;
-    /** The System particles of one cluster. */
-    virtual void getSteepCluster(OpenMM::ContextImpl& context, int cluster, std::vector<int>& particles) = 0;
-    /** Add the forces of all other terms (bending, area and volume constraints) and return their energy. */
-    virtual double computeSmooth(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces) = 0;
+    virtual MembraneCalculator& getCalculator() = 0;
+    virtual Executor& getExecutor(OpenMM::ContextImpl& context) = 0;
     /** Copy the force's parameters (not its triangles) into the kernel. */
     virtual void copyParametersToContext(OpenMM::ContextImpl& context, const MembraneForce& force) = 0;
     /** Area, volume and energy terms of every membrane at the current positions. */
@@ -60,11 +47,12 @@ public:
     virtual std::vector<int> getTriangles() const = 0;
     /** Replace the current triangles (same layout as getTriangles()). */
     virtual void setTriangles(const std::vector<int>& triangles) = 0;
-    /** Try attempts Monte Carlo bond flips at the force's flip kT; returns the number accepted. */
-    virtual int flipBonds(OpenMM::ContextImpl& context, int attempts) = 0;
+    /**
+     * Try attempts Monte Carlo bond flips at the force's flip kT, each refused where veto (owned by the caller;
+     * nullptr for none) forbids it; returns the number accepted.
+     */
+    virtual int flipBonds(OpenMM::ContextImpl& context, int attempts, FlipVeto* veto) = 0;
     virtual void getFlipStatistics(long long& attempted, long long& accepted) const = 0;
-    /** A test that may forbid flips (owned by the caller; nullptr for none). */
-    virtual void setFlipVeto(FlipVeto* veto) = 0;
     /** Write and read the state a Context adds to the force: the triangles, the flips' random state and counts. */
     virtual void writeState(std::ostream& stream) const = 0;
     virtual void readState(std::istream& stream) = 0;

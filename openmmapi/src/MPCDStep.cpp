@@ -175,12 +175,12 @@ double MPCDStep::computeFast(OpenMM::ContextImpl& context, std::string* failure,
         // One cluster of steep interactions: its particles' forces are its own alone.
         for (int i : clusterParticles)
             fastForces[i] = Vec3();
-        return clusterMembrane->computeSteepTethers(context, fastForces, failure, cluster);
+        return clusterMembrane->computeSteepTethers(*x, fastForces, failure, cluster);
     }
     fastForces.assign(masses.size(), Vec3());
     double energy = 0;
     for (MembraneForceImpl* membrane : fastMembranes)
-        energy += membrane->computeTethers(context, fastForces, failure);
+        energy += membrane->computeTethers(context, *x, fastForces, failure);
     return energy;
 }
 
@@ -206,7 +206,7 @@ void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
         const double stepEnergy = fastEnergy;
         steepParticles.clear();
         for (MembraneForceImpl* membrane : fastMembranes)
-            membrane->selectSteepTethers(context, stepMargins, steepParticles);
+            membrane->selectSteepTethers(*x, stepMargins, steepParticles);
         std::sort(steepParticles.begin(), steepParticles.end());
         steepParticles.erase(std::unique(steepParticles.begin(), steepParticles.end()), steepParticles.end());
         // No fast force reaches the others in this step: they drift (held by the walls) in one go, and the
@@ -228,9 +228,9 @@ void MPCDStep::integrateFast(OpenMM::ContextImpl& context, double dt) {
         movedTooFar = false;
         double clusterEnergy = 0;
         for (MembraneForceImpl* membrane : fastMembranes) {
-            const int numClusters = membrane->getNumSteepClusters(context);
+            const int numClusters = membrane->getNumSteepClusters();
             for (int k = 0; k < numClusters; k++) {
-                membrane->getSteepCluster(context, k, clusterParticles);
+                membrane->getSteepCluster(k, clusterParticles);
                 clusterParticles.erase(std::remove_if(clusterParticles.begin(), clusterParticles.end(),
                                                       [&](int i) { return !(masses[i] > 0); }),
                                        clusterParticles.end());
@@ -271,7 +271,7 @@ void MPCDStep::computeForces(OpenMM::ContextImpl& context, int groups) {
         // The membranes' other terms directly; the Context's force array gets the total.
         slowForces.assign(masses.size(), Vec3());
         for (MembraneForceImpl* membrane : fastMembranes)
-            membrane->computeSmooth(context, slowForces);
+            membrane->computeSmooth(context, *x, slowForces);
         for (size_t i = 0; i < masses.size(); i++)
             (*f)[i] = slowForces[i] + fastForces[i];
         return;

@@ -1,4 +1,5 @@
 #include "internal/MembraneForceImpl.h"
+#include "internal/MembraneCalculator.h"
 #include "internal/CheckpointIO.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
@@ -58,29 +59,33 @@ double MembraneForceImpl::calcForcesAndEnergy(ContextImpl& context, bool include
     return 0.0;
 }
 
-double MembraneForceImpl::computeTethers(ContextImpl& context, std::vector<Vec3>& forces, std::string* failure) {
-    return calc().computeTethers(context, forces, failure);
+double MembraneForceImpl::computeTethers(ContextImpl& context, const std::vector<Vec3>& positions,
+                                         std::vector<Vec3>& forces, std::string* failure) {
+    return calc().getCalculator().computeTethers(positions, forces, calc().getExecutor(context), failure);
 }
 
-void MembraneForceImpl::selectSteepTethers(ContextImpl& context, std::vector<double>& margins, std::vector<int>& particles) {
-    calc().selectSteepTethers(context, margins, particles);
+void MembraneForceImpl::selectSteepTethers(const std::vector<Vec3>& positions, std::vector<double>& margins,
+                                           std::vector<int>& particles) {
+    calc().getCalculator().selectSteep(positions, margins, &particles);
 }
 
-double MembraneForceImpl::computeSteepTethers(ContextImpl& context, std::vector<Vec3>& forces, std::string* failure,
-                                              int cluster) {
-    return calc().computeSteepTethers(context, forces, failure, cluster);
+double MembraneForceImpl::computeSteepTethers(const std::vector<Vec3>& positions, std::vector<Vec3>& forces,
+                                              std::string* failure, int cluster) {
+    return calc().getCalculator().computeSteepTethers(positions, forces, failure, cluster);
 }
 
-int MembraneForceImpl::getNumSteepClusters(ContextImpl& context) {
-    return calc().getNumSteepClusters(context);
+int MembraneForceImpl::getNumSteepClusters() const {
+    return calcKernel->getCalculator().numSteepClusters();
 }
 
-void MembraneForceImpl::getSteepCluster(ContextImpl& context, int cluster, std::vector<int>& particles) {
-    calc().getSteepCluster(context, cluster, particles);
+void MembraneForceImpl::getSteepCluster(int cluster, std::vector<int>& particles) const {
+    calcKernel->getCalculator().getSteepCluster(cluster, particles);
 }
 
-double MembraneForceImpl::computeSmooth(ContextImpl& context, std::vector<Vec3>& forces) {
-    return calc().computeSmooth(context, forces);
+double MembraneForceImpl::computeSmooth(ContextImpl& context, const std::vector<Vec3>& positions,
+                                        std::vector<Vec3>& forces) {
+    return calc().getCalculator().compute(positions, &forces, calc().getExecutor(context),
+                                          MembraneCalculator::TetherPart::Slow);
 }
 
 std::vector<std::pair<int, int>> MembraneForceImpl::getBondedParticles() const {
@@ -121,7 +126,7 @@ void MembraneForceImpl::updateContextState(ContextImpl& context, bool& forcesInv
         return;
     // The number of bonds of a closed triangulation is 3/2 its number of triangles.
     const int attempts = (int) std::lround(attemptsPerBond * 1.5 * owner.getNumTriangles());
-    if (calc().flipBonds(context, attempts) > 0) {
+    if (calc().flipBonds(context, attempts, flipVeto) > 0) {
         forcesInvalid = true;
         publishTriangulation(context);
     }
@@ -129,7 +134,7 @@ void MembraneForceImpl::updateContextState(ContextImpl& context, bool& forcesInv
 
 int MembraneForceImpl::flipBonds(ContextImpl& context, int attempts) {
     checkTriangulation(context);
-    const int accepted = calc().flipBonds(context, attempts);
+    const int accepted = calc().flipBonds(context, attempts, flipVeto);
     if (accepted > 0)
         publishTriangulation(context);
     return accepted;
@@ -177,5 +182,5 @@ void MembraneForceImpl::readAll(ContextImpl& context, std::istream& stream) {
 }
 
 void MembraneForceImpl::setFlipVeto(FlipVeto* veto) {
-    calc().setFlipVeto(veto);
+    flipVeto = veto;
 }

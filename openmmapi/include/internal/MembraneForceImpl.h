@@ -56,16 +56,22 @@ public:
      * not the hash of the present triangles (a checkpoint or State of another triangulation was loaded).
      */
     void checkTriangulation(OpenMM::ContextImpl& context) const;
-    /** The tether and excluded-volume terms alone (CalcMembraneForceKernel::computeTethers). */
-    double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure);
-    /** CalcMembraneForceKernel::selectSteepTethers and computeSteepTethers. */
-    void selectSteepTethers(OpenMM::ContextImpl& context, std::vector<double>& margins, std::vector<int>& particles);
-    double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure,
-                               int cluster = -1);
-    int getNumSteepClusters(OpenMM::ContextImpl& context);
-    void getSteepCluster(OpenMM::ContextImpl& context, int cluster, std::vector<int>& particles);
-    /** All other terms (CalcMembraneForceKernel::computeSmooth). */
-    double computeSmooth(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces);
+    /**
+     * The integrator's tether sub-steps, on the Context's positions (the System's, as the integrator holds them):
+     * the tether and excluded-volume terms alone, added to forces (their energy returned, infinite with failure
+     * set if a bond or pair crossed its limit); the choice of the steep ones (MembraneCalculator::selectSteep),
+     * their clusters and forces; and all other terms (bending, constraints, the slow tether part).
+     */
+    double computeTethers(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
+                          std::vector<OpenMM::Vec3>& forces, std::string* failure);
+    void selectSteepTethers(const std::vector<OpenMM::Vec3>& positions, std::vector<double>& margins,
+                            std::vector<int>& particles);
+    double computeSteepTethers(const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& forces,
+                               std::string* failure, int cluster = -1);
+    int getNumSteepClusters() const;
+    void getSteepCluster(int cluster, std::vector<int>& particles) const;
+    double computeSmooth(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
+                         std::vector<OpenMM::Vec3>& forces);
     double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);
     /** The triangulation's hash parameter (called by the Context after initialize()). */
     std::map<std::string, double> getDefaultParameters() { return {{parameterName, hashValue()}}; }
@@ -89,6 +95,7 @@ private:
     const MembraneForce& owner;
     OpenMM::Kernel kernel;
     CalcMembraneForceKernel* calcKernel = nullptr;
+    FlipVeto* flipVeto = nullptr; // the integrator's (MPCDStep), or none
     uint64_t triangulationHash = 0;
     long long trianglesVersion = 0;
     std::string parameterName = "MembraneForce0.triangulation";

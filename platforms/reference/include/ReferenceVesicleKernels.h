@@ -42,36 +42,17 @@ public:
         checkPositions(*data.positions);
         return calculator.compute(*data.positions, includeForces ? data.forces : nullptr, executor(context));
     }
-    double computeTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces, std::string* failure) override {
-        checkPositions(*referenceData(context).positions);
-        return calculator.computeTethers(*referenceData(context).positions, forces, executor(context), failure);
-    }
-    void selectSteepTethers(OpenMM::ContextImpl& context, std::vector<double>& margins, std::vector<int>& particles) override {
-        calculator.selectSteep(*referenceData(context).positions, margins, &particles);
-    }
-    double computeSteepTethers(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces,
-                               std::string* failure, int cluster) override {
-        return calculator.computeSteepTethers(*referenceData(context).positions, forces, failure, cluster);
-    }
-    int getNumSteepClusters(OpenMM::ContextImpl& context) override {
-        return calculator.numSteepClusters();
-    }
-    void getSteepCluster(OpenMM::ContextImpl& context, int cluster, std::vector<int>& particles) override {
-        calculator.getSteepCluster(cluster, particles);
-    }
-    double computeSmooth(OpenMM::ContextImpl& context, std::vector<OpenMM::Vec3>& forces) override {
-        return calculator.compute(*referenceData(context).positions, &forces, executor(context),
-                                  MembraneCalculator::TetherPart::Slow);
-    }
+    MembraneCalculator& getCalculator() override { return calculator; }
+    Executor& getExecutor(OpenMM::ContextImpl& context) override { return executor(context); }
     void copyParametersToContext(OpenMM::ContextImpl& context, const MembraneForce& force) override {
         calculator.setParameters(MembraneModelParameters::fromForce(force));
         readFlipParameters(force);
     }
-    int flipBonds(OpenMM::ContextImpl& context, int attempts) override {
+    int flipBonds(OpenMM::ContextImpl& context, int attempts, FlipVeto* veto) override {
         if (!(flipKT > 0))
             throw OpenMM::OpenMMException("MembraneForce: set the bond flip kT with setBondFlips() first");
         checkPositions(*referenceData(context).positions);
-        const int accepted = calculator.flipBonds(*referenceData(context).positions, attempts, flipKT, flipRandom, flipVeto);
+        const int accepted = calculator.flipBonds(*referenceData(context).positions, attempts, flipKT, flipRandom, veto);
         flipsAttempted += attempts;
         flipsAccepted += accepted;
         return accepted;
@@ -80,7 +61,6 @@ public:
         attempted = flipsAttempted;
         accepted = flipsAccepted;
     }
-    void setFlipVeto(FlipVeto* veto) override { flipVeto = veto; }
     void writeState(std::ostream& stream) const override {
         const std::vector<int> triangles = getTriangles();
         const int64_t n = (int64_t) triangles.size();
@@ -153,7 +133,6 @@ private:
     std::mt19937_64 flipRandom;
     double flipKT = 0;
     long long flipsAttempted = 0, flipsAccepted = 0;
-    FlipVeto* flipVeto = nullptr;
 };
 
 /**
