@@ -271,7 +271,7 @@ void MPCDStep::computeForces(OpenMM::ContextImpl& context, int groups) {
         // The membranes' other terms directly; the Context's force array gets the total.
         slowForces.assign(masses.size(), Vec3());
         for (MembraneForceImpl* membrane : fastMembranes)
-            membrane->computeSmooth(context, *x, slowForces);
+            membrane->computeSlow(context, *x, slowForces);
         for (size_t i = 0; i < masses.size(); i++)
             (*f)[i] = slowForces[i] + fastForces[i];
         return;

@@ -82,7 +82,7 @@ void MembraneForceImpl::getSteepCluster(int cluster, std::vector<int>& particles
     calcKernel->getCalculator().getSteepCluster(cluster, particles);
 }
 
-double MembraneForceImpl::computeSmooth(ContextImpl& context, const std::vector<Vec3>& positions,
+double MembraneForceImpl::computeSlow(ContextImpl& context, const std::vector<Vec3>& positions,
                                         std::vector<Vec3>& forces) {
     return calc().getCalculator().compute(positions, &forces, calc().getExecutor(context),
                                           MembraneCalculator::TetherPart::Slow);
