@@ -164,25 +164,37 @@ LARGE_BOX = (54, 24, 36)         # 1.5 times the items' (36, 16, 24) in every di
 ORIENTATION_BOX = (36, 20, 24)   # 20 nm along the vorticity: room for the disc's diameter
 
 
-class ModeReporter:
-    """Every ``interval`` steps one row: time (ps), R (nm) and the five l = 2 amplitudes u_2m of membrane 0."""
+class RowReporter:
+    """An openmm.app reporter that appends one CSV row (``header``'s columns, from :meth:`values`) every
+    ``interval`` steps, and starts the file anew unless ``append`` (a resumed run) and it exists."""
+    header = ""
+    positions = velocities = False
 
     def __init__(self, path, interval, append=False):
         self._path, self._interval = path, int(interval)
         if not append or not os.path.exists(path):
             with open(path, "w") as f:
-                f.write("time_ps,radius,u2m2,u2m1,u20,u21,u22\n")
+                f.write(self.header + "\n")
 
     def describeNextReport(self, simulation):
-        return (self._interval - simulation.currentStep % self._interval, True, False, False, False, None)
+        return (self._interval - simulation.currentStep % self._interval, self.positions, self.velocities, False,
+                False, None)
 
     def report(self, simulation, state):
+        with open(self._path, "a") as f:
+            f.write(",".join("%.7g" % v for v in self.values(simulation, state)) + "\n")
+
+
+class ModeReporter(RowReporter):
+    """Time (ps), R (nm) and the five l = 2 amplitudes u_2m of membrane 0."""
+    header = "time_ps,radius,u2m2,u2m1,u20,u21,u22"
+    positions = True
+
+    def values(self, simulation, state):
         import openmm
         x = state.getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
         radius, u = analysis.shape_modes(x, l=2)
-        with open(self._path, "a") as f:
-            f.write("%.4f,%.6f,%s\n" % (state.getTime().value_in_unit(openmm.unit.picosecond), radius,
-                                        ",".join("%.7g" % v for v in u)))
+        return [state.getTime().value_in_unit(openmm.unit.picosecond), radius] + list(u)
 
 
 def quasi_sphere():
@@ -327,27 +339,22 @@ def spectrum_task(point):
 # ---------------------------------------------------------------------------------------------------------------
 # the mean velocity in the capillary with the vesicle inside
 
-class FlowReporter:
-    """Every ``interval`` steps one row: t/tau, the mean solvent velocity along the capillary (all particles, inside
-    and outside the membrane: the flux through a cross-section over the tube's area) and the vesicle's centroid
-    velocity along it (nm/ps)."""
+class FlowReporter(RowReporter):
+    """t/tau, the mean solvent velocity along the capillary (all particles, inside and outside the membrane: the
+    flux through a cross-section over the tube's area) and the vesicle's centroid velocity along it (nm/ps)."""
+    header = "t_over_tau,solvent_vz,vesicle_vz"
+    velocities = True
 
     def __init__(self, path, interval, tau, append=False):
-        self._path, self._interval, self._tau = path, int(interval), tau
-        if not append or not os.path.exists(path):
-            with open(path, "w") as f:
-                f.write("t_over_tau,solvent_vz,vesicle_vz\n")
+        super().__init__(path, interval, append)
+        self._tau = tau
 
-    def describeNextReport(self, simulation):
-        return (self._interval - simulation.currentStep % self._interval, False, True, False, False, None)
-
-    def report(self, simulation, state):
+    def values(self, simulation, state):
         import openmm
         v = state.getVelocities(asNumpy=True).value_in_unit(openmm.unit.nanometer / openmm.unit.picosecond)
         solvent = simulation.integrator.getSolventVelocities()
-        with open(self._path, "a") as f:
-            f.write("%.5g,%.6g,%.6g\n" % (state.getTime().value_in_unit(openmm.unit.picosecond) / self._tau,
-                                          float(np.mean(solvent[:, 2])), float(np.mean(v[:, 2]))))
+        return [state.getTime().value_in_unit(openmm.unit.picosecond) / self._tau, float(np.mean(solvent[:, 2])),
+                float(np.mean(v[:, 2]))]
 
 
 def capillary_flow_task(point):

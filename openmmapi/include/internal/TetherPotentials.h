@@ -11,9 +11,13 @@
  */
 #include "internal/MembraneCalculator.h"
 #include <cmath>
+#include <limits>
 
 namespace VesiclePlugin {
 namespace tether {
+
+/** The energy of a bond or pair beyond its wall (and of a flip that would make one). */
+constexpr double INF = std::numeric_limits<double>::infinity();
 
 // U_att(r) = eps exp[b/(lc0 - r)]/(lmax - r) for lc0 < r < lmax; returns U and sets dUdr.
 inline double tetherAttraction(double r, const MembraneModelParameters& p, double& dUdr) {

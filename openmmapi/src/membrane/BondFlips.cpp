@@ -7,6 +7,7 @@
  * random state and counters in the platform kernels.
  */
 #include "internal/MembraneCalculator.h"
+#include "internal/TetherPotentials.h"
 #include "openmm/OpenMMException.h"
 #include <algorithm>
 #include <cmath>
@@ -16,15 +17,7 @@
 using namespace VesiclePlugin;
 using OpenMM::OpenMMException;
 using OpenMM::Vec3;
-#include "internal/TetherPotentials.h"
-
 using namespace VesiclePlugin::tether;
-
-namespace {
-
-const double INF = std::numeric_limits<double>::infinity();
-
-} // namespace
 
 int MembraneCalculator::flipBonds(const std::vector<Vec3>& positions, int attempts, double kT, std::mt19937_64& rng,
                                   FlipVeto* veto) {

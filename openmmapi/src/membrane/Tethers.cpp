@@ -5,6 +5,7 @@
  * steep, their clusters (connected groups of vertices, each sub-stepped on its own), and their forces.
  */
 #include "internal/MembraneCalculator.h"
+#include "internal/TetherPotentials.h"
 #include "openmm/OpenMMException.h"
 #include <algorithm>
 #include <cmath>
@@ -14,13 +15,9 @@
 using namespace VesiclePlugin;
 using OpenMM::OpenMMException;
 using OpenMM::Vec3;
-#include "internal/TetherPotentials.h"
-
 using namespace VesiclePlugin::tether;
 
 namespace {
-
-const double INF = std::numeric_limits<double>::infinity();
 
 // Verlet skin of the excluded-volume pair list (nm): the list is rebuilt when a vertex has moved skin/2.
 const double NEIGHBOR_SKIN = 0.3;
