@@ -112,6 +112,39 @@ inline void rotate(ParticleArrays& P, const int* order, const int8_t* img, int s
     }
 }
 
+/**
+ * The number of Lamura virtual particles of cell c (n - N_c, or n times the cell's volume outside the fluid),
+ * or 0 if the wall does not cut it (or it holds n real particles already).
+ */
+template <class Geometry>
+double lamuraCount(const SRDParameters& p, const Geometry& geom, const CellList& cells, int c, int nReal) {
+    if (!(p.virtualCount == VirtualCount::Volume || p.virtualDensity > nReal)) return 0.0;
+    const double a = cells.cellSize();
+    double lo[3];
+    cells.cellLower(c, lo);
+    if (!geom.cellCut(lo, a)) return 0.0;
+    const double nv = p.virtualCount == VirtualCount::Volume
+                          ? p.virtualDensity * (1.0 - insideFraction(geom, cells.box(), lo, a))
+                          : p.virtualDensity - nReal;
+    return nv > 0.0 ? nv : 0.0;
+}
+
+/**
+ * The cell thermostat's factor lambda on the relative velocities of a cell of nReal particles with sums and mean
+ * u: K = (S - 2 u.P + M u^2) / 2 (here P = M u) is set to its target (Rescale: 3 (N_c - 1)/2 kT; Maxwell-Boltzmann:
+ * drawn from the Gamma distribution of that shape), lambda = sqrt(K_target / K); 1 without thermostat.
+ */
+inline double thermostatScale(const SRDParameters& p, const CellSums& sums, const double u[3], int nReal,
+                              CounterRNG& rng, CollisionStats* stats) {
+    if (p.thermostat == Thermostat::None) return 1.0;
+    const double K = 0.5 * (sums.S - (u[0] * sums.px + u[1] * sums.py + u[2] * sums.pz));
+    const double halfDof = 1.5 * (nReal - 1);
+    if (!(K > 0.0)) return 1.0;
+    const double Kt = (p.thermostat == Thermostat::Rescale) ? halfDof * p.kT : p.kT * rng.gamma(halfDof);
+    if (stats) stats->thermostatCells++;
+    return std::sqrt(Kt / K);
+}
+
 }  // namespace
 
 template <class Geometry>
@@ -164,18 +197,9 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
         if (i1 > i0) {
             virt = true;
             nv = i1 - i0;
-        } else if (Geometry::hasWalls && lamura &&
-                   (p.virtualCount == VirtualCount::Volume || p.virtualDensity > nReal)) {
-            double lo[3];
-            cells.cellLower(c, lo);
-            virt = geom.cellCut(lo, a);
-            if (virt) {
-                if (p.virtualCount == VirtualCount::Volume)
-                    nv = p.virtualDensity * (1.0 - insideFraction(geom, box, lo, a));
-                else
-                    nv = p.virtualDensity - nReal;
-                if (!(nv > 0.0)) virt = false;
-            }
+        } else if (Geometry::hasWalls && lamura) {
+            nv = lamuraCount(p, geom, cells, c, nReal);
+            virt = nv > 0.0;
         }
         if (nReal == 1 && !virt) continue;  // a lone particle is its own mean
 
@@ -203,22 +227,11 @@ void collide(const SRDParameters& p, const Geometry& geom, const LeesEdwards& le
         }
         const double u[3] = {Ptot[0] / Mtot, Ptot[1] / Mtot, Ptot[2] / Mtot};
 
-        double lambda = 1.0;
         // Cells with virtual particles are not scaled about u: there u is not the mean of
         // the rotated particles, so lambda != 1 would pull their mean towards u, a
         // spurious wall friction (measured: it turns the slit's slip from +2.8 % to -0.9 %).
         // Image cells are thermostatted after the rotation instead (below).
-        if (p.thermostat != Thermostat::None && !virt) {
-            // relative kinetic energy K = (S - 2 u.P + M u^2) / 2 (here P = M u)
-            const double K = 0.5 * (sums.S - (u[0] * sums.px + u[1] * sums.py + u[2] * sums.pz));
-            const double halfDof = 1.5 * (nReal - 1);
-            if (K > 0.0) {
-                const double Kt = (p.thermostat == Thermostat::Rescale) ? halfDof * p.kT
-                                                                         : p.kT * rng.gamma(halfDof);
-                lambda = std::sqrt(Kt / K);
-                if (stats) stats->thermostatCells++;
-            }
-        }
+        const double lambda = virt ? 1.0 : thermostatScale(p, sums, u, nReal, rng, stats);
         double R[9];
         rotationMatrix(kx, ky, kz, ca, sa, lambda, R);
 
