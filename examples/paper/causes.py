@@ -161,7 +161,6 @@ def binomial_threshold(rows):
 QUASI_SPHERE = 0.98
 RELAX_BOX = (24, 24, 24)
 LARGE_BOX = (54, 24, 36)         # 1.5 times the items' (36, 16, 24) in every direction
-ORIENTATION_BOX = (36, 20, 24)   # 20 nm along the vorticity: room for the disc's diameter
 
 
 class RowReporter:
@@ -467,6 +466,21 @@ def plot_spectrum(rows, png):
     paper.save_figure(fig, png)
 
 
+def sweep_rows(name, task, points, args, order=None):
+    """The rows of sweep runs/<name> (with --plot-only those there, else the sweep of ``points`` run or resumed
+    first), written to results/<name>.csv (sorted by ``order`` if given)."""
+    rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if args.plot_only else
+            paper.run_sweep(task, points, name, args.workers, args.scheduler))
+    paper.write_csv(os.path.join(paper.RESULTS, name + ".csv"), sorted(rows, key=order) if order else rows,
+                    list(rows[0]) if rows else [])
+    return rows
+
+
+def quasi_sphere_points(args):
+    """The points of the quasi-sphere's runs (relaxation and spectrum): one per seed."""
+    return [{"eta_mb_star": ETA, "seed": s, "length": args.length, "equilibrate": 100.0} for s in args.seeds]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("part", choices=("threshold", "orientation", "relaxation", "capillary", "spectrum",
@@ -483,11 +497,9 @@ def main():
         name = "causes_" + a.part
         points = threshold_points(a.rates, a.seeds, a.taus)
         if a.part == "orientation":
-            # The discocyte's axis of symmetry along the gradient (the disc in the flow-vorticity plane), seeds
-            # outermost so that every rate has a first run before any has a second; 20 nm along the vorticity
-            # for the disc's diameter.
-            points = [dict(p, symmetry_axis="gradient", box=list(ORIENTATION_BOX)) for s in a.seeds
-                      for p in points if p["seed"] == s]
+            # runs.shear's setup (paper.SETUP: the discocyte's axis of symmetry along the gradient, 20 nm along
+            # the vorticity), seeds outermost so that every rate has a first run before any has a second.
+            points = [dict(p, **paper.SETUP) for s in a.seeds for p in points if p["seed"] == s]
         if a.plot_only:
             rows = rows_from_traces(name, points)
         else:
@@ -507,17 +519,11 @@ def main():
         name = "causes_figure2"
         points = [dict(paper.shear_point(1.62, g, "prolate", a.taus, s), box=list(LARGE_BOX)) for s in a.seeds
                   for g in (1.84, 2.76)]
-        rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if a.plot_only else
-                paper.run_sweep(paper.shear_task, points, name, a.workers, a.scheduler))
-        paper.write_csv(os.path.join(paper.RESULTS, "causes_figure2.csv"), rows, list(rows[0]) if rows else [])
+        rows = sweep_rows(name, paper.shear_task, points, a)
         for r in rows:
             print(r["shear_rate_star"], r["seed"], r["motion"], r["final_shape"], r["settled"], r["taus_simulated"])
     elif a.part == "spectrum":
-        name = "causes_spectrum"
-        points = [{"eta_mb_star": ETA, "seed": s, "length": a.length, "equilibrate": 100.0} for s in a.seeds]
-        rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if a.plot_only else
-                paper.run_sweep(spectrum_task, points, name, a.workers, a.scheduler))
-        paper.write_csv(os.path.join(paper.RESULTS, "causes_spectrum.csv"), rows, list(rows[0]) if rows else [])
+        rows = sweep_rows("causes_spectrum", spectrum_task, quasi_sphere_points(a), a)
         if rows:
             plot_spectrum(rows, os.path.join(paper.FIGURES, "causes_spectrum.png"))
         for r in rows:
@@ -525,22 +531,16 @@ def main():
                                                                        r["kappa_error"], r["tension_reduced"],
                                                                        r["tension_error"]))
     elif a.part == "capillary":
-        name = "causes_capillary"
         points = [{"vm_tau_over_rcap": v, "seed": s, "taus": 3.0, "average_from": 1.0} for v in (0.5, 1.0, 1.5, 2.0)
                   for s in a.seeds]
-        rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if a.plot_only else
-                paper.run_sweep(capillary_flow_task, points, name, a.workers, a.scheduler))
-        paper.write_csv(os.path.join(paper.RESULTS, "causes_capillary.csv"),
-                        sorted(rows, key=lambda r: float(r["vm_tau_over_rcap"])), list(rows[0]) if rows else [])
+        rows = sweep_rows("causes_capillary", capillary_flow_task, points, a,
+                          order=lambda r: float(r["vm_tau_over_rcap"]))
         for r in rows:
             print("label %s: v_m with the vesicle %s +- %s R_cap/tau, vesicle %s" % (
                 r["vm_tau_over_rcap"], r["vm_measured"], r["vm_error"], r["vesicle_velocity"]))
     else:
         name = "causes_relaxation"
-        points = [{"eta_mb_star": ETA, "seed": s, "length": a.length, "equilibrate": 100.0} for s in a.seeds]
-        rows = (paper.sweep.load_results(os.path.join(paper.RUNS, name)) if a.plot_only else
-                paper.run_sweep(relaxation_task, points, name, a.workers, a.scheduler))
-        paper.write_csv(os.path.join(paper.RESULTS, "causes_relaxation.csv"), rows, list(rows[0]) if rows else [])
+        rows = sweep_rows(name, relaxation_task, quasi_sphere_points(a), a)
         if rows:
             plot_relaxation([paper.point_folder(os.path.join(paper.RUNS, name), r) for r in rows],
                             os.path.join(paper.FIGURES, "causes_relaxation.png"))
