@@ -95,7 +95,7 @@ def threshold_task(point):
         # Turned and prolate for HOLD tau since: the question "turned within the run length" is answered (at this
         # eta*_mb no prolate has turned back); whether its shape has settled is reported as it is.
         if taus >= EARLY and ((row["settled"] and row["final_shape"] == "prolate") or
-                              (turned_at == turned_at and t[-1] - turned_at >= HOLD)):
+                              (not math.isnan(turned_at) and t[-1] - turned_at >= HOLD)):
             break
     t, alpha, theta = paper.trace(trace)
     row = paper.describe(t, alpha, theta, tail=0.25)

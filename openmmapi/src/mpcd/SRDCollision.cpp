@@ -617,11 +617,11 @@ double BulkCollision::applySolute(const CellList& soluteCells, ParticleArrays& P
     const int* cellOf = soluteCells.cellOf();
     const int8_t* img = soluteCells.imageOf();
     double moment = 0;
+    if (jump_ == 0.0 && !wantMoment_) {
+        for (int i = 0; i < P.count; i++) applyMap(maps_[cellOf[i]], P.vx[i], P.vy[i], P.vz[i]);
+        return moment;
+    }
     for (int i = 0; i < P.count; i++) {
-        if (jump_ == 0.0 && !wantMoment_) {
-            applyMap(maps_[cellOf[i]], P.vx[i], P.vy[i], P.vz[i]);
-            continue;
-        }
         const double sh = img[i] * jump_, before = P.vx[i];
         double x = before + sh;
         applyMap(maps_[cellOf[i]], x, P.vy[i], P.vz[i]);

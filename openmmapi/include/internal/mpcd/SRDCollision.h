@@ -229,7 +229,10 @@ private:
     double applySolute(const CellList& soluteCells, ParticleArrays& solute);
     /** The solvent's stress moment: the blocks' sums in order, times the mass. */
     double totalMoment(const ParticleArrays& solvent) const;
-    /** r_z of a particle at height z in cell c: relative to the cell's centre, nearest image. */
+    /**
+     * r_z of a particle at height z in cell c: relative to the cell's centre, nearest image (detail::minImage
+     * without its division and floor, once per particle in every sheared collision: here |z - centre| < 1.5 Lz).
+     */
     double relativeZ(double z, int c) const {
         double d = z - cellZ_[c];
         if (d > halfLz_)
