@@ -92,8 +92,9 @@ def onset(t, alpha, level=0.5, hold=1.0):
 def advance_in_pieces(directory, max_taus, make_run, stop=None):
     """A shear run to ``max_taus`` in pieces of PIECE tau, resumed from its checkpoint in ``directory`` (its trace,
     ``trace.csv`` there, tells how far it got): make_run(taus) gives the Run to that length, and after each piece
-    stop(run, taus) may end it early. Returns (the tau simulated now, the last Run or None if nothing was left)."""
-    simulated, taus, run = 0.0, 0.0, None
+    stop(run, taus) may end it early. Returns (the MD steps simulated now, the last Run or None if nothing was
+    left)."""
+    simulated, taus, run = 0, 0.0, None
     trace = os.path.join(directory, "trace.csv")
     if os.path.exists(trace):
         t, _, _ = paper.trace(trace)
@@ -101,9 +102,7 @@ def advance_in_pieces(directory, max_taus, make_run, stop=None):
     while taus < max_taus - 1e-9:
         taus = min(max_taus, taus + PIECE)
         run = make_run(taus)
-        before = run.currentStep
-        run.advance()
-        simulated += (run.currentStep - before) * runs.DT / run.tau
+        simulated += run.advance()
         if stop is not None and stop(run, taus):
             break
     return simulated, run
@@ -133,11 +132,11 @@ def threshold_task(point):
         return taus >= EARLY and ((row["settled"] and row["final_shape"] == "prolate") or
                                   (not math.isnan(turned_at) and t[-1] - turned_at >= HOLD))
 
-    simulated, _ = advance_in_pieces(d, point["max_taus"], make_run, stop)
+    simulated, run = advance_in_pieces(d, point["max_taus"], make_run, stop)
     t, alpha, theta = paper.trace(os.path.join(d, "trace.csv"))
     row = paper.describe(t, alpha, theta, tail=0.25)
     row.update({"onset_tau": round(onset(t, alpha), 3), "turned": int(row["final_shape"] == "prolate"),
-                "seconds_per_tau": round((time.time() - start) / simulated, 1) if simulated > 0 else float("nan")})
+                "seconds_per_tau": paper.seconds_per_tau(start, simulated, run)})
     return row
 
 
@@ -448,7 +447,7 @@ def profile_task(point):
     path = os.path.join(d, "profile.csv")
     height = float(paper.SETUP["box"][2])
     run.reporters.append(ProfileReporter(path, int(round(0.05 * run.tau / runs.DT)), run.tau, int(height), resumed))
-    run.advance()
+    steps = run.advance()
     rows = reporters.read_rows(path)
     t = np.array([float(r["t_over_tau"]) for r in rows])
     profiles = np.array([[float(r["vx%d" % k]) for k in range(int(height))] for r in rows])
@@ -456,7 +455,7 @@ def profile_task(point):
     c, ce, o, oe = profile_slopes(t, profiles, height, rate, point["average_from"])
     return {"centre_rate_ratio": round(c, 4), "centre_error": round(ce, 4), "outer_rate_ratio": round(o, 4),
             "outer_error": round(oe, 4), "samples": int((t >= point["average_from"]).sum()),
-            "seconds_per_tau": round((time.time() - start) / point["taus"], 1)}
+            "seconds_per_tau": paper.seconds_per_tau(start, steps, run)}
 
 
 def capillary_flow_task(point):
@@ -473,7 +472,7 @@ def capillary_flow_task(point):
     resumed = os.path.exists(run.checkpoint)
     flow = os.path.join(d, "flow.csv")
     run.reporters.append(FlowReporter(flow, int(round(0.05 * run.tau / runs.DT)), run.tau, append=resumed))
-    run.advance()
+    steps = run.advance()
     rows = reporters.read_rows(flow)
     t = np.array([float(r["t_over_tau"]) for r in rows])
     keep = t >= point["average_from"]
@@ -485,7 +484,7 @@ def capillary_flow_task(point):
     return {"vm_measured": round(float(vz.mean()), 4), "vm_error": round(float(blocks.std(ddof=1) / 2), 4),
             "vesicle_velocity": round(float(vv.mean()), 4),
             "asphericity_mean": round(float(alpha[t_all >= point["average_from"]].mean()), 4),
-            "seconds_per_tau": round((time.time() - start) / point["taus"], 1)}
+            "seconds_per_tau": paper.seconds_per_tau(start, steps, run)}
 
 
 THRESHOLD_COLUMNS = ["eta_mb_star", "shear_rate_star", "symmetry_axis", "seed", "taus_simulated", "finished",

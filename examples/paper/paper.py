@@ -96,6 +96,14 @@ SETUP = {"symmetry_axis": "gradient", "box": [36, 20, 24]}
 WIDER = {(3.0, 1.5, "prolate", 3): [36, 20, 24], (1.62, 1.84, "prolate", 4): [36, 20, 24]}
 
 
+def seconds_per_tau(start, steps, run):
+    """Wall seconds since ``start`` (time.time()) per tau simulated now: ``steps`` MD steps of ``run`` (what
+    Run.advance returned, or a sum of them: a resumed run counts only its new part); NaN if it simulated
+    nothing."""
+    taus = steps * runs.DT / run.tau if run is not None else 0.0
+    return round((time.time() - start) / taus, 1) if taus > 0 else float("nan")
+
+
 def shear_point(eta_mb_star, shear_rate_star, start_shape, taus, seed, setup="recorded"):
     """The sweep point of a shear run: with setup "new", runs.shear's defaults (SETUP: the discocyte's axis of
     symmetry along the gradient, 20 nm along the vorticity); with "recorded", the setup of the rows recorded so
@@ -125,10 +133,10 @@ def shear_task(point):
                      seed=point["seed"], checkpoint=os.path.join(d, "run.chk"), box=tuple(point.get("box", SHEAR_BOX)),
                      symmetry_axis=point.get("symmetry_axis", "vorticity"))
     done_before = os.path.exists(run.checkpoint)
-    run.advance()
+    steps = run.advance()
     row = describe(*trace(run.csv))
     row.update({"flip_rate_per_ps": round(run.parameters["flip_rate"], 5), "R0": round(run.parameters["R0"], 4),
-                "seconds_per_tau": round((time.time() - start) / point["taus"], 1), "resumed": int(done_before)})
+                "seconds_per_tau": seconds_per_tau(start, steps, run), "resumed": int(done_before)})
     return row
 
 
@@ -410,7 +418,7 @@ def capillary_task(point):
     every = max(1, int(round(0.05 * run.tau / runs.DT)))
     axes_csv = os.path.join(d, "axes.csv")
     run.reporters.append(AxisReporter(axes_csv, every, run.tau, centre, append=resumed))
-    run.advance()
+    steps = run.advance()
     rows = reporters.read_rows(axes_csv)
     t = np.array([float(r["t_over_tau"]) for r in rows])
     keep = t >= t[-1] * 2 / 3
@@ -420,5 +428,5 @@ def capillary_task(point):
     return {"final_shape": shape, "off_axis": round(off, 3), "asphericity_mean": round(float(col("asphericity").mean()), 4),
             "long_axis_z": round(float(col("long_axis_z").mean()), 3),
             "short_axis_z": round(float(col("short_axis_z").mean()), 3), "taus_simulated": round(float(t[-1]), 3),
-            "seconds_per_tau": round((time.time() - start) / (point["taus"] - continued), 1), "resumed": int(resumed),
+            "seconds_per_tau": seconds_per_tau(start, steps, run), "resumed": int(resumed),
             "continued_from_taus": continued}

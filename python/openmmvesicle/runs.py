@@ -39,18 +39,20 @@ class Run(app.Simulation):
     def advance(self, every=None):
         """Run to ``steps``. With a ``checkpoint`` file (see :func:`shear`): resume from it if it exists, and save it
         every ``every`` steps (default: 20 times per run) and at the end, so that a run killed at any moment
-        continues from its last checkpoint exactly as if it had not been stopped."""
+        continues from its last checkpoint exactly as if it had not been stopped. Returns the number of MD steps it
+        ran (0 for a run that its checkpoint shows finished)."""
         sim = self
         if self.checkpoint:
             if os.path.exists(self.checkpoint):
                 io.load_checkpoint(sim, self.checkpoint, legacy=True)
             # Atomic files that hold the triangles (io.CheckpointReporter), not openmm.app.CheckpointReporter's.
             sim.reporters.append(io.CheckpointReporter(self.checkpoint, int(every or max(1, self.steps // 20))))
-        remaining = self.steps - sim.currentStep
+        remaining = max(0, self.steps - sim.currentStep)
         if remaining > 0:
             sim.step(remaining)
         if self.checkpoint:
             io.save_checkpoint(sim, self.checkpoint)
+        return remaining
 
     def summary(self, fraction=0.5):
         """Motion, mean inclination and asphericity over the last ``fraction`` of the reporter's rows."""

@@ -99,8 +99,10 @@ def test_a_run_stopped_and_resumed_from_its_checkpoint_ends_exactly_as_an_uninte
     first.step(350)  # stopped between checkpoints: the last one is at step 300
     del first
     second = make("part", chk)
-    second.advance()
+    # advance() reports the steps it ran: from the checkpoint at step 300 on, and none for a finished run.
+    assert second.advance() == whole.steps - 300
     assert second.currentStep == whole.steps
+    assert make("part", chk).advance() == 0
     assert_identical(state_of(whole.context, whole.integrator), state_of(second.context, second.integrator),
                      "resumed from the checkpoint")
     # The CSV goes on after the resume (rows past the last checkpoint are written again by the resumed run).
