@@ -5,7 +5,9 @@ ellipsoid for the axes the vesicle has.
 
 The vesicle: 500 vertices at V* = 0.85 (a prolate, made once by ``runs.prepared_vesicle`` into
 ``data/vesicle_prolate_v085.npz``), the membrane viscosity at the floor of the calibration (``runs.shear``'s
-default flip rate), gamma* = ``--rate`` (default 1), the inside solvent's mass set for lambda
+default flip rate), gamma* = ``--rate`` (default 2: a strain of 40 in 20 tau, so that a tumbling period of
+2 pi (r + 1/r) / gamma-dot, about 15 strain units for the axis ratio r = 1.9 of this vesicle, fits more than twice
+in a run; Keller and Skalak's lambda_c does not depend on the rate), the inside solvent's mass set for lambda
 (``runs.shear(viscosity_ratio=...)``: plain SRD, tau and gamma* those of the outside fluid). Each run is a sweep
 point (``openmmvesicle.sweep``) under ``runs/contrast/``, run in pieces of 2 tau (``causes.advance_in_pieces``)
 up to ``--taus`` from its checkpoint, so that a killed run loses little and resumes.
@@ -23,7 +25,7 @@ lambda, and lambda_c for the lambda = 1 axes. The table (``results/contrast.csv`
 the seeds of theta with the spread between them as the error (standard error of the seed means; the block error
 where there is one seed), beside the theory's.
 
-    PY contrast.py [--ratios 1 2 3 4 6 8] [--seeds 11] [--rate 1.0] [--taus 20] [--workers 1] [--plot-only]
+    PY contrast.py [--ratios 1 2 3 4 6 8] [--seeds 11] [--rate 2.0] [--taus 20] [--workers 1] [--plot-only]
 
 Writes results/contrast.csv, results/contrast_runs.csv and figures/contrast.png.
 """
@@ -99,7 +101,7 @@ def contrast_task(point):
     mass = run.parameters["mass_inside"] if run is not None else float("nan")
     row = run_row(d, point)
     row.update({"mass_inside": round(mass, 4),
-                "seconds_per_tau": round((time.time() - start) / simulated, 1) if simulated > 0 else float("nan")})
+                "seconds_per_tau": paper.seconds_per_tau(start, simulated, run)})
     return row
 
 
@@ -166,7 +168,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--ratios", type=float, nargs="+", default=[1, 2, 3, 4, 6, 8])
     parser.add_argument("--seeds", type=int, nargs="+", default=[11])
-    parser.add_argument("--rate", type=float, default=1.0, help="gamma* (default 1)")
+    parser.add_argument("--rate", type=float, default=2.0, help="gamma* (default 2)")
     parser.add_argument("--taus", type=float, default=20.0)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--scheduler", default=None)
