@@ -19,8 +19,8 @@ tank-treads), and the ellipsoid axes a1 >= a2 (shear plane) and a3 (vorticity) a
 (``analysis.keller_skalak_axes``, recorded every 0.05 tau in ``axes.csv``).
 
 Keller and Skalak (``analysis.keller_skalak_b``): B = f0 [f1 + 1 / (f1 (1 + f2 (lambda - 1) + X))], with X the
-membrane viscosity's term, which this script takes from the lambda = 1 runs (the X that gives their measured
-theta for their axes, mean over the seeds). For each lambda the theory's theta for the axes measured at that
+membrane viscosity's term, which this script takes from the lambda = 1 runs (the X >= 0 that gives their measured
+theta for their axes, 0 where theta is at or above the angle at X = 0; mean over the seeds). For each lambda the theory's theta for the axes measured at that
 lambda, and lambda_c for the lambda = 1 axes. The table (``results/contrast.csv``) gives per lambda the mean over
 the seeds of theta with the spread between them as the error (standard error of the seed means; the block error
 where there is one seed), beside the theory's.
@@ -105,6 +105,18 @@ def contrast_task(point):
     return row
 
 
+def membrane_term(row):
+    """Keller-Skalak's X for a lambda = 1 run: the X >= 0 that gives its theta for its axes, and 0 where its theta
+    is at or above the angle at X = 0 (the best X >= 0: a membrane viscosity too small to lower theta measurably);
+    NaN where theta <= 0."""
+    a = [float(row[k]) for k in ("a1", "a2", "a3")]
+    theta = float(row["inclination_mean"])
+    x = analysis.keller_skalak_membrane_term(*a, theta)
+    if math.isnan(x) and 0 < theta and theta >= analysis.keller_skalak_angle(*a, membrane=0.0):
+        return 0.0
+    return x
+
+
 def table(rows):
     """Per lambda: the seeds' mean theta with the spread between them, the motions, and Keller-Skalak's theta and
     lambda_c with X from the lambda = 1 runs (NaN where there are none, or no X >= 0 fits them)."""
@@ -112,9 +124,7 @@ def table(rows):
     for r in rows:
         by_ratio.setdefault(float(r["viscosity_ratio"]), []).append(r)
     reference = by_ratio.get(1.0, [])
-    xs = [analysis.keller_skalak_membrane_term(float(r["a1"]), float(r["a2"]), float(r["a3"]),
-                                               float(r["inclination_mean"]))
-          for r in reference if r["motion"] == "tank-treading"]
+    xs = [membrane_term(r) for r in reference if r["motion"] == "tank-treading"]
     xs = [x for x in xs if not math.isnan(x)]
     membrane = float(np.mean(xs)) if xs else float("nan")
     axes1 = [np.mean([float(r[k]) for r in reference]) for k in ("a1", "a2", "a3")] if reference else None

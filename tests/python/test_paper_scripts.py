@@ -156,6 +156,19 @@ def test_contrast_table_takes_the_membrane_term_from_the_lambda_one_runs():
         analysis.keller_skalak_critical_ratio(*axes, membrane=0.6), abs=1e-3)
 
 
+def test_contrast_membrane_term_is_zero_for_an_angle_above_the_one_without_membrane_viscosity():
+    # X >= 0 can only lower theta: a lambda = 1 run at or above the X = 0 angle gets X = 0 (the best X >= 0), one
+    # below it the X that reproduces it, and theta <= 0 none.
+    import contrast
+    from openmmvesicle import analysis
+    axes = {"a1": "1.7", "a2": "1.0", "a3": "0.95"}
+    top = analysis.keller_skalak_angle(1.7, 1.0, 0.95, membrane=0.0)
+    assert contrast.membrane_term(dict(axes, inclination_mean=str(top + 0.02))) == 0.0
+    below = analysis.keller_skalak_angle(1.7, 1.0, 0.95, membrane=0.3)
+    assert contrast.membrane_term(dict(axes, inclination_mean=repr(below))) == pytest.approx(0.3, abs=1e-9)
+    assert math.isnan(contrast.membrane_term(dict(axes, inclination_mean="-0.05")))
+
+
 def test_drive_fit_recovers_a_known_line_from_the_runs_below_the_alpha_limit():
     # Rows on d alpha/dt = 0.27 X - 0.09 with a scatter of 0.01: the fit gives the line within 4 of its standard
     # errors; a row with alpha above the limit (far off the line) is left out.
