@@ -1,33 +1,39 @@
 #!/usr/bin/env python3
 """A fluid vesicle in shear at a viscosity contrast lambda = eta_in / eta_out: its tank-treading angle theta(lambda)
 and the turn to tumbling or swinging above a lambda_c, beside Keller and Skalak's theory of a fixed-shape
-ellipsoid for the axes the vesicle has.
+ellipsoid for the axes the vesicle has, under an angular-momentum-conserving collision rule and under plain SRD.
 
 The vesicle: 500 vertices at V* = 0.85 (a prolate, made once by ``runs.prepared_vesicle`` into
 ``data/vesicle_prolate_v085.npz``), the membrane viscosity at the floor of the calibration (``runs.shear``'s
-default flip rate), gamma* = ``--rate`` (default 2: a strain of 40 in 20 tau, so that a tumbling period of
-2 pi (r + 1/r) / gamma-dot, about 15 strain units for the axis ratio r = 1.9 of this vesicle, fits more than twice
-in a run; Keller and Skalak's lambda_c does not depend on the rate), the inside solvent's mass set for lambda
-(``runs.shear(viscosity_ratio=...)``: plain SRD, tau and gamma* those of the outside fluid). Each run is a sweep
+default flip rate), the inside solvent's mass set for lambda under the run's collision rule
+(``runs.shear(viscosity_ratio=..., collision=...)``; tau and gamma* those of the outside fluid under that rule).
+``--collision`` (default MPC-AT+a: fluids of different viscosity need the angular-momentum correction, docs/model.md
+section 3; "SRD" for the comparison) and gamma* = ``--rate`` (default 1). MPC-AT+a's eta0 is 0.46 times SRD's, so
+tau is too: gamma* = 1 under MPC-AT+a is about the shear rate (1/ps) of gamma* = 2.2 under SRD, and a run of 20
+tau is a strain of 20, more than one tumbling period 2 pi (r + 1/r) / gamma-dot (about 15 strain units for this
+vesicle's axis ratio r = 1.9); Keller and Skalak's lambda_c does not depend on the rate. Each run is a sweep
 point (``openmmvesicle.sweep``) under ``runs/contrast/``, run in pieces of 2 tau (``causes.advance_in_pieces``)
 up to ``--taus`` from its checkpoint, so that a killed run loses little and resumes.
 
 Each row: the motion over the run and its last half (``paper.describe``: tumbling once the long axis passed the
 gradient direction), theta and alpha over the last half (errors from 4 blocks), whether alpha settled, the
 standard deviation of theta over the last half (swinging: theta and the shape oscillate while the membrane
-tank-treads), and the ellipsoid axes a1 >= a2 (shear plane) and a3 (vorticity) averaged over the last half
+tank-treads), the membrane's mean rotation rate about the vorticity over the last half (in 1/tau), and the
+ellipsoid axes a1 >= a2 (shear plane) and a3 (vorticity) averaged over the last half
 (``analysis.keller_skalak_axes``, recorded every 0.05 tau in ``axes.csv``).
 
 Keller and Skalak (``analysis.keller_skalak_b``): B = f0 [f1 + 1 / (f1 (1 + f2 (lambda - 1) + X))], with X the
-membrane viscosity's term, which this script takes from the lambda = 1 runs (the X >= 0 that gives their measured
-theta for their axes, 0 where theta is at or above the angle at X = 0; mean over the seeds). For each lambda the theory's theta for the axes measured at that
-lambda, and lambda_c for the lambda = 1 axes. The table (``results/contrast.csv``) gives per lambda the mean over
-the seeds of theta with the spread between them as the error (standard error of the seed means; the block error
-where there is one seed), beside the theory's.
+membrane viscosity's term, which this script takes from the lambda = 1 runs of the same collision rule (the X >= 0
+that gives their measured theta for their axes, 0 where theta is at or above the angle at X = 0; mean over the
+seeds). For each lambda the theory's theta for the axes measured at that lambda, and lambda_c for the lambda = 1
+axes. The table (``results/contrast.csv``) gives per rule and lambda the mean over the seeds of theta with the
+spread between them as the error (standard error of the seed means; the block error where there is one seed),
+beside the theory's.
 
-    PY contrast.py [--ratios 1 2 3 4 6 8] [--seeds 11] [--rate 2.0] [--taus 20] [--workers 1] [--plot-only]
+    PY contrast.py [--collision MPC-AT+a] [--ratios 1 2 3 4 6 8] [--seeds 11] [--rate 1.0] [--taus 20]
+                   [--workers 1] [--plot-only]
 
-Writes results/contrast.csv, results/contrast_runs.csv and figures/contrast.png.
+Writes results/contrast.csv, results/contrast_runs.csv and figures/contrast.png (every rule's runs in the folder).
 """
 import argparse
 import math
@@ -42,10 +48,12 @@ from openmmvesicle import analysis, reporters, runs
 
 REDUCED_VOLUME = 0.85
 AXES_EVERY = 0.05    # tau between the axes' records
-RUN_COLUMNS = ["viscosity_ratio", "seed", "shear_rate_star", "motion", "final_shape", "settled", "inclination_mean",
-               "inclination_error", "inclination_std", "asphericity_mean", "asphericity_error", "a1", "a2", "a3",
+RUN_COLUMNS = ["collision", "viscosity_ratio", "seed", "shear_rate_star", "motion", "final_shape", "settled", "inclination_mean",
+               "inclination_error", "inclination_std", "rotation_rate", "asphericity_mean", "asphericity_error",
+               "a1", "a2", "a3",
                "taus_simulated", "mass_inside", "seconds_per_tau"]
-TABLE_COLUMNS = ["viscosity_ratio", "seeds", "motions", "settled", "theta_mean", "theta_error", "theta_std",
+TABLE_COLUMNS = ["collision", "viscosity_ratio", "seeds", "motions", "settled", "theta_mean", "theta_error", "theta_std",
+                 "rotation_rate",
                  "axis_ratio", "theta_keller_skalak", "lambda_c_keller_skalak", "membrane_term"]
 
 
@@ -70,10 +78,16 @@ class AxesReporter(causes.TauRowReporter):
 
 def run_row(directory, point):
     """The row of one run from its trace and axes files (finished or not)."""
-    t, alpha, theta = paper.trace(os.path.join(directory, "trace.csv"))
+    path = os.path.join(directory, "trace.csv")
+    t, alpha, theta = paper.trace(path)
     row = paper.describe(t, alpha, theta, tail=0.5)
     keep = t >= t[-1] / 2
     row["inclination_std"] = round(float(np.std(theta[keep])), 4)
+    trace = [r for r in reporters.read_rows(path) if r["membrane"] == "0"]
+    omega = np.array([float(r["rotation_rate"]) for r in trace])     # 1/ps, about the vorticity
+    tau = float(trace[-1]["time_ps"]) / float(trace[-1]["t_over_tau"])
+    row["rotation_rate"] = round(float(omega[keep].mean()) * tau, 4)
+    row["collision"] = point.get("collision", "SRD")
     axes = reporters.read_rows(os.path.join(directory, "axes.csv"))
     ta = np.array([float(r["t_over_tau"]) for r in axes])
     a = np.array([[float(r[k]) for k in ("a1", "a2", "a3")] for r in axes])
@@ -84,7 +98,7 @@ def run_row(directory, point):
 
 
 def contrast_task(point):
-    """One run (a sweep task): point = {viscosity_ratio, seed, shear_rate_star, max_taus}; in pieces
+    """One run (a sweep task): point = {collision, viscosity_ratio, seed, shear_rate_star, max_taus}; in pieces
     (causes.advance_in_pieces) from the checkpoint in its directory. Returns :func:`run_row`'s row with the inside mass and the cost."""
     d = point["directory"]
     start = time.time()
@@ -92,7 +106,8 @@ def contrast_task(point):
     def make_run(taus):
         run = runs.shear(point["shear_rate_star"], taus=taus, vesicle=vesicle(), output=os.path.join(d, "trace"),
                          threads=int(os.environ.get("PAPER_THREADS", "1")), seed=point["seed"],
-                         checkpoint=os.path.join(d, "run.chk"), viscosity_ratio=point["viscosity_ratio"])
+                         checkpoint=os.path.join(d, "run.chk"), viscosity_ratio=point["viscosity_ratio"],
+                         collision=point["collision"])
         run.reporters.append(AxesReporter(os.path.join(d, "axes.csv"), int(round(AXES_EVERY * run.tau / runs.DT)),
                                           run.tau, append=os.path.exists(run.checkpoint)))
         return run
@@ -118,8 +133,16 @@ def membrane_term(row):
 
 
 def table(rows):
-    """Per lambda: the seeds' mean theta with the spread between them, the motions, and Keller-Skalak's theta and
-    lambda_c with X from the lambda = 1 runs (NaN where there are none, or no X >= 0 fits them)."""
+    """Per collision rule and lambda: the seeds' mean theta with the spread between them, the motions, and
+    Keller-Skalak's theta and lambda_c with X from that rule's lambda = 1 runs (NaN where there are none, or no
+    X >= 0 fits them)."""
+    out = []
+    for collision in sorted({r.get("collision") or "SRD" for r in rows}):
+        out += _rule_table([r for r in rows if (r.get("collision") or "SRD") == collision], collision)
+    return out
+
+
+def _rule_table(rows, collision):
     by_ratio = {}
     for r in rows:
         by_ratio.setdefault(float(r["viscosity_ratio"]), []).append(r)
@@ -141,11 +164,13 @@ def table(rows):
         axes = [np.mean([float(r[k]) for r in group]) for k in ("a1", "a2", "a3")]
         theory = (analysis.keller_skalak_angle(*axes, viscosity_ratio=lam, membrane=membrane)
                   if not math.isnan(membrane) else float("nan"))
-        out.append({"viscosity_ratio": lam, "seeds": len(group),
+        rates = [float(r["rotation_rate"]) for r in group if r.get("rotation_rate") not in (None, "")]
+        out.append({"collision": collision, "viscosity_ratio": lam, "seeds": len(group),
                     "motions": "/".join(sorted({r["motion"] for r in group})),
                     "settled": sum(int(r["settled"]) for r in group), "theta_mean": round(float(thetas.mean()), 4),
                     "theta_error": round(error, 4),
                     "theta_std": round(float(np.mean([float(r["inclination_std"]) for r in group])), 4),
+                    "rotation_rate": round(float(np.mean(rates)), 4) if rates else float("nan"),
                     "axis_ratio": round(axes[0] / axes[1], 4), "theta_keller_skalak": round(theory, 4),
                     "lambda_c_keller_skalak": round(lambda_c, 3), "membrane_term": round(membrane, 4)})
     return out
@@ -155,21 +180,26 @@ def plot(rows, summary, png):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    for r in rows:
-        tumbled = r["motion"] == "tumbling"
-        ax.plot(float(r["viscosity_ratio"]), float(r["inclination_mean"]), "x" if tumbled else ".", color="0.6")
-    lam = [s["viscosity_ratio"] for s in summary]
-    ax.errorbar(lam, [s["theta_mean"] for s in summary], [s["theta_error"] for s in summary], fmt="o",
-                color="C0", label="simulation (mean of the seeds)")
-    ax.plot(lam, [s["theta_keller_skalak"] for s in summary], "s--", color="C1", mfc="none",
-            label="Keller-Skalak, measured axes")
-    if summary and not math.isnan(summary[0]["lambda_c_keller_skalak"]):
-        ax.axvline(summary[0]["lambda_c_keller_skalak"], color="C1", lw=0.8, ls=":", label="Keller-Skalak lambda_c")
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for k, collision in enumerate(sorted({s["collision"] for s in summary})):
+        colour = "C%d" % (2 * k)
+        for r in rows:
+            if (r.get("collision") or "SRD") == collision:
+                tumbled = r["motion"] == "tumbling"
+                ax.plot(float(r["viscosity_ratio"]), float(r["inclination_mean"]), "x" if tumbled else ".",
+                        color=colour, alpha=0.5)
+        mine = [s for s in summary if s["collision"] == collision]
+        lam = [s["viscosity_ratio"] for s in mine]
+        ax.errorbar(lam, [s["theta_mean"] for s in mine], [s["theta_error"] for s in mine], fmt="o", color=colour,
+                    label="%s (mean of the seeds)" % collision)
+        ax.plot(lam, [s["theta_keller_skalak"] for s in mine], "s--", color="C%d" % (2 * k + 1), mfc="none",
+                label="Keller-Skalak, %s's axes and X" % collision)
+        if mine and not math.isnan(mine[0]["lambda_c_keller_skalak"]):
+            ax.axvline(mine[0]["lambda_c_keller_skalak"], color="C%d" % (2 * k + 1), lw=0.8, ls=":")
     ax.axhline(0, color="k", lw=0.5)
-    ax.set_xlabel("viscosity ratio lambda = eta_in / eta_out")
-    ax.set_ylabel("inclination theta (rad)")
-    ax.legend(fontsize=8)
+    ax.set_xlabel("viscosity ratio lambda = eta_in / eta_out (dotted: Keller-Skalak lambda_c)")
+    ax.set_ylabel("inclination theta (rad); x: tumbled")
+    ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(png, dpi=120)
 
@@ -178,13 +208,16 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--ratios", type=float, nargs="+", default=[1, 2, 3, 4, 6, 8])
     parser.add_argument("--seeds", type=int, nargs="+", default=[11])
-    parser.add_argument("--rate", type=float, default=2.0, help="gamma* (default 2)")
+    parser.add_argument("--collision", default="MPC-AT+a", choices=sorted(runs.COLLISIONS),
+                        help="the solvent's collision rule (default MPC-AT+a)")
+    parser.add_argument("--rate", type=float, default=1.0, help="gamma* (default 1)")
     parser.add_argument("--taus", type=float, default=20.0)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--scheduler", default=None)
     parser.add_argument("--plot-only", action="store_true")
     args = parser.parse_args()
-    points = [{"viscosity_ratio": lam, "seed": s, "shear_rate_star": args.rate, "max_taus": args.taus}
+    points = [{"collision": args.collision, "viscosity_ratio": lam, "seed": s, "shear_rate_star": args.rate,
+               "max_taus": args.taus}
               for lam in args.ratios for s in args.seeds]
     if args.plot_only:
         rows = paper.sweep.load_results(os.path.join(paper.RUNS, "contrast"))
@@ -193,7 +226,8 @@ def main():
         rows = paper.run_sweep(contrast_task, points, "contrast", args.workers, args.scheduler)
     rows = [dict(r, **{k: r.get(k) for k in RUN_COLUMNS}) for r in rows]
     paper.write_csv(os.path.join(paper.RESULTS, "contrast_runs.csv"),
-                    sorted(rows, key=lambda r: (float(r["viscosity_ratio"]), int(r["seed"]))), RUN_COLUMNS)
+                    sorted(rows, key=lambda r: (r["collision"] or "SRD", float(r["viscosity_ratio"]), int(r["seed"]))),
+                    RUN_COLUMNS)
     summary = table(rows)
     paper.write_csv(os.path.join(paper.RESULTS, "contrast.csv"), summary, TABLE_COLUMNS)
     for s in summary:

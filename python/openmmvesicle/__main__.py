@@ -26,6 +26,9 @@ def _common(p):
     p.add_argument("--seed", type=int, default=3)
     p.add_argument("--viscosity-ratio", type=float, default=1.0,
                    help="eta_in / eta_out: the solvent inside the membrane its own mass (default 1: one fluid)")
+    p.add_argument("--collision", default="SRD", choices=["SRD", "SRD+a", "MPC-AT", "MPC-AT+a"],
+                   help="the solvent's collision rule (default SRD; '+a': with the angular-momentum correction, "
+                        "for a viscosity contrast)")
     p.add_argument("--checkpoint", default=None,
                    help="a checkpoint file: the run resumes from it and saves to it as it goes")
 
@@ -87,14 +90,14 @@ def main(argv=None):
                            vertices=args.vertices, shape=args.shape, vesicle=args.vesicle, output=output,
                            platform=args.platform, threads=args.threads, seed=args.seed,
                            mesh_every=args.mesh_every, rbc=args.rbc, viscosity_ratio=args.viscosity_ratio,
-                           checkpoint=args.checkpoint), output)
+                           checkpoint=args.checkpoint, collision=args.collision), output)
     elif args.command == "capillary":
         output = args.output or "capillary_%g" % args.velocity
         _finish(runs.capillary(args.velocity, taus=args.taus, radius=args.radius, eta_mb_star=args.eta_mb,
                                flip_rate=args.flip_rate, rbc=args.rbc, vertices=args.vertices, vesicle=args.vesicle,
                                output=output, platform=args.platform, threads=args.threads, seed=args.seed,
                                mesh_every=args.mesh_every, viscosity_ratio=args.viscosity_ratio,
-                               checkpoint=args.checkpoint), output)
+                               checkpoint=args.checkpoint, collision=args.collision), output)
     else:
         points = [{"shear": g, "taus": args.taus, "eta_mb": args.eta_mb, "flip_rate": args.flip_rate,
                    "vertices": args.vertices, "vesicle": args.vesicle, "seed": args.seed, "threads": args.threads}

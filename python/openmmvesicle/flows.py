@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 __all__ = ["toroidal_mode_friction", "srd_viscosity", "mpc_at_viscosity", "angular_momentum_viscosity",
-           "viscosity_ratio", "mass_for_viscosity_ratio", "srd_self_diffusion", "poiseuille_velocity", "velocity_profile", "radial_profile",
+           "collision_viscosity", "COLLISION_RULES", "viscosity_ratio", "mass_for_viscosity_ratio", "srd_self_diffusion", "poiseuille_velocity", "velocity_profile", "radial_profile",
            "temperature"]
 
 
@@ -184,23 +184,42 @@ _AM_CELL_AVERAGES = (
 )
 
 
+COLLISION_RULES = ("SRD", "MPC-AT")
+
+
+def collision_viscosity(density, kT, mass, collision_time, rotation_angle, rule="SRD", angular_momentum=False,
+                        cell_size=1.0):
+    """The shear viscosity (eta_kin, eta_coll, eta) in amu/(nm ps) of the collision ``rule``, "SRD"
+    (:func:`srd_viscosity`, rotation by ``rotation_angle``) or "MPC-AT" (:func:`mpc_at_viscosity`; the angle is not
+    used), with the angular-momentum correction where ``angular_momentum`` (SRD+a, MPC-AT+a): the rules of
+    MPCDIntegrator.setCollisionRule and setAngularMomentumConservation."""
+    if rule == "SRD":
+        return srd_viscosity(density, kT, mass, collision_time, rotation_angle, cell_size, angular_momentum)
+    if rule == "MPC-AT":
+        return mpc_at_viscosity(density, kT, mass, collision_time, cell_size, angular_momentum)
+    raise ValueError("collision rule must be one of %s, got %r" % (", ".join(COLLISION_RULES), rule))
+
+
 def viscosity_ratio(mass_inside, mass_outside, density, kT, collision_time, rotation_angle, cell_size=1.0,
-                    angular_momentum=False):
-    """lambda = eta_in / eta_out of two SRD fluids that differ only in their particles' mass (the solvent inside
-    and outside a membrane, ``MPCDIntegrator.setSolventMassInside``): eta_kin does not depend on the mass,
-    eta_coll grows in proportion to it (:func:`srd_viscosity`; SRD+a with ``angular_momentum``)."""
-    inside = srd_viscosity(density, kT, mass_inside, collision_time, rotation_angle, cell_size, angular_momentum)[2]
-    outside = srd_viscosity(density, kT, mass_outside, collision_time, rotation_angle, cell_size, angular_momentum)[2]
+                    angular_momentum=False, rule="SRD"):
+    """lambda = eta_in / eta_out of two fluids that differ only in their particles' mass (the solvent inside
+    and outside a membrane, ``MPCDIntegrator.setSolventMassInside``), for the collision ``rule`` ("SRD" or
+    "MPC-AT", with ``angular_momentum`` their "+a" variants; :func:`collision_viscosity`): eta_kin does not depend
+    on the mass, eta_coll grows in proportion to it."""
+    inside = collision_viscosity(density, kT, mass_inside, collision_time, rotation_angle, rule, angular_momentum,
+                                 cell_size)[2]
+    outside = collision_viscosity(density, kT, mass_outside, collision_time, rotation_angle, rule, angular_momentum,
+                                  cell_size)[2]
     return inside / outside
 
 
 def mass_for_viscosity_ratio(ratio, mass_outside, density, kT, collision_time, rotation_angle, cell_size=1.0,
-                             angular_momentum=False):
+                             angular_momentum=False, rule="SRD"):
     """The inside particles' mass (amu) that gives the viscosity ratio lambda = eta_in / eta_out
-    (:func:`viscosity_ratio`; SRD+a with ``angular_momentum``); ValueError if no positive mass does (lambda at
-    most eta_kin / eta_out)."""
-    kinetic, collisional, eta = srd_viscosity(density, kT, mass_outside, collision_time, rotation_angle, cell_size,
-                                              angular_momentum)
+    (:func:`viscosity_ratio`, for the same ``rule`` and ``angular_momentum``); ValueError if no positive mass does
+    (lambda at most eta_kin / eta_out)."""
+    kinetic, collisional, eta = collision_viscosity(density, kT, mass_outside, collision_time, rotation_angle, rule,
+                                                    angular_momentum, cell_size)
     mass = (ratio * eta - kinetic) / (collisional / mass_outside)
     if not (mass > 0 and math.isfinite(mass)):
         raise ValueError("mass_for_viscosity_ratio: a viscosity ratio of %g needs a mass <= 0 (the smallest ratio "

@@ -126,7 +126,7 @@ def _flip_rate(eta_mb_star, flip_rate, eta0, r0):
 
 def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=500, shape="discocyte",
           box=(36, 20, 24), vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None,
-          checkpoint=None, symmetry_axis="gradient", viscosity_ratio=1.0, rbc=False):
+          checkpoint=None, symmetry_axis="gradient", viscosity_ratio=1.0, rbc=False, collision="SRD"):
     """A V* = 0.59 vesicle in Lees-Edwards simple shear at reduced rate gamma* = gamma tau (flow x, gradient z).
 
     eta_mb_star (the calibrated membrane viscosity) or flip_rate (bond-flip attempts per bond per ps; default 30:
@@ -143,14 +143,18 @@ def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=
     and its periodic images. ``viscosity_ratio`` lambda = eta_in / eta_out gives the solvent inside the membrane
     its own mass (:func:`openmmvesicle.flows.mass_for_viscosity_ratio`; tau and gamma* stay those of the outside
     fluid; the membrane viscosity's calibration is the single fluid's). ``rbc=True`` adds the red blood cell's
-    spring network (mu R0^2 / kappa = 5.5) to the vesicle.
+    spring network (mu R0^2 / kappa = 5.5) to the vesicle. ``collision`` the solvent's collision rule: "SRD" (the
+    papers', default), "SRD+a", "MPC-AT" or "MPC-AT+a" (with the angular-momentum correction, which fluids of
+    different viscosity need: docs/model.md section 3); eta0 and so tau are that rule's
+    (:func:`openmmvesicle.flows.collision_viscosity`), and eta_mb_star is accepted only with "SRD", in which the
+    membrane viscosity was calibrated (give ``flip_rate`` with the others).
     Returns a :class:`Run` (an openmm.app.Simulation)."""
     if vesicle is not None:
         x, t, _ = io.load_vesicle(vesicle)
     else:
         x, t = prepared_vesicle(vertices, shape)
     r0 = analysis.equivalent_radius(mesh.area(x, t))
-    eta0 = flows.srd_viscosity(DENSITY, KT, 1.0, H, ALPHA)[2]
+    rule, eta0 = _collision(collision, eta_mb_star)
     tau = eta0 * r0 ** 3 / (KAPPA * KT)
     rate = _flip_rate(eta_mb_star, flip_rate, eta0, r0)
     interval = int(round(H / DT))
@@ -162,29 +166,30 @@ def shear(shear_rate_star, taus=2.0, eta_mb_star=None, flip_rate=30.0, vertices=
                                                kappa=KAPPA,
                                                flips=(rate * interval * DT, interval), **extra)
     force.setBondFlipSeed(seed)
-    integrator = _integrator(seed)
+    integrator = _integrator(seed, rule)
     integrator.setShearRate(shear_rate_star / tau)
     parameters = {"shear_rate_star": shear_rate_star, "R0": r0, "tau": tau, "eta0": eta0, "flip_rate": rate,
-                  "eta_mb_star": eta_mb_star, "vertices": len(x), "box": tuple(box), "rbc": rbc,
-                  "viscosity_ratio": viscosity_ratio, "mass_inside": _viscosity_contrast(integrator, viscosity_ratio)}
+                  "eta_mb_star": eta_mb_star, "vertices": len(x), "box": tuple(box), "rbc": rbc, "collision": collision,
+                  "viscosity_ratio": viscosity_ratio,
+                  "mass_inside": _viscosity_contrast(integrator, viscosity_ratio, rule)}
     return _finish(system, x, force, integrator, tau, taus, output or "shear_%g" % shear_rate_star, platform,
                    threads, seed, mesh_every, parameters, checkpoint)
 
 
 def capillary(mean_velocity_star, taus=2.0, radius=8.0, eta_mb_star=None, flip_rate=30.0, rbc=False, vertices=500,
               length=40.0, vesicle=None, output=None, platform="CPU", threads=None, seed=3, mesh_every=None,
-              checkpoint=None, viscosity_ratio=1.0):
+              checkpoint=None, viscosity_ratio=1.0, collision="SRD"):
     """A V* = 0.59 vesicle (or, with ``rbc=True``, an RBC: mu R0^2 / kappa = 5.5) in Poiseuille flow through a
     capillary of ``radius`` (nm) along z, driven by a body force chosen so that the mean velocity of the empty
-    capillary is v_m = mean_velocity_star R_cap / tau; the other parameters (``viscosity_ratio`` too) as in
-    :func:`shear`. Returns a
+    capillary is v_m = mean_velocity_star R_cap / tau; the other parameters (``viscosity_ratio`` and
+    ``collision`` too) as in :func:`shear`. Returns a
     :class:`Run` (an openmm.app.Simulation)."""
     if vesicle is not None:
         x, t, _ = io.load_vesicle(vesicle)
     else:
         x, t = prepared_vesicle(vertices)
     r0 = analysis.equivalent_radius(mesh.area(x, t))
-    eta0 = flows.srd_viscosity(DENSITY, KT, 1.0, H, ALPHA)[2]
+    rule, eta0 = _collision(collision, eta_mb_star)
     tau = eta0 * r0 ** 3 / (KAPPA * KT)
     rate = _flip_rate(eta_mb_star, flip_rate, eta0, r0)
     vm = mean_velocity_star * radius / tau
@@ -197,32 +202,52 @@ def capillary(mean_velocity_star, taus=2.0, radius=8.0, eta_mb_star=None, flip_r
                                                kappa=KAPPA, flips=(rate * interval * DT, interval),
                                                capillary_radius=radius, **extra)
     force.setBondFlipSeed(seed)
-    integrator = _integrator(seed)
+    integrator = _integrator(seed, rule)
     integrator.setCapillary(radius)
     integrator.setBodyAcceleration(0, 0, g)
     parameters = {"mean_velocity_star": mean_velocity_star, "R0": r0, "tau": tau, "eta0": eta0, "flip_rate": rate,
-                  "eta_mb_star": eta_mb_star, "rbc": rbc, "acceleration": g, "radius": radius,
-                  "viscosity_ratio": viscosity_ratio, "mass_inside": _viscosity_contrast(integrator, viscosity_ratio)}
+                  "eta_mb_star": eta_mb_star, "rbc": rbc, "acceleration": g, "radius": radius, "collision": collision,
+                  "viscosity_ratio": viscosity_ratio,
+                  "mass_inside": _viscosity_contrast(integrator, viscosity_ratio, rule)}
     return _finish(system, x, force, integrator, tau, taus, output or "capillary_%g" % mean_velocity_star,
                    platform, threads, seed, mesh_every, parameters, checkpoint)
 
 
-def _viscosity_contrast(integrator, viscosity_ratio):
-    """Give the solvent inside the membrane the mass of the viscosity ratio lambda = eta_in / eta_out (1: one
-    species); returns that mass (amu)."""
+COLLISIONS = {"SRD": ("SRD", False), "SRD+a": ("SRD", True), "MPC-AT": ("MPC-AT", False),
+              "MPC-AT+a": ("MPC-AT", True)}
+
+
+def _collision(collision, eta_mb_star):
+    """(rule, angular_momentum) of a ``collision`` name and the solvent's viscosity eta0 under it."""
+    if collision not in COLLISIONS:
+        raise ValueError("collision must be one of %s, got %r" % (", ".join(COLLISIONS), collision))
+    if eta_mb_star is not None and collision != "SRD":
+        raise ValueError("eta_mb_star: the membrane viscosity was calibrated in the SRD solvent; with collision=%r "
+                         "give flip_rate instead" % (collision,))
+    rule = COLLISIONS[collision]
+    return rule, flows.collision_viscosity(DENSITY, KT, 1.0, H, ALPHA, rule[0], rule[1])[2]
+
+
+def _viscosity_contrast(integrator, viscosity_ratio, rule=("SRD", False)):
+    """Give the solvent inside the membrane the mass of the viscosity ratio lambda = eta_in / eta_out under the
+    collision ``rule`` (1: one species); returns that mass (amu)."""
     if not (viscosity_ratio > 0 and math.isfinite(viscosity_ratio)):
         raise ValueError("viscosity_ratio must be positive and finite, got %r" % (viscosity_ratio,))
     if viscosity_ratio == 1.0:
         return 1.0
-    mass = flows.mass_for_viscosity_ratio(viscosity_ratio, 1.0, DENSITY, KT, H, ALPHA)
+    mass = flows.mass_for_viscosity_ratio(viscosity_ratio, 1.0, DENSITY, KT, H, ALPHA, angular_momentum=rule[1],
+                                          rule=rule[0])
     integrator.setSolventMassInside(mass)
     return mass
 
 
-def _integrator(seed):
+def _integrator(seed, rule=("SRD", False)):
     from . import MPCDIntegrator
     integrator = MPCDIntegrator(KT, H, ALPHA, DT)
     integrator.setSolventDensity(DENSITY)
     integrator.setThermostat(True)
+    if rule[0] == "MPC-AT":
+        integrator.setCollisionRule(MPCDIntegrator.AndersenThermostat)
+    integrator.setAngularMomentumConservation(rule[1])
     integrator.setRandomNumberSeed(seed)
     return integrator

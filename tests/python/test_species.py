@@ -118,6 +118,53 @@ def test_runs_take_a_viscosity_ratio_and_an_rbc_in_shear(tmp_path):
         runs.capillary(1.0, taus=0.01, vesicle=disc, viscosity_ratio=0.01, output=str(tmp_path / "d"))
 
 
+@pytest.mark.parametrize("rule,angular", [("MPC-AT", False), ("SRD", True), ("MPC-AT", True)])
+def test_the_viscosity_ratio_of_each_collision_rule_inverts(rule, angular):
+    # flows.collision_viscosity picks the rule's formula (the angle is SRD's only); the ratio and its inverse use
+    # it, at non-unit values; an unknown rule is refused by name.
+    n, h, alpha, a = 10, 0.1, math.radians(130), 0.8
+    if rule == "SRD":
+        expected = flows.srd_viscosity(n, KT, M_OUT, h, alpha, a, angular_momentum=angular)
+    else:
+        expected = flows.mpc_at_viscosity(n, KT, M_OUT, h, a, angular_momentum=angular)
+    assert flows.collision_viscosity(n, KT, M_OUT, h, alpha, rule, angular, a) == expected
+    kin, coll, eta = expected
+    ratio = flows.viscosity_ratio(M_IN, M_OUT, n, KT, h, alpha, a, angular_momentum=angular, rule=rule)
+    assert ratio == pytest.approx((kin + coll * M_IN / M_OUT) / eta, rel=1e-12)
+    m = flows.mass_for_viscosity_ratio(5.0, M_OUT, n, KT, h, alpha, a, angular_momentum=angular, rule=rule)
+    assert flows.viscosity_ratio(m, M_OUT, n, KT, h, alpha, a, angular_momentum=angular,
+                                 rule=rule) == pytest.approx(5.0, rel=1e-12)
+    with pytest.raises(ValueError, match="MPC-AT"):
+        flows.collision_viscosity(n, KT, M_OUT, h, alpha, "DPD")
+
+
+def test_runs_take_a_collision_rule_with_its_viscosity_and_mass(tmp_path):
+    # runs.shear(collision="MPC-AT+a", viscosity_ratio=3): the integrator follows the rule, tau comes from that
+    # rule's eta0 and the inside mass from its formula; eta_mb_star (calibrated in SRD) is refused with another
+    # rule, and an unknown rule by name.
+    import os
+    from openmmvesicle import MPCDIntegrator, runs
+    disc = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "paper", "data", "vesicle_discocyte.npz")
+    srd = runs.shear(1.0, taus=0.01, vesicle=disc, output=str(tmp_path / "s"))
+    run = runs.shear(1.0, taus=0.01, vesicle=disc, viscosity_ratio=3.0, collision="MPC-AT+a",
+                     output=str(tmp_path / "a"))
+    i = run.integrator
+    assert i.getCollisionRule() == MPCDIntegrator.AndersenThermostat and i.getAngularMomentumConservation()
+    eta0 = flows.mpc_at_viscosity(runs.DENSITY, runs.KT, 1.0, runs.H, angular_momentum=True)[2]
+    assert run.parameters["eta0"] == pytest.approx(eta0, rel=1e-12)
+    assert run.tau / srd.tau == pytest.approx(eta0 / srd.parameters["eta0"], rel=1e-12)
+    assert i.getSolventMassInside() == pytest.approx(flows.mass_for_viscosity_ratio(
+        3.0, 1.0, runs.DENSITY, runs.KT, runs.H, runs.ALPHA, angular_momentum=True, rule="MPC-AT"), rel=1e-12)
+    assert not srd.integrator.getAngularMomentumConservation()
+    cap = runs.capillary(1.0, taus=0.01, vesicle=disc, collision="SRD+a", output=str(tmp_path / "c"))
+    assert cap.integrator.getCollisionRule() == MPCDIntegrator.StochasticRotation
+    assert cap.integrator.getAngularMomentumConservation()
+    with pytest.raises(ValueError, match="calibrated"):
+        runs.shear(1.0, taus=0.01, vesicle=disc, eta_mb_star=1.0, collision="SRD+a", output=str(tmp_path / "e"))
+    with pytest.raises(ValueError, match="MPC-AT"):
+        runs.capillary(1.0, taus=0.01, vesicle=disc, collision="DPD", output=str(tmp_path / "d"))
+
+
 def couette(angular, platform="CPU", properties=None, ratio=5.0, a=0.8, m_out=2.5, kT=1.6, rate=0.05, seed=7):
     """A two-fluid plane Couette flow: Lees-Edwards shear (flow x, gradient z) in an 8 x 8 x 24-cell box, the
     solvent between the planes z = 6a and 18a (setSolventSlab) of the mass that makes it ``ratio`` times as viscous
