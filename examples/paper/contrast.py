@@ -48,7 +48,7 @@ from openmmvesicle import analysis, reporters, runs
 
 REDUCED_VOLUME = 0.85
 AXES_EVERY = 0.05    # tau between the axes' records
-RUN_COLUMNS = ["collision", "viscosity_ratio", "seed", "shear_rate_star", "motion", "final_shape", "settled", "inclination_mean",
+RUN_COLUMNS = ["collision", "viscosity_ratio", "seed", "shear_rate_star", "motion", "settled", "inclination_mean",
                "inclination_error", "inclination_std", "rotation_rate", "asphericity_mean", "asphericity_error",
                "a1", "a2", "a3",
                "taus_simulated", "mass_inside", "seconds_per_tau"]
