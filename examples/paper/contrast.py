@@ -204,9 +204,15 @@ def plot(rows, summary, png):
     fig.savefig(png, dpi=120)
 
 
+def ratio(text):
+    """A lambda of the command line as the sweep's points hold it: 4 for "4" or "4.0" (one folder per lambda)."""
+    value = float(text)
+    return int(value) if value.is_integer() else value
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--ratios", type=float, nargs="+", default=[1, 2, 3, 4, 6, 8])
+    parser.add_argument("--ratios", type=ratio, nargs="+", default=[1, 2, 3, 4, 6, 8])
     parser.add_argument("--seeds", type=int, nargs="+", default=[11])
     parser.add_argument("--collision", default="MPC-AT+a", choices=sorted(runs.COLLISIONS),
                         help="the solvent's collision rule (default MPC-AT+a)")

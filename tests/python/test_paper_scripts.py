@@ -169,6 +169,15 @@ def test_contrast_membrane_term_is_zero_for_an_angle_above_the_one_without_membr
     assert math.isnan(contrast.membrane_term(dict(axes, inclination_mean="-0.05")))
 
 
+def test_contrast_ratios_of_the_command_line_name_one_folder_per_lambda():
+    # "4" and "4.0" are one sweep point (the default list's 4), a fractional lambda stays as it is.
+    import contrast
+    from openmmvesicle import sweep
+    assert contrast.ratio("4.0") == 4 and isinstance(contrast.ratio("4.0"), int)
+    assert sweep.point_key({"viscosity_ratio": contrast.ratio("4.0")}) == sweep.point_key({"viscosity_ratio": 4})
+    assert contrast.ratio("2.5") == 2.5
+
+
 def test_drive_fit_recovers_a_known_line_from_the_runs_below_the_alpha_limit():
     # Rows on d alpha/dt = 0.27 X - 0.09 with a scatter of 0.01: the fit gives the line within 4 of its standard
     # errors; a row with alpha above the limit (far off the line) is left out.
