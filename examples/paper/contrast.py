@@ -192,8 +192,10 @@ def plot(rows, summary, png):
         lam = [s["viscosity_ratio"] for s in mine]
         ax.errorbar(lam, [s["theta_mean"] for s in mine], [s["theta_error"] for s in mine], fmt="o", color=colour,
                     label="%s (mean of the seeds)" % collision)
-        ax.plot(lam, [s["theta_keller_skalak"] for s in mine], "s--", color="C%d" % (2 * k + 1), mfc="none",
-                label="Keller-Skalak, %s's axes and X" % collision)
+        theory = [s["theta_keller_skalak"] for s in mine]
+        if not all(math.isnan(x) for x in theory):
+            ax.plot(lam, theory, "s--", color="C%d" % (2 * k + 1), mfc="none",
+                    label="Keller-Skalak, %s's axes and X" % collision)
         if mine and not math.isnan(mine[0]["lambda_c_keller_skalak"]):
             ax.axvline(mine[0]["lambda_c_keller_skalak"], color="C%d" % (2 * k + 1), lw=0.8, ls=":")
     ax.axhline(0, color="k", lw=0.5)
