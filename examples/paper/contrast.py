@@ -76,7 +76,7 @@ class AxesReporter(causes.TauRowReporter):
         return [self.t_over_tau(state)] + list(analysis.keller_skalak_axes(x))
 
 
-def run_row(directory, point):
+def run_row(directory):
     """The row of one run from its trace and axes files (finished or not)."""
     path = os.path.join(directory, "trace.csv")
     t, alpha, theta = paper.trace(path)
@@ -87,7 +87,6 @@ def run_row(directory, point):
     omega = np.array([float(r["rotation_rate"]) for r in trace])     # 1/ps, about the vorticity
     tau = float(trace[-1]["time_ps"]) / float(trace[-1]["t_over_tau"])
     row["rotation_rate"] = round(float(omega[keep].mean()) * tau, 4)
-    row["collision"] = point.get("collision", "SRD")
     axes = reporters.read_rows(os.path.join(directory, "axes.csv"))
     ta = np.array([float(r["t_over_tau"]) for r in axes])
     a = np.array([[float(r[k]) for k in ("a1", "a2", "a3")] for r in axes])
@@ -114,7 +113,7 @@ def contrast_task(point):
 
     simulated, run = causes.advance_in_pieces(d, point["max_taus"], make_run)
     mass = run.parameters["mass_inside"] if run is not None else float("nan")
-    row = run_row(d, point)
+    row = run_row(d)
     row.update({"mass_inside": round(mass, 4),
                 "seconds_per_tau": paper.seconds_per_tau(start, simulated, run)})
     return row
@@ -137,8 +136,8 @@ def table(rows):
     Keller-Skalak's theta and lambda_c with X from that rule's lambda = 1 runs (NaN where there are none, or no
     X >= 0 fits them)."""
     out = []
-    for collision in sorted({r.get("collision") or "SRD" for r in rows}):
-        out += _rule_table([r for r in rows if (r.get("collision") or "SRD") == collision], collision)
+    for collision in sorted({r["collision"] for r in rows}):
+        out += _rule_table([r for r in rows if r["collision"] == collision], collision)
     return out
 
 
@@ -184,7 +183,7 @@ def plot(rows, summary, png):
     for k, collision in enumerate(sorted({s["collision"] for s in summary})):
         colour = "C%d" % (2 * k)
         for r in rows:
-            if (r.get("collision") or "SRD") == collision:
+            if r["collision"] == collision:
                 tumbled = r["motion"] == "tumbling"
                 ax.plot(float(r["viscosity_ratio"]), float(r["inclination_mean"]), "x" if tumbled else ".",
                         color=colour, alpha=0.5)
@@ -234,7 +233,7 @@ def main():
         rows = paper.run_sweep(contrast_task, points, "contrast", args.workers, args.scheduler)
     rows = [dict(r, **{k: r.get(k) for k in RUN_COLUMNS}) for r in rows]
     paper.write_csv(os.path.join(paper.RESULTS, "contrast_runs.csv"),
-                    sorted(rows, key=lambda r: (r["collision"] or "SRD", float(r["viscosity_ratio"]), int(r["seed"]))),
+                    sorted(rows, key=lambda r: (r["collision"], float(r["viscosity_ratio"]), int(r["seed"]))),
                     RUN_COLUMNS)
     summary = table(rows)
     paper.write_csv(os.path.join(paper.RESULTS, "contrast.csv"), summary, TABLE_COLUMNS)

@@ -26,7 +26,7 @@ def _common(p):
     p.add_argument("--seed", type=int, default=3)
     p.add_argument("--viscosity-ratio", type=float, default=1.0,
                    help="eta_in / eta_out: the solvent inside the membrane its own mass (default 1: one fluid)")
-    p.add_argument("--collision", default="SRD", choices=["SRD", "SRD+a", "MPC-AT", "MPC-AT+a"],
+    p.add_argument("--collision", default="SRD", choices=sorted(runs.COLLISIONS),
                    help="the solvent's collision rule (default SRD; '+a': with the angular-momentum correction, "
                         "for a viscosity contrast)")
     p.add_argument("--checkpoint", default=None,

@@ -139,10 +139,10 @@ def test_contrast_table_takes_the_membrane_term_from_the_lambda_one_runs():
     from openmmvesicle import analysis
     axes = (1.7, 1.0, 0.95)
     theta1 = analysis.keller_skalak_angle(*axes, membrane=0.6)
-    rows = [{"viscosity_ratio": "1.0", "seed": str(s), "motion": "tank-treading", "settled": "1",
+    rows = [{"collision": "SRD", "viscosity_ratio": "1.0", "seed": str(s), "motion": "tank-treading", "settled": "1",
              "inclination_mean": str(theta1 + d), "inclination_error": "0.01", "inclination_std": "0.02",
              "a1": str(axes[0]), "a2": str(axes[1]), "a3": str(axes[2])} for s, d in ((1, 0.0), (2, 0.0))]
-    rows.append({"viscosity_ratio": "2.0", "seed": "1", "motion": "tank-treading", "settled": "0",
+    rows.append({"collision": "SRD", "viscosity_ratio": "2.0", "seed": "1", "motion": "tank-treading", "settled": "0",
                  "inclination_mean": "0.1", "inclination_error": "0.01", "inclination_std": "0.03",
                  "a1": str(axes[0]), "a2": str(axes[1]), "a3": str(axes[2])})
     table = {r["viscosity_ratio"]: r for r in contrast.table(rows)}
