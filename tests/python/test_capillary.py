@@ -23,6 +23,7 @@ def test_vesicle_in_capillary_flow_is_carried_downstream_and_stays_impermeable(s
     box = np.array([14.0, 14.0, 16.0])
     extra = {"shear_modulus": shear_modulus} if shear_modulus else {}
     system, x, force = builders.vesicle_system(v * 3.3, t, box, capillary_radius=5.0, flips=(0.5, 20), **extra)
+    force.setBondFlipSeed(3)  # a fixed seed: the same run on every machine (0 would draw one per Context)
     springs = [f for f in system.getForces() if isinstance(f, openmm.HarmonicBondForce)]
     assert len(springs) == (1 if shear_modulus else 0)
     integrator = ov.MPCDIntegrator(1.0, 0.1, math.radians(130), 0.005)
