@@ -3,11 +3,13 @@
 discocyte, (ii) tank-treading prolate, (iii) tumbling prolate, (iv) tumbling with shape oscillations, and the
 transitions between them (docs/model.md section 7).
 
-Runs the grid below (points already run by items 2-4 are taken from results/shear_phases.csv, not run again),
+Runs the grid below, or the part of it that --etas, --rates and --shapes choose (points already run with the
+same seed, by items 2-4 or earlier, are taken from results/shear_phases.csv, not run again),
 merges its finished runs into results/shear_phases.csv (with --plot-only, those finished so far) and draws
 every row of results/shear_phases.csv with ``plots.phase_diagram``, one panel per starting shape.
 
-Usage: examples/paper/item5_phase_diagram.py [--taus 10] [--workers 2] [--plot-only]
+Usage: examples/paper/item5_phase_diagram.py [--taus 10] [--workers 2] [--seed 3] [--etas 1.62] [--rates 2.0 2.5]
+[--shapes prolate] [--plot-only]
 Writes runs/item5/ (resumable), the rows of results/shear_phases.csv and figures/item5_phase_diagram.png."""
 import argparse
 import csv
@@ -42,14 +44,19 @@ def existing(args):
 
 
 def points(taus, seed, args):
-    have = {(round(float(r["eta_mb_star"]), 3), round(float(r["shear_rate_star"]), 3), r["start_shape"])
+    """The grid's points (args.etas x args.rates x args.shapes) not yet in the table with this seed."""
+    have = {(round(float(r["eta_mb_star"]), 3), round(float(r["shear_rate_star"]), 3), r["start_shape"], int(r["seed"]))
             for r in existing(args)}
     return [paper.shear_point(e, g, s, taus, seed, args.setup)
-            for s in ("discocyte", "prolate") for e in ETAS for g in RATES if (e, g, s) not in have]
+            for s in args.shapes for e in args.etas for g in args.rates if (e, g, s, seed) not in have]
 
 
 def main():
     parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=10.0)
+    parser.add_argument("--etas", type=float, nargs="+", default=list(ETAS), help="eta*_mb of the grid")
+    parser.add_argument("--rates", type=float, nargs="+", default=list(RATES), help="gamma* of the grid")
+    parser.add_argument("--shapes", nargs="+", choices=("discocyte", "prolate"), default=["discocyte", "prolate"],
+                        help="the starting shapes")
     a = parser.parse_args()
     # The grid's finished runs (with --plot-only those already there) into results/shear_phases.csv.
     paper.update_shear_phases(paper.rows_of(paper.shear_task, points(a.taus, a.seed, a), "item5", a), "5", a)
