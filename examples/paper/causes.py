@@ -56,7 +56,8 @@ Usage (from examples/paper/, PY = PYTHONPATH=../../build/lib/python3/dist-packag
     PY causes.py capillary [--seeds 11]
     PY causes.py spectrum [--seeds 11 12] [--length 4000]
     PY causes.py figure2 [--seeds 3 4 5] [--taus 60]
-    PY causes.py free_energy [--seeds 11 12] [--alphas 0.2 0.3 0.4 0.5 0.6 0.7] [--steps 300000]
+    PY causes.py free_energy [--seeds 11 12] [--alphas 0.2 0.3 0.4 0.5 0.6 0.7] [--steps 300000] [--ramp 0]
+                             [--shapes discocyte prolate]
     PY causes.py profile [--rates 1.0] [--seeds 11] [--taus 3]
     PY causes.py threshold --plot-only
 Writes results/causes_threshold.csv, results/causes_relaxation.csv and figures/causes.png.
@@ -573,10 +574,12 @@ FREE_ENERGY_STIFFNESS = 20000.0   # kT, item 7's window spring
 FREE_ENERGY_KAPPA = 20.0          # kT, the membrane's bending rigidity (paper.equilibrium_task)
 
 
-def free_energy_points(alphas, seeds, steps):
-    """The umbrella windows: each alpha0 from the discocyte and from the prolate, seeds outermost."""
-    return [{"start_shape": shape, "alpha0": float(a0), "stiffness": FREE_ENERGY_STIFFNESS, "steps": int(steps),
-             "sample_every": 100, "seed": int(s)} for s in seeds for a0 in alphas for shape in ("discocyte", "prolate")]
+def free_energy_points(alphas, seeds, steps, ramp=0, shapes=("discocyte", "prolate")):
+    """The umbrella windows: each alpha0 from each starting shape, seeds outermost; with ramp > 0 the umbrella's
+    centre is moved to alpha0 over the first ramp steps (paper.equilibrium_task; its own folders)."""
+    extra = {"ramp": int(ramp)} if ramp else {}
+    return [dict({"start_shape": shape, "alpha0": float(a0), "stiffness": FREE_ENERGY_STIFFNESS, "steps": int(steps),
+                  "sample_every": 100, "seed": int(s)}, **extra) for s in seeds for a0 in alphas for shape in shapes]
 
 
 def mean_force(row):
@@ -716,6 +719,11 @@ def main():
     parser.add_argument("--alphas", type=float, nargs="+", default=list(FREE_ENERGY_ALPHAS),
                         help="umbrella centres (free_energy)")
     parser.add_argument("--steps", type=int, default=300000, help="MD steps per umbrella window (free_energy)")
+    parser.add_argument("--ramp", type=int, default=0,
+                        help="MD steps over which each window's umbrella moves from the starting shape to its centre "
+                             "(free_energy; at most a fifth of --steps; 0: at once)")
+    parser.add_argument("--shapes", nargs="+", choices=("discocyte", "prolate"), default=["discocyte", "prolate"],
+                        help="the starting shapes of the windows (free_energy)")
     parser.add_argument("--from", dest="average_from", type=float, default=1.0,
                         help="tau from which the profile is averaged (profile)")
     parser.add_argument("--workers", type=int, default=2)
@@ -769,7 +777,8 @@ def main():
             print(r["shear_rate_star"], r["seed"], r["motion"], r["final_shape"], r["settled"], r["taus_simulated"])
     elif a.part == "free_energy":
         seeds = a.seeds if a.seeds != list(SEEDS) else [11, 12]
-        rows = sweep_rows("causes_free_energy", paper.equilibrium_task, free_energy_points(a.alphas, seeds, a.steps), a,
+        rows = sweep_rows("causes_free_energy", paper.equilibrium_task,
+                          free_energy_points(a.alphas, seeds, a.steps, a.ramp, a.shapes), a,
                           order=lambda r: (int(r["seed"]), r["start_shape"], float(r["alpha0"])))
         short_csv = os.path.join(paper.RESULTS, "free_energy.csv")
         short = None

@@ -269,9 +269,11 @@ def equilibrium_task(point):
     changes the dynamics, not the Boltzmann distribution of shapes, which is what items 1 and 7 measure.
 
     point = {start_shape, alpha0, stiffness, steps, sample_every, seed} (and optionally vertices, default 500:
-    :func:`vesicle`'s): with stiffness > 0 an umbrella
+    :func:`vesicle`'s; ramp, default 0): with stiffness > 0 an umbrella
     (stiffness / 2)(alpha - alpha0)^2 (``builders.asphericity_restraint``) holds the asphericity near alpha0.
-    The first fifth of the steps is discarded; the samples of alpha (and of the bending energy) are saved to
+    With ramp > 0 the umbrella's centre moves from the starting shape's asphericity to alpha0 over the first
+    ramp steps (at most the discarded fifth), so that a window far from its starting shape pulls it there
+    gradually instead of all at once. The first fifth of the steps is discarded; the samples of alpha (and of the bending energy) are saved to
     ``samples.npz`` in the point's directory, which a re-run resumes from (whole chunks of 10,000 steps)."""
     import math
 
@@ -298,10 +300,16 @@ def equilibrium_task(point):
     integrator.setFriction(FRICTION)
     integrator.setRandomNumberSeed(int(point["seed"]))
     context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"), {"Threads": "1"})
+    every, total, burn = int(point["sample_every"]), int(point["steps"]), int(point["steps"]) // 5
+    ramp, target = int(point.get("ramp", 0)), float(point["alpha0"])
+    if not 0 <= ramp <= burn:
+        raise ValueError("equilibrium_task: ramp must be 0 to the discarded %d steps, got %d" % (burn, ramp))
+    alpha_start = float(analysis.asphericity(x))
     alphas, bending, step = [], [], 0
     if os.path.exists(out):
         old = np.load(out, allow_pickle=False)
         alphas, bending, step = list(old["alpha"]), list(old["bending"]), int(old["step"])
+        alpha_start = float(old["alpha_start"]) if "alpha_start" in old.files else alpha_start
         with open(os.path.join(d, "state.xml")) as f:
             context.setState(openmm.XmlSerializer.deserialize(f.read()))
         force.setTrianglesInContext(context, [int(v) for v in old["triangles"]])
@@ -309,10 +317,11 @@ def equilibrium_task(point):
         context.setPositions(x)
         context.setVelocitiesToTemperature(1.0 / openmm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
             openmm.unit.kilojoule_per_mole / openmm.unit.kelvin), int(point["seed"]))
-    every, total, burn = int(point["sample_every"]), int(point["steps"]), int(point["steps"]) // 5
     start = time.time()
     while step < total:
         for _ in range(10000 // every):
+            if step < ramp:
+                context.setParameter("alpha0", alpha_start + (target - alpha_start) * min(1.0, (step + every) / ramp))
             integrator.step(every)
             step += every
             if step > burn:
@@ -321,7 +330,7 @@ def equilibrium_task(point):
         state = context.getState(getPositions=True, getVelocities=True, getParameters=True)
         with open(os.path.join(d, "state.xml"), "w") as f:
             f.write(openmm.XmlSerializer.serialize(state))
-        np.savez(out + ".tmp.npz", alpha=np.array(alphas), bending=np.array(bending), step=step,
+        np.savez(out + ".tmp.npz", alpha=np.array(alphas), bending=np.array(bending), step=step, alpha_start=alpha_start,
                  triangles=np.array(force.getTrianglesInContext(context)))
         os.replace(out + ".tmp.npz", out)
     a = np.array(alphas)

@@ -190,3 +190,22 @@ def test_drive_fit_recovers_a_known_line_from_the_runs_below_the_alpha_limit():
     assert n == 12
     assert abs(slope - 0.27) < 4 * se and abs(intercept + 0.09) < 4 * ie
     assert se < 0.02 and ie < 0.02
+
+
+def test_an_umbrella_window_with_a_ramp_moves_its_centre_from_the_start_to_alpha0(tmp_path):
+    # A window pulled from the discocyte (alpha 0.17) to alpha0 = 0.45 with the centre ramped over the first 2000 of
+    # the 10^4 steps (one chunk; the discarded fifth): at the end the umbrella sits at alpha0, and the shape has
+    # followed it (stiffness 20000: sqrt(kT / k) puts the thermal spread of alpha at 0.007, so the samples lie far
+    # above the start).
+    point = {"start_shape": "discocyte", "alpha0": 0.45, "stiffness": 20000.0, "steps": 10000, "sample_every": 100,
+             "seed": 3, "ramp": 2000}
+    with pytest.raises(ValueError, match="ramp"):
+        paper.equilibrium_task(dict(point, ramp=2100, directory=str(tmp_path / "too_long")))
+    os.makedirs(tmp_path / "ramped")
+    row = paper.equilibrium_task(dict(point, directory=str(tmp_path / "ramped")))
+    import openmm
+    with open(tmp_path / "ramped" / "state.xml") as f:
+        state = openmm.XmlSerializer.deserialize(f.read())
+    assert state.getParameters()["alpha0"] == pytest.approx(0.45, abs=1e-12)
+    assert np.load(tmp_path / "ramped" / "samples.npz")["alpha_start"] == pytest.approx(0.17, abs=0.03)
+    assert row["alpha_mean"] > 0.3
