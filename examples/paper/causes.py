@@ -57,7 +57,7 @@ Usage (from examples/paper/, PY = PYTHONPATH=../../build/lib/python3/dist-packag
     PY causes.py spectrum [--seeds 11 12] [--length 4000]
     PY causes.py figure2 [--seeds 3 4 5] [--taus 60]
     PY causes.py free_energy [--seeds 11 12] [--alphas 0.2 0.3 0.4 0.5 0.6 0.7] [--steps 300000] [--ramp 0]
-                             [--shapes discocyte prolate]
+                             [--shapes discocyte prolate] [--vertices 500]
     PY causes.py profile [--rates 1.0] [--seeds 11] [--taus 3]
     PY causes.py threshold --plot-only
 Writes results/causes_threshold.csv, results/causes_relaxation.csv and figures/causes.png.
@@ -574,12 +574,20 @@ FREE_ENERGY_STIFFNESS = 20000.0   # kT, item 7's window spring
 FREE_ENERGY_KAPPA = 20.0          # kT, the membrane's bending rigidity (paper.equilibrium_task)
 
 
-def free_energy_points(alphas, seeds, steps, ramp=0, shapes=("discocyte", "prolate")):
+def free_energy_points(alphas, seeds, steps, ramp=0, shapes=("discocyte", "prolate"), vertices=500):
     """The umbrella windows: each alpha0 from each starting shape, seeds outermost; with ramp > 0 the umbrella's
-    centre is moved to alpha0 over the first ramp steps (paper.equilibrium_task; its own folders)."""
+    centre is moved to alpha0 over the first ramp steps, and with vertices other than 500 the vesicle is the
+    finer mesh's (paper.equilibrium_task; each in its own folders)."""
     extra = {"ramp": int(ramp)} if ramp else {}
+    if int(vertices) != 500:
+        extra["vertices"] = int(vertices)
     return [dict({"start_shape": shape, "alpha0": float(a0), "stiffness": FREE_ENERGY_STIFFNESS, "steps": int(steps),
                   "sample_every": 100, "seed": int(s)}, **extra) for s in seeds for a0 in alphas for shape in shapes]
+
+
+def window_vertices(row):
+    """The number of vertices of an umbrella window's vesicle (500 where the row does not say)."""
+    return int(row.get("vertices") or 500)
 
 
 def mean_force(row):
@@ -589,19 +597,24 @@ def mean_force(row):
 
 
 def plot_free_energy(rows, png, short=None):
-    """dF/dalpha / kappa against <alpha> for each window (colour: the starting shape, marker: the seed), and item
-    7's short windows (``short``: rows of results/free_energy.csv) for comparison."""
+    """dF/dalpha / kappa against <alpha> for each window (colour: the starting shape, marker: the seed; dashed: a
+    mesh of other than 500 vertices), and item 7's short windows (``short``: rows of results/free_energy.csv) for
+    comparison."""
     plt = paper.pyplot()
     fig, ax = plt.subplots(figsize=(5.2, 3.8))
     markers = "osD^v"
     seeds = sorted({int(r["seed"]) for r in rows})
+    meshes = sorted({window_vertices(r) for r in rows})
     for shape, colour in (("discocyte", "tab:blue"), ("prolate", "tab:red")):
         for k, seed in enumerate(seeds):
-            sel = sorted((mean_force(r) for r in rows if r["start_shape"] == shape and int(r["seed"]) == seed))
-            if sel:
-                a, f, e = np.array(sel).T
-                ax.errorbar(a, f, e, fmt=markers[k % len(markers)] + "-", color=colour, capsize=2, ms=4,
-                            label="from the %s, seed %d" % (shape, seed))
+            for n in meshes:
+                sel = sorted((mean_force(r) for r in rows if r["start_shape"] == shape and int(r["seed"]) == seed
+                              and window_vertices(r) == n))
+                if sel:
+                    a, f, e = np.array(sel).T
+                    ax.errorbar(a, f, e, fmt=markers[k % len(markers)] + ("-" if n == 500 else "--"), color=colour,
+                                capsize=2, ms=4, label="from the %s, seed %d%s" % (
+                                    shape, seed, "" if n == 500 else ", %d vertices" % n))
     if short:
         ax.plot([float(r["alpha"]) for r in short], [float(r["dF_dalpha_over_kappa"]) for r in short], "x:",
                 color="grey", label="item 7 (windows 10 times shorter)")
@@ -609,8 +622,8 @@ def plot_free_energy(rows, png, short=None):
     ax.set_xlabel(r"$\langle\alpha\rangle$")
     ax.set_ylabel(r"$\kappa^{-1}\, dF/d\alpha$")
     ax.legend(fontsize=6)
-    ax.set_title(r"V* = 0.59, $\kappa$ = 20 kT, 500 vertices, windows of %s MD steps" %
-                 ", ".join(sorted({str(r["steps"]) for r in rows})), fontsize=8)
+    ax.set_title(r"V* = 0.59, $\kappa$ = 20 kT, %s vertices, windows of %s MD steps" % (
+        ", ".join(str(n) for n in meshes), ", ".join(sorted({str(r["steps"]) for r in rows}))), fontsize=8)
     paper.save_figure(fig, png)
 
 
@@ -724,6 +737,8 @@ def main():
                              "(free_energy; at most a fifth of --steps; 0: at once)")
     parser.add_argument("--shapes", nargs="+", choices=("discocyte", "prolate"), default=["discocyte", "prolate"],
                         help="the starting shapes of the windows (free_energy)")
+    parser.add_argument("--vertices", type=int, default=500,
+                        help="vertices of the vesicle (free_energy; prepared and cached in data/ if missing)")
     parser.add_argument("--from", dest="average_from", type=float, default=1.0,
                         help="tau from which the profile is averaged (profile)")
     parser.add_argument("--workers", type=int, default=2)
@@ -778,8 +793,8 @@ def main():
     elif a.part == "free_energy":
         seeds = a.seeds if a.seeds != list(SEEDS) else [11, 12]
         rows = sweep_rows("causes_free_energy", paper.equilibrium_task,
-                          free_energy_points(a.alphas, seeds, a.steps, a.ramp, a.shapes), a,
-                          order=lambda r: (int(r["seed"]), r["start_shape"], float(r["alpha0"])))
+                          free_energy_points(a.alphas, seeds, a.steps, a.ramp, a.shapes, a.vertices), a,
+                          order=lambda r: (window_vertices(r), int(r["seed"]), r["start_shape"], float(r["alpha0"])))
         short_csv = os.path.join(paper.RESULTS, "free_energy.csv")
         short = None
         if os.path.exists(short_csv):
@@ -790,8 +805,8 @@ def main():
             plot_free_energy(rows, os.path.join(paper.FIGURES, "causes_free_energy.png"), short)
         for r in rows:
             a_mean, f, e = mean_force(r)
-            print("seed %s from the %s, alpha0 %s: <alpha> = %.4f, dF/dalpha = %.2f +- %.2f kappa" % (
-                r["seed"], r["start_shape"], r["alpha0"], a_mean, f, e))
+            print("%d vertices, seed %s from the %s, alpha0 %s: <alpha> = %.4f, dF/dalpha = %.2f +- %.2f kappa" % (
+                window_vertices(r), r["seed"], r["start_shape"], r["alpha0"], a_mean, f, e))
     elif a.part == "profile":
         rates = a.rates if a.rates != list(RATES) else [1.0]
         seeds = a.seeds if a.seeds != list(SEEDS) else [11]

@@ -209,3 +209,15 @@ def test_an_umbrella_window_with_a_ramp_moves_its_centre_from_the_start_to_alpha
     assert state.getParameters()["alpha0"] == pytest.approx(0.45, abs=1e-12)
     assert np.load(tmp_path / "ramped" / "samples.npz")["alpha_start"] == pytest.approx(0.17, abs=0.03)
     assert row["alpha_mean"] > 0.3
+
+
+def test_free_energy_windows_name_a_ramp_or_a_finer_mesh_only_when_given():
+    # The sweep's folders are named by the points' keys: the default windows keep the keys (and so the folders) of
+    # the runs already made; a ramp or a mesh of other than 500 vertices adds its own key, hence its own folders.
+    import causes
+    plain = causes.free_energy_points([0.2, 0.7], [11], 300000)
+    assert len(plain) == 4 and all(set(p) == {"start_shape", "alpha0", "stiffness", "steps", "sample_every", "seed"}
+                                   for p in plain)
+    ramped = causes.free_energy_points([0.7], [12], 300000, ramp=60000, shapes=["discocyte"], vertices=1000)
+    assert ramped == [dict(plain[2], seed=12, ramp=60000, vertices=1000)]
+    assert causes.window_vertices({"vertices": ""}) == 500 and causes.window_vertices({"vertices": "1000"}) == 1000
