@@ -273,8 +273,9 @@ def equilibrium_task(point):
     (stiffness / 2)(alpha - alpha0)^2 (``builders.asphericity_restraint``) holds the asphericity near alpha0.
     With ramp > 0 the umbrella's centre moves from the starting shape's asphericity to alpha0 over the first
     ramp steps (at most the discarded fifth), so that a window far from its starting shape pulls it there
-    gradually instead of all at once. The first fifth of the steps is discarded; the samples of alpha (and of the bending energy) are saved to
-    ``samples.npz`` in the point's directory, which a re-run resumes from (whole chunks of 10,000 steps)."""
+    gradually instead of all at once. The first fifth of the steps is discarded; the samples of alpha (and of the
+    bending energy) are saved to ``samples.npz`` in the point's directory, which a re-run resumes from (whole
+    chunks of 10,000 steps)."""
     import math
 
     import openmm
@@ -330,8 +331,8 @@ def equilibrium_task(point):
         state = context.getState(getPositions=True, getVelocities=True, getParameters=True)
         with open(os.path.join(d, "state.xml"), "w") as f:
             f.write(openmm.XmlSerializer.serialize(state))
-        np.savez(out + ".tmp.npz", alpha=np.array(alphas), bending=np.array(bending), step=step, alpha_start=alpha_start,
-                 triangles=np.array(force.getTrianglesInContext(context)))
+        np.savez(out + ".tmp.npz", alpha=np.array(alphas), bending=np.array(bending), step=step,
+                 alpha_start=alpha_start, triangles=np.array(force.getTrianglesInContext(context)))
         os.replace(out + ".tmp.npz", out)
     a = np.array(alphas)
     blocks = np.array([b.mean() for b in np.array_split(a, 10)])
