@@ -511,6 +511,9 @@ int MembraneBounce::bounce(double* p, double* v, double& t, Scratch& scratch, st
     double t0 = t;
     int bounces = 0;
     bool stuck = true; // until the search finds no further contact
+    // The last contact: its triangle, barycentric weights and the side of it the particle is on.
+    int lastTriangle = -1;
+    double lastWeights[3] = {0, 0, 0}, lastSide = 0;
     for (; bounces < MAX_BOUNCES; bounces++) {
         const Vec3 p0 = start - vel * t0;
         int triangle;
@@ -537,10 +540,23 @@ int MembraneBounce::bounce(double* p, double* v, double& t, Scratch& scratch, st
         start = p0 + vel * time + n * (side * CLEARANCE);
         vel = newVel;
         t0 = time;
+        lastTriangle = triangle;
+        lastSide = side;
+        for (int k = 0; k < 3; k++)
+            lastWeights[k] = w[k];
     }
     if (stuck) {
-        // The particle keeps meeting the membrane (a corner squeezing it): it waits at its last contact, on its
-        // side, for the rest of the step, and is tested again in the next one.
+        // The particle keeps meeting the membrane (surfaces squeezing it): for the rest of the step it rides with
+        // its last contact point, on its side of that triangle (waiting where it was would let the triangle,
+        // still moving, pass it), and is tested again in the next step.
+        const int* c = &corners[3 * lastTriangle];
+        Vec3 at[3];
+        for (int k = 0; k < 3; k++)
+            at[k] = a0[c[k]] + da[c[k]] * h;
+        Vec3 n = (at[1] - at[0]).cross(at[2] - at[0]);
+        n /= std::sqrt(n.dot(n));
+        start = at[0] * lastWeights[0] + at[1] * lastWeights[1] + at[2] * lastWeights[2] + n * (lastSide * CLEARANCE);
+        vel = da[c[0]] * lastWeights[0] + da[c[1]] * lastWeights[1] + da[c[2]] * lastWeights[2];
         t0 = h;
     }
     t = t0;

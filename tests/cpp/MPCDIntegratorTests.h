@@ -746,3 +746,43 @@ TEST(MembraneCoupling, OneContactExchangesTheImpulseByTheBarycentricWeights) {
     }
     ASSERT_NEAR(energy(u, v), e0, 1e-13 * e0);
 }
+
+// A particle squeezed between two patches closing in on it (0.002 nm apart, each moving 0.1 nm/ps towards the
+// other over a step of 0.005 ps) meets them more often in one step than bounce() follows contacts: wherever the
+// search gives up, the particle must end the step between the patches, on the side of each it came from, and
+// the step must count as done (t = h), whatever its speed.
+TEST(MembraneBounce, ASqueezedParticleEndsTheStepBetweenTheSurfaces) {
+    const double h = 0.005, gap = 0.002, w = 0.1, z0 = 5.0;
+    std::vector<Vec3> start, end;
+    for (double z : {z0, z0 + gap})
+        for (double y : {0.0, 4.0})
+            for (double x : {0.0, 4.0})
+                start.push_back(Vec3(x, y, z));
+    for (size_t k = 0; k < start.size(); k++)
+        end.push_back(start[k] + Vec3(0, 0, (k < 4 ? w : -w) * h));
+    const std::vector<int> corners = {0, 1, 3, 0, 3, 2, 4, 5, 7, 4, 7, 6};
+    VesiclePlugin::MembraneBounce surface;
+    surface.setSurface(corners, start, end, h, Vec3(20, 20, 20), 0.5, false, 1);
+    VesiclePlugin::MembraneBounce::Scratch scratch;
+    const double lowEnd = z0 + w * h, highEnd = z0 + gap - w * h;
+    int squeezed = 0;
+    for (double speed : {2.0, 10.0, 50.0, 200.0}) {
+        double p[3] = {2.0, 1.7, z0 + 0.5 * gap}, v[3] = {0.5, -0.3, speed}, t = 0;
+        std::vector<VesiclePlugin::MembraneBounce::Contact> contacts;
+        const int n = surface.bounce(p, v, t, scratch, contacts);
+        ASSERT_EQ(n, (int) contacts.size());
+        ASSERT_GT(n, 0) << "speed " << speed;
+        // The caller streams the rest of the step on a straight line.
+        const double z = p[2] + v[2] * (h - t);
+        ASSERT_GT(z, lowEnd) << "speed " << speed << ", " << n << " contacts, t = " << t;
+        ASSERT_LT(z, highEnd) << "speed " << speed << ", " << n << " contacts, t = " << t;
+        ASSERT_GE(t, 0.0);
+        ASSERT_LE(t, h);
+        if (n >= 64) {
+            squeezed++;
+            ASSERT_EQ(t, h) << "speed " << speed;
+        }
+    }
+    // The fastest particles meet the patches more often than the search follows.
+    ASSERT_GT(squeezed, 0);
+}

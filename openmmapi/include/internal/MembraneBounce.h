@@ -104,7 +104,9 @@ public:
      * up to h, reflecting its path at every contact with the membrane (v' = 2 v_wall - v, the wall moving with
      * the vertices' linear motion), until it is past the last contact. On return p and v are the position and
      * velocity of the path after the last contact and t its time (unchanged if none); the caller streams the
-     * remaining h - t on a straight line (walls apart). Each contact is appended to contacts. Safe to call from
+     * remaining h - t on a straight line (walls apart). A particle that meets the membrane more often than the
+     * search follows (squeezed between surfaces) rides with its last contact point to the step's end, on its side
+     * of that triangle (t = h). Each contact is appended to contacts. Safe to call from
      * several threads at once, each with its own scratch. Returns the number of contacts.
      */
     int bounce(double* p, double* v, double& t, Scratch& scratch, std::vector<Contact>& contacts) const;
