@@ -96,7 +96,8 @@ def plot(rows, png):
 
 
 def main():
-    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=10.0)
+    # One setup: SETUP (--setup) is the shear runs' orientation and box.
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), taus=10.0, setup=False)
     parser.add_argument("--fluid", type=float, nargs="*", default=FLUID,
                         help="v_m tau / R_cap of the fluid vesicle's runs (default %s)" % (FLUID,))
     parser.add_argument("--rbc", type=float, nargs="*", default=RBC,

@@ -242,15 +242,18 @@ def update_shear_phases(rows, item, args=None):
     return path
 
 
-def common_arguments(parser, workers=2, taus=None, seed=3):
-    """The options every item script has: --workers, --scheduler, --plot-only, --seed and (with ``taus``, the
-    default run length in tau) --taus."""
+def common_arguments(parser, workers=2, taus=None, seed=3, setup=True):
+    """The options every item script has: --workers, --scheduler, --plot-only, --seed, (with ``taus``, the
+    default run length in tau) --taus and (with ``setup``, for the shear runs, whose orientation and box SETUP
+    changes) --setup."""
     parser.add_argument("--workers", type=int, default=workers, help="runs at a time (one thread each)")
     parser.add_argument("--seed", type=int, default=seed)
     if taus is not None:
         parser.add_argument("--taus", type=float, default=taus, help="run length in tau (default %g)" % taus)
     parser.add_argument("--scheduler", default=None, help='a Dask scheduler address, or "local"')
     parser.add_argument("--plot-only", action="store_true", help="no new runs: tables and figures from what exists")
+    if not setup:
+        return parser
     parser.add_argument("--setup", choices=("new", "recorded"), default="new",
                         help="new (default): runs.shear's setup (the discocyte's axis of symmetry along the gradient, "
                              "20 nm along the vorticity), its own folders, tables (*_new.csv) and figures "
