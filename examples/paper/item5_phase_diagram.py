@@ -69,6 +69,22 @@ def main():
     for r in rows:
         counts[phase(r)] = counts.get(phase(r), 0) + 1
     print("rows:", len(rows), "phases:", counts)
+    print_thresholds(rows)
+
+
+def print_thresholds(rows):
+    """Per eta*_mb with more than one seed from the discocyte: the fraction of the seeds whose final shape is the
+    prolate at each rate and the rate at which it crosses 1/2 (causes.binomial_threshold: Agresti-Coull errors,
+    the half spacing of the bracketing rates as the threshold's error)."""
+    import causes
+    disc = [r for r in rows if r["start_shape"] == "discocyte"]
+    for eta in sorted({float(r["eta_mb_star"]) for r in disc}):
+        mine = [dict(r, turned=int(r["final_shape"] == "prolate")) for r in disc if float(r["eta_mb_star"]) == eta]
+        if len({r["seed"] for r in mine}) < 2:
+            continue
+        table, crossing, error = causes.binomial_threshold(mine)
+        print("eta*_mb = %g, from the discocyte: %s; threshold gamma* = %.3g +- %.2g" % (
+            eta, ", ".join("%g: %d of %d prolate" % (g, k, n) for g, k, n, _, _ in table), crossing, error))
 
 
 if __name__ == "__main__":
