@@ -72,20 +72,25 @@ def main():
     print_thresholds(rows)
 
 
-def print_thresholds(rows):
-    """Per eta*_mb with more than one seed from the discocyte: the fraction of the seeds whose final shape is the
-    prolate at each rate and the rate at which it crosses 1/2 (causes.binomial_threshold: Agresti-Coull errors,
-    the half spacing of the bracketing rates as the threshold's error)."""
+def thresholds(rows):
+    """Per eta*_mb with more than one seed from the discocyte: (eta*_mb, the table of causes.binomial_threshold:
+    per rate (rate, seeds whose final shape is the prolate, seeds, fraction, Agresti-Coull error), the rate at
+    which the fraction crosses 1/2, its error: the half spacing of the bracketing rates)."""
     import causes
     disc = [r for r in rows if r["start_shape"] == "discocyte"]
+    out = []
     for eta in sorted({float(r["eta_mb_star"]) for r in disc}):
         mine = [dict(r, turned=int(r["final_shape"] == "prolate")) for r in disc if float(r["eta_mb_star"]) == eta]
-        if len({r["seed"] for r in mine}) < 2:
-            continue
-        table, crossing, error = causes.binomial_threshold(mine)
+        if len({int(r["seed"]) for r in mine}) > 1:
+            out.append((eta,) + causes.binomial_threshold(mine))
+    return out
+
+
+def print_thresholds(rows):
+    """Print :func:`thresholds`."""
+    for eta, table, crossing, error in thresholds(rows):
         print("eta*_mb = %g, from the discocyte: %s; threshold gamma* = %.3g +- %.2g" % (
             eta, ", ".join("%g: %d of %d prolate" % (g, k, n) for g, k, n, _, _ in table), crossing, error))
-
 
 if __name__ == "__main__":
     main()

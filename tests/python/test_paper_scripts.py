@@ -221,3 +221,24 @@ def test_free_energy_windows_name_a_ramp_or_a_finer_mesh_only_when_given():
     ramped = causes.free_energy_points([0.7], [12], 300000, ramp=60000, shapes=["discocyte"], vertices=1000)
     assert ramped == [dict(plain[2], seed=12, ramp=60000, vertices=1000)]
     assert causes.window_vertices({"vertices": ""}) == 500 and causes.window_vertices({"vertices": "1000"}) == 1000
+
+
+def test_item5_threshold_from_the_seeds_prolate_at_each_rate():
+    # From the discocyte at eta*_mb = 1.62: 0 of 3 seeds prolate at 1.5, 3 of 3 at 2.0 and 1 of 1 at 2.5: the
+    # fraction crosses 1/2 half-way between 1.5 and 2.0, the error the half spacing; a rate's error is
+    # Agresti-Coull's (0 of 3: q = 2/7, sqrt(q (1 - q) / 7)). One seed only (eta*_mb = 0.4) gives no threshold,
+    # and the runs from the prolate do not count.
+    import item5_phase_diagram
+    rows = [{"eta_mb_star": "1.62", "shear_rate_star": g, "seed": s, "start_shape": "discocyte",
+             "final_shape": shape} for g, shape in (("1.5", "discocyte"), ("2.0", "prolate")) for s in ("3", "4", "5")]
+    rows += [{"eta_mb_star": "1.62", "shear_rate_star": "2.5", "seed": "3", "start_shape": "discocyte",
+              "final_shape": "prolate"},
+             {"eta_mb_star": "1.62", "shear_rate_star": "1.0", "seed": "4", "start_shape": "prolate",
+              "final_shape": "prolate"},
+             {"eta_mb_star": "0.4", "shear_rate_star": "1.0", "seed": "3", "start_shape": "discocyte",
+              "final_shape": "prolate"}]
+    (eta, table, crossing, error), = item5_phase_diagram.thresholds(rows)
+    assert eta == 1.62
+    assert [(g, k, n) for g, k, n, _, _ in table] == [(1.5, 0, 3), (2.0, 3, 3), (2.5, 1, 1)]
+    assert table[0][4] == pytest.approx(math.sqrt(2 / 7 * 5 / 7 / 7))
+    assert crossing == pytest.approx(1.75) and error == pytest.approx(0.25)
