@@ -92,5 +92,6 @@ def print_thresholds(rows):
         print("eta*_mb = %g, from the discocyte: %s; threshold gamma* = %.3g +- %.2g" % (
             eta, ", ".join("%g: %d of %d prolate" % (g, k, n) for g, k, n, _, _ in table), crossing, error))
 
+
 if __name__ == "__main__":
     main()
