@@ -16,7 +16,7 @@ import paper
 
 
 def main():
-    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), seed=1)
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), seed=1, setup=False)
     parser.add_argument("--steps", type=int, default=200000, help="MD steps per shape (5 fs each)")
     a = parser.parse_args()
     from openmmvesicle import sweep

@@ -53,7 +53,7 @@ def integrate(rows):
 
 
 def main():
-    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), seed=1)
+    parser = paper.common_arguments(argparse.ArgumentParser(description=__doc__), seed=1, setup=False)
     parser.add_argument("--steps", type=int, default=30000, help="MD steps per window (5 fs each)")
     parser.add_argument("--stiffness", type=float, default=20000.0, help="window spring (kJ/mol = kT)")
     a = parser.parse_args()
