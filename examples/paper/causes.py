@@ -168,30 +168,6 @@ def rows_from_traces(name, points):
     return rows
 
 
-def binomial_threshold(rows):
-    """Per rate: (rate, turned, runs, fraction, its binomial standard error); and the rate at which the fraction
-    crosses 1/2 (linear between neighbouring rates) with the half-distance of the bracketing rates as its error."""
-    by = {}
-    for r in rows:
-        by.setdefault(float(r["shear_rate_star"]), []).append(int(r["turned"]))
-    table = []
-    for g in sorted(by):
-        k, n = sum(by[g]), len(by[g])
-        p = k / n
-        # The Agresti-Coull standard error (the fraction's error with two runs of each outcome added), so that
-        # 0 of 3 and 3 of 3 carry an error too.
-        q = (k + 2.0) / (n + 4.0)
-        err = math.sqrt(q * (1 - q) / (n + 4.0))
-        table.append((g, k, n, p, err))
-    crossing, error = float("nan"), float("nan")
-    for (g0, _, _, p0, _), (g1, _, _, p1, _) in zip(table, table[1:]):
-        if p0 < 0.5 <= p1:
-            crossing = g0 + (0.5 - p0) * (g1 - g0) / (p1 - p0)
-            error = 0.5 * (g1 - g0)
-            break
-    return table, crossing, error
-
-
 # ---------------------------------------------------------------------------------------------------------------
 # relaxation of a quasi-spherical vesicle's l = 2 shape modes
 
@@ -757,7 +733,7 @@ def main():
         else:
             paper.run_sweep(threshold_task, points, name, a.workers, a.scheduler)
             rows = rows_from_traces(name, points)
-        table, crossing, error = binomial_threshold([r for r in rows if r["finished"] or r["turned"]])
+        table, crossing, error = paper.binomial_threshold([r for r in rows if r["finished"] or r["turned"]])
         paper.write_csv(os.path.join(paper.RESULTS, name + ".csv"),
                         sorted(rows, key=lambda r: (float(r["shear_rate_star"]), int(r["seed"]))), THRESHOLD_COLUMNS)
         plot(rows, table, crossing, error, os.path.join(paper.FIGURES, name + ".png"), name)

@@ -73,16 +73,15 @@ def main():
 
 
 def thresholds(rows):
-    """Per eta*_mb with more than one seed from the discocyte: (eta*_mb, the table of causes.binomial_threshold:
+    """Per eta*_mb with more than one seed from the discocyte: (eta*_mb, the table of paper.binomial_threshold:
     per rate (rate, seeds whose final shape is the prolate, seeds, fraction, Agresti-Coull error), the rate at
     which the fraction crosses 1/2, its error: the half spacing of the bracketing rates)."""
-    import causes
     disc = [r for r in rows if r["start_shape"] == "discocyte"]
     out = []
     for eta in sorted({float(r["eta_mb_star"]) for r in disc}):
         mine = [dict(r, turned=int(r["final_shape"] == "prolate")) for r in disc if float(r["eta_mb_star"]) == eta]
         if len({int(r["seed"]) for r in mine}) > 1:
-            out.append((eta,) + causes.binomial_threshold(mine))
+            out.append((eta,) + paper.binomial_threshold(mine))
     return out
 
 

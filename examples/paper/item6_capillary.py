@@ -5,15 +5,20 @@ v_m tau / R_cap > 1.0; the RBC (mu R0^2 / kappa = 5.5) turns into a coaxial para
 
 Each run starts from the discocyte on the axis (``paper.capillary_task``); its shape over the last third is
 classified by ``paper.classify_capillary`` from the principal axes against the flow and the distance off the
-axis; ``onset_tau`` is when the first 2-tau stretch that is not a discocyte ends (the shape change can come late). The transition velocity is the midpoint between the highest v_m that kept the discocyte and the lowest
-that reached the new shape, its uncertainty half their distance.
+axis; ``onset_tau`` is when the first 2-tau stretch that is not a discocyte ends (the shape change can come
+late). The transition velocity is the midpoint between the highest v_m that kept the discocyte and the lowest
+that reached the new shape, its uncertainty half their distance (nan where seeds disagree at one velocity); across
+seeds, ``results/capillary_threshold.csv`` counts per velocity the runs that left the disc within the longest
+runs' time (``left_disc``).
 
 The table and figure take the longest run of each point. A longer run continues a shorter one of the same
 point from its checkpoint, e.g. ``--taus 30 --fluid 1.0 1.5 --rbc 1.5 2.0`` adds 20 tau to those runs.
 
 Usage: examples/paper/item6_capillary.py [--taus 10] [--fluid V ...] [--rbc V ...] [--workers 2] [--plot-only]
-Writes runs/item6/ (resumable), results/capillary.csv and figures/item6_capillary.png."""
+Writes runs/item6/ (resumable), results/capillary.csv, results/capillary_threshold.csv and
+figures/item6_capillary.png."""
 import argparse
+import math
 import os
 
 import numpy as np
@@ -70,6 +75,20 @@ def transition(rows, kind, new):
     return paper.bracket(kept, turned)
 
 
+def left_disc(rows, kind, within):
+    """The runs of ``kind`` that left the discocyte within ``within`` tau (their ``onset_tau`` no later), per
+    velocity and across seeds: ``paper.binomial_threshold`` of them keyed on v_m tau / R_cap. A run shorter than
+    ``within`` counts only if it left the disc before it ended (else its outcome is not known)."""
+    counted = []
+    for r in rows:
+        if r["vesicle"] != kind:
+            continue
+        turned = r["onset_tau"] != "" and float(r["onset_tau"]) <= within
+        if turned or float(r["taus_simulated"]) >= within - 0.1:
+            counted.append(dict(r, turned=int(turned)))
+    return paper.binomial_threshold(counted, key="vm_tau_over_rcap")
+
+
 def plot(rows, png):
     plt = paper.pyplot()
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(5, 5), sharex=True)
@@ -114,7 +133,20 @@ def main():
     for r in rows:
         print(r["vesicle"], r["vm_tau_over_rcap"], r["final_shape"], r["off_axis"], r["asphericity_mean"])
     for kind, new in (("fluid", "prolate"), ("rbc", "parachute")):
-        print("%s -> %s at v_m tau / R_cap = %.3g +- %.2g" % ((kind, new) + transition(rows, kind, new)))
+        g, dg = transition(rows, kind, new)
+        why = " (both outcomes at one velocity, or one missing)" if math.isnan(g) else ""
+        print("%s -> %s at v_m tau / R_cap = %.3g +- %.2g%s" % (kind, new, g, dg, why))
+    table = []
+    for kind in ("fluid", "rbc"):
+        within = max(float(r["taus"]) for r in rows if r["vesicle"] == kind)
+        counts, crossing, error = left_disc(rows, kind, within)
+        for v, k, n, p, e in counts:
+            table.append({"vesicle": kind, "vm_tau_over_rcap": v, "within_taus": within, "left_disc": k, "runs": n,
+                          "fraction": round(p, 3), "error": round(e, 3)})
+        print("%s left the disc within %g tau: %s; half of the runs at v_m tau / R_cap = %.3g +- %.2g" % (
+            kind, within, ", ".join("%g: %d of %d" % (v, k, n) for v, k, n, _, _ in counts), crossing, error))
+    paper.write_csv(os.path.join(paper.RESULTS, "capillary_threshold.csv"), table,
+                    ["vesicle", "vm_tau_over_rcap", "within_taus", "left_disc", "runs", "fraction", "error"])
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ sweep that is stopped resumes where it was; ``--plot-only`` redraws the figures 
 """
 import csv
 import json
+import math
 import os
 import sys
 import time
@@ -153,11 +154,37 @@ def run_sweep(task, points, name, workers, scheduler=None):
 
 def bracket(kept, turned):
     """A transition between parameter values: the midpoint between the largest value that kept the old state and
-    the smallest that reached the new one, and half their distance; (nan, nan) if some kept value lies above a
-    turned one (or either list is empty)."""
-    if not kept or not turned or max(kept) > min(turned):
+    the smallest that reached the new one, and half their distance; (nan, nan) if some kept value is not below
+    every turned one (runs of several seeds with both outcomes at one value: see :func:`binomial_threshold`) or
+    either list is empty."""
+    if not kept or not turned or max(kept) >= min(turned):
         return float("nan"), float("nan")
     return 0.5 * (max(kept) + min(turned)), 0.5 * (min(turned) - max(kept))
+
+
+def binomial_threshold(rows, key="shear_rate_star"):
+    """Per value of ``key`` (the shear rate, or v_m tau / R_cap): (value, runs that turned, runs, fraction, its
+    binomial standard error), from each row's ``turned`` (0 or 1); and the value at which the fraction crosses
+    1/2 (linear between neighbouring values) with the half-distance of the bracketing values as its error."""
+    by = {}
+    for r in rows:
+        by.setdefault(float(r[key]), []).append(int(r["turned"]))
+    table = []
+    for g in sorted(by):
+        k, n = sum(by[g]), len(by[g])
+        p = k / n
+        # The Agresti-Coull standard error (the fraction's error with two runs of each outcome added), so that
+        # 0 of 3 and 3 of 3 carry an error too.
+        q = (k + 2.0) / (n + 4.0)
+        err = math.sqrt(q * (1 - q) / (n + 4.0))
+        table.append((g, k, n, p, err))
+    crossing, error = float("nan"), float("nan")
+    for (g0, _, _, p0, _), (g1, _, _, p1, _) in zip(table, table[1:]):
+        if p0 < 0.5 <= p1:
+            crossing = g0 + (0.5 - p0) * (g1 - g0) / (p1 - p0)
+            error = 0.5 * (g1 - g0)
+            break
+    return table, crossing, error
 
 
 def rows_of(task, points, name, args):

@@ -242,3 +242,28 @@ def test_item5_threshold_from_the_seeds_prolate_at_each_rate():
     assert [(g, k, n) for g, k, n, _, _ in table] == [(1.5, 0, 3), (2.0, 3, 3), (2.5, 1, 1)]
     assert table[0][4] == pytest.approx(math.sqrt(2 / 7 * 5 / 7 / 7))
     assert crossing == pytest.approx(1.75) and error == pytest.approx(0.25)
+
+
+def test_bracket_refuses_a_value_with_both_outcomes():
+    # One seed per value: the midpoint between the last kept and the first turned value.
+    assert paper.bracket([0.5, 1.0], [1.5, 2.0]) == (1.25, 0.25)
+    # Several seeds with both outcomes at 2.0: no bracket (a spread of zero would be claimed otherwise).
+    g, dg = paper.bracket([0.5, 1.0, 2.0], [2.0, 2.5])
+    assert math.isnan(g) and math.isnan(dg)
+
+
+def test_item6_counts_the_runs_that_left_the_disc_within_a_fixed_time():
+    # Synthetic RBC rows: at 2.0 three 100-tau runs, two left the disc (at 37.5 and 64.5 tau); at 2.5 two 50-tau
+    # runs that left it by 43 tau (they count: they left within 100 tau); at 1.5 a 50-tau run that kept the disc
+    # (its outcome within 100 tau is not known: left out) and a 100-tau run that left it only at 120 tau, i.e. not
+    # within 100 (a longer run's onset).
+    import item6_capillary
+    row = lambda v, onset, taus, seed: {"vesicle": "rbc", "vm_tau_over_rcap": str(v), "onset_tau": onset,
+                                        "taus": str(taus), "taus_simulated": str(taus - 0.05), "seed": str(seed)}
+    rows = [row(2.0, "37.5", 100, 4), row(2.0, "64.5", 100, 3), row(2.0, "", 100, 5), row(2.5, "42.75", 50, 3),
+            row(2.5, "30.25", 50, 4), row(1.5, "", 50, 3), row(1.5, "120.0", 150, 4),
+            dict(row(1.0, "", 100, 3), vesicle="fluid")]
+    table, crossing, error = item6_capillary.left_disc(rows, "rbc", 100.0)
+    assert [(v, k, n) for v, k, n, _, _ in table] == [(1.5, 0, 1), (2.0, 2, 3), (2.5, 2, 2)]
+    # The fraction crosses 1/2 between 1.5 (0) and 2.0 (2/3): at 1.5 + 0.5 * 0.5 / (2/3) = 1.875, +- 0.25.
+    assert abs(crossing - 1.875) < 1e-12 and abs(error - 0.25) < 1e-12
