@@ -63,6 +63,7 @@ Usage (from examples/paper/, PY = PYTHONPATH=../../build/lib/python3/dist-packag
 Writes results/causes_threshold.csv, results/causes_relaxation.csv and figures/causes.png.
 """
 import argparse
+import json
 import math
 import os
 import time
@@ -729,6 +730,13 @@ def main():
             # the vorticity), seeds outermost so that every rate has a first run before any has a second.
             points = [dict(p, **paper.SETUP) for s in a.seeds for p in points if p["seed"] == s]
         if a.plot_only:
+            # Every finished run of the sweep besides the points asked for, so that a table rewritten with the
+            # default --rates and --seeds keeps the runs made with others.
+            keys = {paper.sweep.point_key(p) for p in points}
+            for r in paper.sweep.load_results(os.path.join(paper.RUNS, name)):
+                if r["point"] not in keys:
+                    keys.add(r["point"])
+                    points.append(json.loads(r["point"]))
             rows = rows_from_traces(name, points)
         else:
             paper.run_sweep(threshold_task, points, name, a.workers, a.scheduler)
