@@ -8,8 +8,8 @@ classified by ``paper.classify_capillary`` from the principal axes against the f
 axis; ``onset_tau`` is when the first 2-tau stretch that is not a discocyte ends (the shape change can come
 late). The transition velocity is the midpoint between the highest v_m that kept the discocyte and the lowest
 that reached the new shape, its uncertainty half their distance (nan where seeds disagree at one velocity); across
-seeds, ``results/capillary_threshold.csv`` counts per velocity the runs that left the disc within the longest
-runs' time (``left_disc``).
+seeds, ``results/capillary_threshold.csv`` counts per velocity the runs that left the disc within the run length
+most runs reached (``counting_time``, ``left_disc``), so that continuing one run does not change the count.
 
 The table and figure take the longest run of each point. A longer run continues a shorter one of the same
 point from its checkpoint, e.g. ``--taus 30 --fluid 1.0 1.5 --rbc 1.5 2.0`` adds 20 tau to those runs.
@@ -75,6 +75,14 @@ def transition(rows, kind, new):
     return paper.bracket(kept, turned)
 
 
+def counting_time(rows, kind):
+    """The time (tau) within which :func:`left_disc` counts the runs of ``kind``: the run length (``taus``) that
+    most of them have (the longest of those tied), so that one run continued beyond it neither changes the
+    window nor drops the others."""
+    lengths = [float(r["taus"]) for r in rows if r["vesicle"] == kind]
+    return max(set(lengths), key=lambda x: (lengths.count(x), x))
+
+
 def left_disc(rows, kind, within):
     """The runs of ``kind`` that left the discocyte within ``within`` tau (their ``onset_tau`` no later), per
     velocity and across seeds: ``paper.binomial_threshold`` of them keyed on v_m tau / R_cap. A run shorter than
@@ -138,7 +146,7 @@ def main():
         print("%s -> %s at v_m tau / R_cap = %.3g +- %.2g%s" % (kind, new, g, dg, why))
     table = []
     for kind in ("fluid", "rbc"):
-        within = max(float(r["taus"]) for r in rows if r["vesicle"] == kind)
+        within = counting_time(rows, kind)
         counts, crossing, error = left_disc(rows, kind, within)
         for v, k, n, p, e in counts:
             table.append({"vesicle": kind, "vm_tau_over_rcap": v, "within_taus": within, "left_disc": k, "runs": n,

@@ -267,3 +267,7 @@ def test_item6_counts_the_runs_that_left_the_disc_within_a_fixed_time():
     assert [(v, k, n) for v, k, n, _, _ in table] == [(1.5, 0, 1), (2.0, 2, 3), (2.5, 2, 2)]
     # The fraction crosses 1/2 between 1.5 (0) and 2.0 (2/3): at 1.5 + 0.5 * 0.5 / (2/3) = 1.875, +- 0.25.
     assert abs(crossing - 1.875) < 1e-12 and abs(error - 0.25) < 1e-12
+    # The window is the length most of the RBC's runs have (three at 100 and three at 50 tau, the longer of the
+    # tie; one at 150), not the longest run's 150, which would drop the 100-tau runs that kept the disc.
+    assert item6_capillary.counting_time(rows, "rbc") == 100.0
+    assert item6_capillary.counting_time(rows + [row(2.0, "", 150, 6)] * 3, "rbc") == 150.0
