@@ -271,3 +271,20 @@ def test_item6_counts_the_runs_that_left_the_disc_within_a_fixed_time():
     # tie; one at 150), not the longest run's 150, which would drop the 100-tau runs that kept the disc.
     assert item6_capillary.counting_time(rows, "rbc") == 100.0
     assert item6_capillary.counting_time(rows + [row(2.0, "", 150, 6)] * 3, "rbc") == 150.0
+
+
+def test_item3_summary_takes_the_error_from_the_spread_between_seeds():
+    # Three seeds of the prolate at eta*_mb = 3: two tank-tread at theta 0.04 and 0.08 (standard error of their
+    # spread: 0.04 / sqrt(2) / sqrt(2) = 0.02), one tumbles; one seed of the discocyte keeps its own block error.
+    import item3_inclination
+    row = lambda shape, eta, seed, motion, theta, error, final: {
+        "start_shape": shape, "eta_mb_star": str(eta), "seed": str(seed), "motion": motion,
+        "inclination_mean": str(theta), "inclination_error": str(error), "final_shape": final}
+    rows = [row("prolate", 3.0, 3, "tank-treading", 0.04, 0.001, "prolate"),
+            row("prolate", 3.0, 4, "tumbling", 0.5, 0.4, "discocyte"),
+            row("prolate", 3.0, 5, "tank-treading", 0.08, 0.001, "prolate"),
+            row("discocyte", 0.4, 3, "tank-treading", 0.2, 0.013, "discocyte")]
+    disc, prol = item3_inclination.summary(rows)
+    assert (disc["seeds"], disc["tumbling"], disc["theta"], disc["theta_error"]) == (1, 0, 0.2, 0.013)
+    assert (prol["seeds"], prol["tumbling"], prol["prolate_at_end"]) == (3, 1, 2)
+    assert prol["theta"] == pytest.approx(0.06) and prol["theta_error"] == pytest.approx(0.02)
