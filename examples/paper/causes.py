@@ -46,6 +46,10 @@ Eight parts, each a resumable sweep (``openmmvesicle.sweep``) under ``runs/cause
 - ``rest_shapes``: the discretization (hypothesis 2): the prolate's rest shape (item 1's run: the membrane alone
   under Langevin friction, no bias) at 1,000 and 2,000 vertices (mean bond 1 nm, so R0 grows as sqrt(N)) against
   item 1's 0.708 at 500 and the paper's about 0.8.
+- ``oscillation``: phase (iv), tumbling with shape oscillations: item 5's runs from the discocyte at
+  eta*_mb = 3 and gamma* = 2.5, 3.0 (the new setup), which turn prolate and then start to tilt back and lose
+  their length as their 20 tau end, continued to ``--taus`` (default 40) from their checkpoints; per run the
+  half turns of the long axis and the prolate's returns towards a discocyte (``shape_cycles``).
 - ``capillary``: the mean velocity v_m of the solvent with the fluid vesicle inside (item 6's labels are the empty
   capillary's Poiseuille value for the same body force), over tau 1-3 from the discocyte.
 
@@ -59,6 +63,7 @@ Usage (from examples/paper/, PY = PYTHONPATH=../../build/lib/python3/dist-packag
     PY causes.py free_energy [--seeds 11 12] [--alphas 0.2 0.3 0.4 0.5 0.6 0.7] [--steps 300000] [--ramp 0]
                              [--shapes discocyte prolate] [--vertices 500]
     PY causes.py profile [--rates 1.0] [--seeds 11] [--taus 3]
+    PY causes.py oscillation [--rates 2.5 3.0] [--seeds 3] [--taus 40]
     PY causes.py threshold --plot-only
 Writes results/causes_threshold.csv, results/causes_relaxation.csv and figures/causes.png.
 """
@@ -66,6 +71,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import time
 
 import numpy as np
@@ -683,6 +689,49 @@ def plot_drive(rows, fits, png):
     fig.savefig(png, dpi=120)
 
 
+OSCILLATION_ETA = 3.0
+OSCILLATION_RATES = (2.5, 3.0)
+OSCILLATION_FROM = 20.0   # tau: item 5's runs that these continue
+
+
+def shape_cycles(t, alpha, theta, high=0.6, low=0.4):
+    """The motion of a run that may tumble and change shape: (the long axis's half turns, the number of times the
+    shape went from a prolate (alpha above ``high``) back below ``low``, the time (tau) of each such return).
+    Half turns count how far the unwrapped theta has turned from its start, in units of pi, rounded to the
+    nearest (a long axis that passed the gradient direction once made one)."""
+    u = np.unwrap(2 * np.asarray(theta)) / 2
+    u += theta[0] - u[0]
+    half_turns = int(math.floor(np.max(np.abs(u - u[0])) / math.pi + 0.5))
+    returns, prolate = [], False
+    for ti, ai in zip(t, alpha):
+        if ai > high:
+            prolate = True
+        elif prolate and ai < low:
+            returns.append(round(float(ti), 2))
+            prolate = False
+    return half_turns, len(returns), returns
+
+
+def oscillation_task(point):
+    """A shear run (``paper.shear_task``) that first takes the checkpoint and trace of item 5's OSCILLATION_FROM-tau
+    run of the same point (runs/item5_new), if it has none of its own, so that it continues that run; adds
+    :func:`shape_cycles`."""
+    d = point["directory"]
+    if not os.path.exists(os.path.join(d, "run.chk")):
+        short = {k: v for k, v in point.items() if k != "directory"}
+        short["taus"] = OSCILLATION_FROM
+        source = os.path.join(paper.RUNS, "item5_new", paper.sweep._folder(short))
+        if os.path.exists(os.path.join(source, "run.chk")):
+            os.makedirs(d, exist_ok=True)
+            for name in ("run.chk", "trace.csv"):
+                shutil.copyfile(os.path.join(source, name), os.path.join(d, name))
+    row = paper.shear_task(point)
+    t, alpha, theta = paper.trace(os.path.join(d, "trace.csv"))
+    half_turns, returns, when = shape_cycles(t, alpha, theta)
+    row.update({"half_turns": half_turns, "returns_to_disc": returns, "return_times": " ".join(map(str, when))})
+    return row
+
+
 def sweep_rows(name, task, points, args, order=None):
     """The rows of sweep runs/<name> (with --plot-only those there, else the sweep of ``points`` run or resumed
     first), written to results/<name>.csv (sorted by ``order`` if given)."""
@@ -701,7 +750,7 @@ def quasi_sphere_points(args):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("part", choices=("threshold", "orientation", "relaxation", "capillary", "spectrum",
-                                         "figure2", "free_energy", "profile", "drive", "rest_shapes"))
+                                         "figure2", "free_energy", "profile", "drive", "rest_shapes", "oscillation"))
     parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     parser.add_argument("--rates", type=float, nargs="+", default=list(RATES))
     parser.add_argument("--taus", type=float, default=20.0, help="the longest run, in tau (threshold)")
@@ -774,6 +823,19 @@ def main():
         rows = sweep_rows(name, paper.shear_task, points, a)
         for r in rows:
             print(r["shear_rate_star"], r["seed"], r["motion"], r["final_shape"], r["settled"], r["taus_simulated"])
+    elif a.part == "oscillation":
+        rates = a.rates if a.rates != list(RATES) else list(OSCILLATION_RATES)
+        seeds = a.seeds if a.seeds != list(SEEDS) else [3]
+        taus = a.taus if a.taus != 20.0 else 40.0
+        points = [paper.shear_point(OSCILLATION_ETA, g, "discocyte", taus, s, "new") for s in seeds for g in rates]
+        rows = sweep_rows("causes_oscillation", oscillation_task, points, a,
+                          order=lambda r: (float(r["shear_rate_star"]), int(r["seed"])))
+        for r in rows:
+            print("gamma* %s seed %s: %s, %s at the end (alpha %s), %s half turns, %s returns from the prolate "
+                  "towards a discocyte (at %s tau), settled %s, %s tau" % (
+                      r["shear_rate_star"], r["seed"], r["motion"], r["final_shape"], r["asphericity_mean"],
+                      r["half_turns"], r["returns_to_disc"], r["return_times"] or "-", r["settled"],
+                      r["taus_simulated"]))
     elif a.part == "free_energy":
         seeds = a.seeds if a.seeds != list(SEEDS) else [11, 12]
         rows = sweep_rows("causes_free_energy", paper.equilibrium_task,

@@ -288,3 +288,19 @@ def test_item3_summary_takes_the_error_from_the_spread_between_seeds():
     assert (disc["seeds"], disc["tumbling"], disc["theta"], disc["theta_error"]) == (1, 0, 0.2, 0.013)
     assert (prol["seeds"], prol["tumbling"], prol["prolate_at_end"]) == (3, 1, 2)
     assert prol["theta"] == pytest.approx(0.06) and prol["theta_error"] == pytest.approx(0.02)
+
+
+def test_shape_cycles_counts_half_turns_and_returns_from_the_prolate():
+    # theta turns by 2.2 pi in all (two half turns, rounded), wrapped into (-pi/2, pi/2) as the reporter gives it;
+    # alpha goes prolate (0.75), back to 0.3 at t = 4 and at t = 8, prolate again in between; a dip to 0.45 (above
+    # the 0.4 that counts) does not count.
+    import causes
+    t = np.linspace(0, 10, 1001)
+    theta = (0.1 - 0.22 * math.pi * t + math.pi / 2) % math.pi - math.pi / 2
+    alpha = np.full(len(t), 0.75)
+    alpha[(t > 3.9) & (t < 4.5)] = 0.3
+    alpha[(t > 7.95) & (t < 8.5)] = 0.3
+    alpha[(t > 6.0) & (t < 6.5)] = 0.45
+    alpha[t < 1] = 0.2
+    half_turns, returns, when = causes.shape_cycles(t, alpha, theta)
+    assert half_turns == 2 and returns == 2 and when == [3.91, 7.96]
