@@ -58,7 +58,8 @@ def phase_diagram(rows, png_path, x="shear_rate_star", y="eta_mb_star", motion="
     """The phases of a sweep: one marker per row at (x, y), its form by the motion (o tank-treading, x tumbling,
     . anything else) and its colour by the final shape (discocyte, prolate, oscillating, parachute). ``rows``:
     dicts (e.g. ``sweep.load_results(directory)``) or a CSV path. ``panels``: a column (e.g. "start_shape") whose
-    values get one panel each, side by side; None: one panel. Returns the panel values drawn."""
+    values get one panel each, side by side; None: one panel. Rows at the same (x, y) in a panel (several seeds of
+    one point) are drawn side by side along x, centred on it, so that each shows. Returns the panel values drawn."""
     if isinstance(rows, str):
         rows = _read(rows)
     if not rows:
@@ -66,16 +67,24 @@ def phase_diagram(rows, png_path, x="shear_rate_star", y="eta_mb_star", motion="
     colours = {"discocyte": "tab:blue", "prolate": "tab:red", "oscillating": "tab:purple", "parachute": "tab:green"}
     markers = {"tank-treading": "o", "tumbling": "x"}
     groups = [None] if panels is None else sorted({r[panels] for r in rows})
+    xs = sorted({float(r[x]) for r in rows})
+    # Side by side within a fifth of the closest spacing of the x values, or 4 % of their range if wider.
+    width = (max(0.2 * min(b - a for a, b in zip(xs, xs[1:])), 0.04 * (xs[-1] - xs[0])) if len(xs) > 1 else 0.2)
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(groups), figsize=(6 * len(groups), 5.2), sharey=True, squeeze=False)
     for ax, group in zip(axes[0], groups):
-        seen = set()
-        for r in rows:
-            if group is not None and r[panels] != group:
-                continue
+        seen, mine = set(), [r for r in rows if group is None or r[panels] == group]
+        counts, placed = {}, {}
+        for r in mine:
+            counts[(float(r[x]), float(r[y]))] = counts.get((float(r[x]), float(r[y])), 0) + 1
+        for r in mine:
             m, s = r.get(motion, ""), r.get(shape, "")
             label = "%s, %s" % (m, s)
-            ax.scatter(float(r[x]), float(r[y]), marker=markers.get(m, "."), color=colours.get(s, "0.4"), s=60,
+            at = (float(r[x]), float(r[y]))
+            k, n = placed.get(at, 0), counts[at]
+            placed[at] = k + 1
+            offset = (k - (n - 1) / 2) * width / max(n - 1, 1)
+            ax.scatter(at[0] + offset, at[1], marker=markers.get(m, "."), color=colours.get(s, "0.4"), s=60,
                        label=label if label not in seen else None)
             seen.add(label)
         if group is not None:

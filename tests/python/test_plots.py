@@ -49,3 +49,20 @@ def test_membrane_viscosity_plot(tmp_path):
     table = plots.membrane_viscosity(str(tmp_path / "eta.png"))
     assert is_png(tmp_path / "eta.png")
     assert {"forced", "relaxation"} <= set(table["method"]) and {"none", "solvent"} <= set(table["medium"])
+
+
+def test_phase_diagram_draws_the_seeds_of_one_point_side_by_side(tmp_path, monkeypatch):
+    # Three seeds at (2.0, 1.0) and one at (1.0, 1.0): the three are centred on 2.0, a fifth of the x spacing
+    # (0.2) wide, with distinct x; the single one stays at 1.0.
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.axes import Axes
+    drawn, scatter = [], Axes.scatter
+    monkeypatch.setattr(Axes, "scatter", lambda self, x, y, **kw: (drawn.append((x, y)), scatter(self, x, y, **kw))[1])
+    rows = [{"shear_rate_star": 2.0, "eta_mb_star": 1.0, "motion": "tank-treading", "final_shape": s}
+            for s in ("discocyte", "prolate", "prolate")]
+    rows.append({"shear_rate_star": 1.0, "eta_mb_star": 1.0, "motion": "tank-treading", "final_shape": "discocyte"})
+    plots.phase_diagram(rows, str(tmp_path / "seeds.png"))
+    xs = sorted(x for x, y in drawn)
+    np.testing.assert_allclose(xs, [1.0, 1.9, 2.0, 2.1])
+    assert is_png(tmp_path / "seeds.png")
