@@ -87,16 +87,6 @@ EARLY = 6.0          # tau: no early stop before this
 HOLD = 4.0           # tau as a prolate after the onset that end a run early
 
 
-def onset(t, alpha, level=0.5, hold=1.0):
-    """The first time (tau) from which alpha stays above ``level`` for at least ``hold`` tau, or nan."""
-    above = alpha > level
-    for i in np.flatnonzero(above):
-        j = np.searchsorted(t, t[i] + hold)
-        if j <= len(t) and j > i and np.all(above[i:j]) and t[min(j, len(t)) - 1] >= t[i] + hold - 0.06:
-            return float(t[i])
-    return float("nan")
-
-
 def advance_in_pieces(directory, max_taus, make_run, stop=None):
     """A shear run to ``max_taus`` in pieces of PIECE tau, resumed from its checkpoint in ``directory`` (its trace,
     ``trace.csv`` there, tells how far it got): make_run(taus) gives the Run to that length, and after each piece
@@ -134,7 +124,7 @@ def threshold_task(point):
     def stop(run, taus):
         t, alpha, theta = paper.trace(run.csv)
         row = paper.describe(t, alpha, theta, tail=0.25)
-        turned_at = onset(t, alpha)
+        turned_at = paper.prolate_onset(t, alpha)
         # Turned and prolate for HOLD tau since: the question "turned within the run length" is answered (at this
         # eta*_mb no prolate has turned back); whether its shape has settled is reported as it is.
         return taus >= EARLY and ((row["settled"] and row["final_shape"] == "prolate") or
@@ -143,7 +133,7 @@ def threshold_task(point):
     simulated, run = advance_in_pieces(d, point["max_taus"], make_run, stop)
     t, alpha, theta = paper.trace(os.path.join(d, "trace.csv"))
     row = paper.describe(t, alpha, theta, tail=0.25)
-    row.update({"onset_tau": round(onset(t, alpha), 3), "turned": int(row["final_shape"] == "prolate"),
+    row.update({"onset_tau": round(paper.prolate_onset(t, alpha), 3), "turned": int(row["final_shape"] == "prolate"),
                 "seconds_per_tau": paper.seconds_per_tau(start, simulated, run)})
     return row
 
@@ -169,7 +159,7 @@ def rows_from_traces(name, points):
         row = dict(point)
         row.setdefault("symmetry_axis", "vorticity")
         row.update(paper.describe(t, alpha, theta, tail=0.25))
-        row.update({"onset_tau": round(onset(t, alpha), 3), "turned": int(row["final_shape"] == "prolate"),
+        row.update({"onset_tau": round(paper.prolate_onset(t, alpha), 3), "turned": int(row["final_shape"] == "prolate"),
                     "finished": int(paper.sweep.point_key(point) in done), "trace": trace})
         rows.append(row)
     return rows

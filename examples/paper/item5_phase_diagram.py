@@ -13,6 +13,8 @@ Usage: examples/paper/item5_phase_diagram.py [--taus 10] [--workers 2] [--seed 3
 Writes runs/item5/ (resumable), the rows of results/shear_phases.csv and figures/item5_phase_diagram.png."""
 import argparse
 import csv
+import json
+import math
 import os
 
 import paper
@@ -69,7 +71,10 @@ def main():
     for r in rows:
         counts[phase(r)] = counts.get(phase(r), 0) + 1
     print("rows:", len(rows), "phases:", counts)
+    print("prolate over the last third:")
     print_thresholds(rows)
+    print("a prolate at any time within the run (this sweep's runs):")
+    print_thresholds(reached_prolate(os.path.join(paper.RUNS, "item5" + paper.suffix(a))), "reached a prolate")
 
 
 def thresholds(rows):
@@ -85,11 +90,27 @@ def thresholds(rows):
     return out
 
 
-def print_thresholds(rows):
+def print_thresholds(rows, label="prolate"):
     """Print :func:`thresholds`."""
     for eta, table, crossing, error in thresholds(rows):
         print("eta*_mb = %g, from the discocyte: %s; threshold gamma* = %.3g +- %.2g" % (
-            eta, ", ".join("%g: %d of %d prolate" % (g, k, n) for g, k, n, _, _ in table), crossing, error))
+            eta, ", ".join("%g: %d of %d %s" % (g, k, n, label) for g, k, n, _, _ in table), crossing, error))
+
+
+def reached_prolate(directory):
+    """The discocyte's runs of sweep ``directory`` (runs/item5...) with final_shape replaced by whether the shape
+    reached a prolate at any time within the run (``paper.prolate_onset``: alpha above 0.5 for 1 tau), so that
+    :func:`thresholds` counts the runs that turned even if their prolate tumbled back through a discocyte (as at
+    high eta*_mb) before the run ended."""
+    out = []
+    for r in paper.sweep.load_results(directory) if os.path.isdir(directory) else []:
+        point = json.loads(r["point"])
+        if point["start_shape"] != "discocyte":
+            continue
+        t, alpha, _ = paper.trace(os.path.join(paper.point_folder(directory, r), "trace.csv"))
+        turned = not math.isnan(paper.prolate_onset(t, alpha))
+        out.append(dict(r, final_shape="prolate" if turned else "discocyte"))
+    return out
 
 
 if __name__ == "__main__":

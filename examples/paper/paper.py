@@ -44,6 +44,16 @@ def trace(csv_path):
     return t, alpha, theta
 
 
+def prolate_onset(t, alpha, level=0.5, hold=1.0):
+    """The first time (tau) from which alpha stays above ``level`` for at least ``hold`` tau, or nan."""
+    above = alpha > level
+    for i in np.flatnonzero(above):
+        j = np.searchsorted(t, t[i] + hold)
+        if j <= len(t) and j > i and np.all(above[i:j]) and t[min(j, len(t)) - 1] >= t[i] + hold - 0.06:
+            return float(t[i])
+    return float("nan")
+
+
 def describe(t, alpha, theta, tail=1 / 3):
     """The row of a shear run from its trace: motion and final shape over the last ``tail`` of the run (at least
     2 tau), means and standard errors of alpha and theta there (the standard error from 4 blocks)."""
