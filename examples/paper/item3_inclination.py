@@ -7,8 +7,8 @@ threshold; ours lies lower, item 2) from both shapes; each run's motion and mean
 (standard error of 4 blocks). The tank-treading -> tumbling transition is bracketed by the largest eta*_mb that tank-treads and the
 smallest that tumbles.
 
-With several seeds (--seed) the figure shows per point the mean theta of the seeds that tank-treaded, its error
-from their spread, and every run.
+With several seeds (--seed) the figure shows per point and final shape the mean theta of the seeds that
+tank-treaded, its error from their spread, and every run.
 
 Usage: examples/paper/item3_inclination.py [--taus 10] [--shear 1.0] [--etas 0.4 3.0] [--shapes prolate] [--seed 3]
 [--workers 2] [--plot-only]
@@ -28,43 +28,51 @@ def points(taus, shear, seed, etas=ETAS, setup="recorded", shapes=("discocyte", 
 
 
 def summary(rows):
-    """Per start shape and eta*_mb (sorted): the seeds run, how many tumbled, and the mean theta of those that
-    tank-treaded with its error: the standard error of the spread between seeds where two or more tank-treaded,
-    else the one run's own (4 blocks of its last third). A list of dicts."""
+    """Per start shape, eta*_mb and final shape of the runs that tank-treaded (sorted): their number and mean theta
+    with its error (the standard error of the spread between seeds where there are two or more, else the one run's
+    own, from 4 blocks of its last third); and per start shape and eta*_mb the runs that tumbled (final_shape
+    "tumbling", theta nan). A list of dicts. The mean is never taken over runs that ended in different shapes."""
     out = []
     for shape in ("discocyte", "prolate"):
         for eta in sorted({float(r["eta_mb_star"]) for r in rows if r["start_shape"] == shape}):
             sel = [r for r in rows if r["start_shape"] == shape and float(r["eta_mb_star"]) == eta]
-            tt = [r for r in sel if r["motion"] == "tank-treading"]
-            theta = np.array([float(r["inclination_mean"]) for r in tt])
-            if len(tt) >= 2:
-                error = float(theta.std(ddof=1) / np.sqrt(len(tt)))
-            else:
-                error = float(tt[0]["inclination_error"]) if tt else float("nan")
-            out.append({"start_shape": shape, "eta_mb_star": eta, "seeds": len(sel),
-                        "tumbling": sum(r["motion"] == "tumbling" for r in sel),
-                        "prolate_at_end": sum(r["final_shape"] == "prolate" for r in sel),
-                        "theta": float(theta.mean()) if len(tt) else float("nan"), "theta_error": error})
+            tumbled = [r for r in sel if r["motion"] != "tank-treading"]
+            for final in sorted({r["final_shape"] for r in sel if r["motion"] == "tank-treading"}):
+                tt = [r for r in sel if r["motion"] == "tank-treading" and r["final_shape"] == final]
+                theta = np.array([float(r["inclination_mean"]) for r in tt])
+                error = (float(theta.std(ddof=1) / np.sqrt(len(tt))) if len(tt) >= 2
+                         else float(tt[0]["inclination_error"]))
+                out.append({"start_shape": shape, "eta_mb_star": eta, "final_shape": final, "runs": len(tt),
+                            "of": len(sel), "theta": float(theta.mean()), "theta_error": error})
+            if tumbled:
+                out.append({"start_shape": shape, "eta_mb_star": eta, "final_shape": "tumbling",
+                            "runs": len(tumbled), "of": len(sel), "theta": float("nan"), "theta_error": float("nan")})
     return out
 
 
 def plot(rows, png):
-    """theta against eta*_mb per start shape (:func:`summary`: mean over the tank-treading seeds, error from their
-    spread), with every run as a small dot and the runs that tumbled as crosses at theta = 0."""
+    """theta against eta*_mb (:func:`summary`): per start shape (marker) and final shape (colour) the mean over the
+    tank-treading seeds, error from their spread, with every run as a small dot; the runs that tumbled as crosses
+    at theta = 0."""
     plt = paper.pyplot()
     fig, ax = plt.subplots(figsize=(5, 3.8))
     table = summary(rows)
-    for shape, colour in (("discocyte", "tab:blue"), ("prolate", "tab:red")):
-        sel = [s for s in table if s["start_shape"] == shape and s["seeds"] > s["tumbling"]]
-        ax.errorbar([s["eta_mb_star"] for s in sel], [s["theta"] for s in sel], [s["theta_error"] for s in sel],
-                    fmt="o-", color=colour, capsize=2, label="from %s, tank-treading" % shape)
-        tt = [r for r in rows if r["start_shape"] == shape and r["motion"] == "tank-treading"]
-        ax.plot([float(r["eta_mb_star"]) for r in tt], [float(r["inclination_mean"]) for r in tt], ".",
-                color=colour, ms=3, alpha=0.6)
+    colours = {"discocyte": "tab:blue", "prolate": "tab:red", "oscillating": "tab:purple"}
+    for shape, marker in (("discocyte", "o"), ("prolate", "s")):
+        for final in sorted({s["final_shape"] for s in table if s["start_shape"] == shape} - {"tumbling"}):
+            sel = [s for s in table if s["start_shape"] == shape and s["final_shape"] == final]
+            colour = colours.get(final, "0.4")
+            ax.errorbar([s["eta_mb_star"] for s in sel], [s["theta"] for s in sel], [s["theta_error"] for s in sel],
+                        fmt=marker + "-", color=colour, mfc="none" if shape == "prolate" else colour, capsize=2,
+                        label="from %s, tank-treading %s" % (shape, final))
+            tt = [r for r in rows if r["start_shape"] == shape and r["motion"] == "tank-treading"
+                  and r["final_shape"] == final]
+            ax.plot([float(r["eta_mb_star"]) for r in tt], [float(r["inclination_mean"]) for r in tt], ".",
+                    color=colour, ms=3, alpha=0.6)
         tu = [r for r in rows if r["start_shape"] == shape and r["motion"] != "tank-treading"]
         if tu:
-            ax.plot([float(r["eta_mb_star"]) for r in tu], [0.0] * len(tu), "x", color=colour, ms=9,
-                    label="from %s, %s" % (shape, "/".join(sorted({r["motion"] for r in tu}))))
+            ax.plot([float(r["eta_mb_star"]) for r in tu], [0.0] * len(tu), "x", color="k" if shape == "prolate"
+                    else "0.5", ms=9, label="from %s, %s" % (shape, "/".join(sorted({r["motion"] for r in tu}))))
     ax.axhline(0, color="0.6", lw=0.8)
     ax.set_xlabel(r"$\eta^*_{mb}$")
     ax.set_ylabel(r"$\langle\theta\rangle$ (rad)")
@@ -89,9 +97,10 @@ def main():
         print(r["start_shape"], r["eta_mb_star"], "seed", r["seed"], r["motion"], r["final_shape"],
               r["inclination_mean"], "+-", r["inclination_error"], r["asphericity_mean"])
     for s in summary(rows):
-        print("from the %s at eta*_mb = %g: %d seeds, %d tumbled, %d prolate at the end; tank-treading theta = "
-              "%.3f +- %.3f" % (s["start_shape"], s["eta_mb_star"], s["seeds"], s["tumbling"], s["prolate_at_end"],
-                                s["theta"], s["theta_error"]))
+        what = ("tumbled" if s["final_shape"] == "tumbling" else
+                "tank-tread as a %s at theta = %.3f +- %.3f" % (s["final_shape"], s["theta"], s["theta_error"]))
+        print("from the %s at eta*_mb = %g: %d of %d runs %s" % (s["start_shape"], s["eta_mb_star"], s["runs"],
+                                                                s["of"], what))
 
 
 if __name__ == "__main__":

@@ -274,8 +274,9 @@ def test_item6_counts_the_runs_that_left_the_disc_within_a_fixed_time():
 
 
 def test_item3_summary_takes_the_error_from_the_spread_between_seeds():
-    # Three seeds of the prolate at eta*_mb = 3: two tank-tread at theta 0.04 and 0.08 (standard error of their
-    # spread: 0.04 / sqrt(2) / sqrt(2) = 0.02), one tumbles; one seed of the discocyte keeps its own block error.
+    # Four seeds of the prolate at eta*_mb = 3: two tank-tread as prolates at theta 0.04 and 0.08 (standard error
+    # of their spread: 0.04 / sqrt(2) / sqrt(2) = 0.02), one tank-treads as a discocyte at 0.3 (never averaged with
+    # the prolates), one tumbles; one seed of the discocyte keeps its own block error.
     import item3_inclination
     row = lambda shape, eta, seed, motion, theta, error, final: {
         "start_shape": shape, "eta_mb_star": str(eta), "seed": str(seed), "motion": motion,
@@ -283,11 +284,15 @@ def test_item3_summary_takes_the_error_from_the_spread_between_seeds():
     rows = [row("prolate", 3.0, 3, "tank-treading", 0.04, 0.001, "prolate"),
             row("prolate", 3.0, 4, "tumbling", 0.5, 0.4, "discocyte"),
             row("prolate", 3.0, 5, "tank-treading", 0.08, 0.001, "prolate"),
+            row("prolate", 3.0, 6, "tank-treading", 0.3, 0.01, "discocyte"),
             row("discocyte", 0.4, 3, "tank-treading", 0.2, 0.013, "discocyte")]
-    disc, prol = item3_inclination.summary(rows)
-    assert (disc["seeds"], disc["tumbling"], disc["theta"], disc["theta_error"]) == (1, 0, 0.2, 0.013)
-    assert (prol["seeds"], prol["tumbling"], prol["prolate_at_end"]) == (3, 1, 2)
+    disc, prol_disc, prol, tumbled = item3_inclination.summary(rows)
+    assert (disc["runs"], disc["of"], disc["theta"], disc["theta_error"]) == (1, 1, 0.2, 0.013)
+    assert (prol_disc["final_shape"], prol_disc["runs"], prol_disc["theta"]) == ("discocyte", 1, 0.3)
+    assert (prol["final_shape"], prol["runs"], prol["of"]) == ("prolate", 2, 4)
     assert prol["theta"] == pytest.approx(0.06) and prol["theta_error"] == pytest.approx(0.02)
+    assert (tumbled["final_shape"], tumbled["runs"], tumbled["of"]) == ("tumbling", 1, 4)
+    assert math.isnan(tumbled["theta"])
 
 
 def test_shape_cycles_counts_half_turns_and_returns_from_the_prolate():
