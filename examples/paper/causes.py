@@ -71,7 +71,6 @@ import argparse
 import json
 import math
 import os
-import shutil
 import time
 
 import numpy as np
@@ -681,7 +680,6 @@ def plot_drive(rows, fits, png):
 
 OSCILLATION_ETA = 3.0
 OSCILLATION_RATES = (2.5, 3.0)
-OSCILLATION_FROM = 20.0   # tau: item 5's runs that these continue
 
 
 def shape_cycles(t, alpha, theta, high=0.6, low=0.4):
@@ -703,20 +701,11 @@ def shape_cycles(t, alpha, theta, high=0.6, low=0.4):
 
 
 def oscillation_task(point):
-    """A shear run (``paper.shear_task``) that first takes the checkpoint and trace of item 5's OSCILLATION_FROM-tau
-    run of the same point (runs/item5_new), if it has none of its own, so that it continues that run; adds
-    :func:`shape_cycles`."""
-    d = point["directory"]
-    if not os.path.exists(os.path.join(d, "run.chk")):
-        short = {k: v for k, v in point.items() if k != "directory"}
-        short["taus"] = OSCILLATION_FROM
-        source = os.path.join(paper.RUNS, "item5_new", paper.sweep._folder(short))
-        if os.path.exists(os.path.join(source, "run.chk")):
-            os.makedirs(d, exist_ok=True)
-            for name in ("run.chk", "trace.csv"):
-                shutil.copyfile(os.path.join(source, name), os.path.join(d, name))
+    """A shear run (``paper.shear_task``) that, if it has no checkpoint of its own, continues item 5's shorter run
+    of the same point (``paper.continue_shorter`` from runs/item5_new); adds :func:`shape_cycles`."""
+    paper.continue_shorter(point, files=("run.chk", "trace.csv"), source=os.path.join(paper.RUNS, "item5_new"))
     row = paper.shear_task(point)
-    t, alpha, theta = paper.trace(os.path.join(d, "trace.csv"))
+    t, alpha, theta = paper.trace(os.path.join(point["directory"], "trace.csv"))
     half_turns, returns, when = shape_cycles(t, alpha, theta)
     row.update({"half_turns": half_turns, "returns_to_disc": returns, "return_times": " ".join(map(str, when))})
     return row

@@ -90,8 +90,8 @@ def main():
     rows = paper.rows_of(paper.shear_task, points(a.taus, a.shear, a.seed, a.etas, a.setup, a.shapes), "item3", a)
     paper.update_shear_phases(rows, "3", a)
     # The figure and the table from every finished run of the sweep at this rate (all seeds), not only these.
-    a.plot_only = True
-    rows = [r for r in paper.rows_of(paper.shear_task, [], "item3", a) if float(r["shear_rate_star"]) == a.shear]
+    every = argparse.Namespace(**dict(vars(a), plot_only=True))
+    rows = [r for r in paper.rows_of(paper.shear_task, [], "item3", every) if float(r["shear_rate_star"]) == a.shear]
     plot(rows, paper.figure_path("item3_inclination.png", a))
     for r in sorted(rows, key=lambda r: (r["start_shape"], float(r["eta_mb_star"]), int(r["seed"]))):
         print(r["start_shape"], r["eta_mb_star"], "seed", r["seed"], r["motion"], r["final_shape"],

@@ -422,16 +422,16 @@ def classify_capillary(alpha, long_z, short_z, off_axis, radius):
     return "discocyte", off
 
 
-def continue_shorter(point, files=("run.chk", "trace.csv", "axes.csv")):
+def continue_shorter(point, files=("run.chk", "trace.csv", "axes.csv"), source=None):
     """Let a longer run of a point continue a shorter one: if the point's folder has no checkpoint yet and the
-    same point with a smaller ``taus`` has finished in a sibling folder, its checkpoint and traces are copied
-    (the longest such run), so that the run resumes from where that one ended. Returns the taus continued (0 if
-    none)."""
+    same point with a smaller ``taus`` has finished in a sibling folder (or, with ``source``, in that sweep's
+    folder: another script's runs), its checkpoint and traces are copied (the longest such run), so that the run
+    resumes from where that one ended. Returns the taus continued (0 if none)."""
     import shutil
     d = point["directory"]
     if os.path.exists(os.path.join(d, files[0])):
         return 0.0
-    parent = os.path.dirname(d)
+    parent = source or os.path.dirname(d)
     own = {k: v for k, v in point.items() if k not in ("directory", "taus")}
     best, best_taus = None, 0.0
     for row in sweep.load_results(parent):

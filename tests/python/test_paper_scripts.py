@@ -119,6 +119,13 @@ def test_continue_shorter_copies_the_longest_shorter_run(tmp_path):
     os.makedirs(folder)
     assert paper.continue_shorter(dict(fresh, directory=folder)) == 0.0
     assert os.listdir(folder) == []
+    # From another sweep's folder (``source``): the same point's shorter run there.
+    elsewhere = tmp_path / "elsewhere"
+    os.makedirs(str(elsewhere))
+    folder = os.path.join(str(elsewhere), sweep._folder(longer))
+    os.makedirs(folder)
+    assert paper.continue_shorter(dict(longer, directory=folder), source=str(tmp_path)) == 10.0
+    assert open(os.path.join(folder, "run.chk")).read() == "ten"
 
 
 def test_item6_takes_the_longest_run_of_each_point():
