@@ -14,6 +14,7 @@ Usage: examples/paper/item3_inclination.py [--taus 10] [--shear 1.0] [--etas 0.4
 [--workers 2] [--plot-only]
 Writes runs/item3/ (resumable), the rows of results/shear_phases.csv and figures/item3_inclination.png."""
 import argparse
+import os
 
 import numpy as np
 
@@ -25,6 +26,28 @@ ETAS = (0.4, 1.0, 1.62, 2.4, 3.0)
 def points(taus, shear, seed, etas=ETAS, setup="recorded", shapes=("discocyte", "prolate")):
     """The sweep points: each start shape at each eta*_mb, at gamma* = shear."""
     return [paper.shear_point(e, shear, s, taus, seed, setup) for s in shapes for e in etas]
+
+
+# The other sweeps of the new setup whose discocyte runs at a rate of this sweep are item 3's points too: item 5's
+# grid (eta*_mb 1.0 ... 3.0) and the causes study's orientation runs (item 2's, at eta*_mb = 0.4).
+SAME_SETUP_SWEEPS = ("item5_new", "causes_orientation")
+
+
+def discocytes_elsewhere(shear, sweeps=SAME_SETUP_SWEEPS):
+    """The finished discocyte runs at gamma* = shear of the other sweeps of the new setup (``sweeps``, folders under
+    runs/), described again from their traces as :func:`paper.rows_of` does, with start_shape "discocyte" and
+    the sweep's name in "sweep". They ran 20 tau (item 3's own runs: --taus); their motion and theta are taken
+    over the last third, as for every run."""
+    out = []
+    for name in sweeps:
+        directory = os.path.join(paper.RUNS, name)
+        for r in paper.sweep.load_results(directory):
+            if float(r["shear_rate_star"]) != shear or r.get("start_shape", "discocyte") != "discocyte":
+                continue
+            r = dict(r, start_shape="discocyte", sweep=name)
+            r.update(paper.describe(*paper.trace(os.path.join(paper.point_folder(directory, r), "trace.csv"))))
+            out.append(r)
+    return out
 
 
 def summary(rows):
@@ -92,6 +115,8 @@ def main():
     # The figure and the table from every finished run of the sweep at this rate (all seeds), not only these.
     every = argparse.Namespace(**dict(vars(a), plot_only=True))
     rows = [r for r in paper.rows_of(paper.shear_task, [], "item3", every) if float(r["shear_rate_star"]) == a.shear]
+    if a.setup == "new":
+        rows += discocytes_elsewhere(a.shear)
     plot(rows, paper.figure_path("item3_inclination.png", a))
     for r in sorted(rows, key=lambda r: (r["start_shape"], float(r["eta_mb_star"]), int(r["seed"]))):
         print(r["start_shape"], r["eta_mb_star"], "seed", r["seed"], r["motion"], r["final_shape"],

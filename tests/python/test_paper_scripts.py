@@ -316,3 +316,38 @@ def test_shape_cycles_counts_half_turns_and_returns_from_the_prolate():
     alpha[t < 1] = 0.2
     half_turns, returns, when = causes.shape_cycles(t, alpha, theta)
     assert half_turns == 2 and returns == 2 and when == [3.91, 7.96]
+
+
+def test_item3_takes_the_discocytes_of_the_other_new_setup_sweeps(tmp_path, monkeypatch):
+    # Two sweeps: item 5's with a discocyte and a prolate at gamma* = 1 and a discocyte at 2; the orientation
+    # runs (no start_shape column: all discocytes) with one at 1. Only the two discocytes at 1 are item 3's, each
+    # described again from its own trace (a tank-treading disc at theta 0.2 + 0.1 k for the k-th folder read).
+    import csv
+    import json
+    import item3_inclination
+
+    def write(name, rows):
+        os.makedirs(tmp_path / name)
+        fields = ["point"] + [k for k in rows[0] if k != "point"]
+        with open(tmp_path / name / "results.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields)
+            w.writeheader()
+            for r in rows:
+                w.writerow(dict(r, point=json.dumps({k: v for k, v in r.items() if k != "motion"})))
+    write("item5_new", [{"eta_mb_star": "1.62", "seed": "3", "shear_rate_star": s, "start_shape": shape,
+                         "motion": "stale"} for s, shape in (("1.0", "discocyte"), ("1.0", "prolate"),
+                                                            ("2.0", "discocyte"))])
+    write("causes_orientation", [{"eta_mb_star": "0.4", "seed": "11", "shear_rate_star": "1.0", "motion": "stale"}])
+    read = []
+    t = np.linspace(0, 20, 401)
+
+    def trace(path):
+        read.append(path)
+        return t, np.full(len(t), 0.2), np.full(len(t), 0.1 + 0.1 * len(read))
+    monkeypatch.setattr(paper, "RUNS", str(tmp_path))
+    monkeypatch.setattr(paper, "trace", trace)
+    rows = item3_inclination.discocytes_elsewhere(1.0)
+    assert [(r["sweep"], r["eta_mb_star"], r["start_shape"], r["motion"]) for r in rows] == [
+        ("item5_new", "1.62", "discocyte", "tank-treading"), ("causes_orientation", "0.4", "discocyte", "tank-treading")]
+    assert [float(r["inclination_mean"]) for r in rows] == pytest.approx([0.2, 0.3])
+    assert all(p.startswith(str(tmp_path / r["sweep"])) for p, r in zip(read, rows))
