@@ -73,6 +73,26 @@ def summary(rows):
     return out
 
 
+def trend(rows, start_shape, final_shape):
+    """The straight line theta = a + b eta*_mb through the runs from ``start_shape`` that tank-treaded as
+    ``final_shape`` (one point per run, least squares): {"runs", "slope", "slope_error", "intercept",
+    "intercept_error"}, the errors from the scatter of the runs about the line (so from the spread between seeds
+    and between eta*_mb); None with fewer than 3 runs or fewer than 2 values of eta*_mb."""
+    tt = [r for r in rows if r["start_shape"] == start_shape and r["motion"] == "tank-treading"
+          and r["final_shape"] == final_shape]
+    eta = np.array([float(r["eta_mb_star"]) for r in tt])
+    theta = np.array([float(r["inclination_mean"]) for r in tt])
+    if len(tt) < 3 or len(set(eta)) < 2:
+        return None
+    design = np.column_stack([np.ones(len(eta)), eta])
+    coef = np.linalg.lstsq(design, theta, rcond=None)[0]
+    dof = len(eta) - 2
+    variance = float(np.sum((theta - design @ coef) ** 2)) / dof if dof > 0 else float("nan")
+    cov = variance * np.linalg.inv(design.T @ design)
+    return {"runs": len(tt), "slope": float(coef[1]), "slope_error": float(np.sqrt(cov[1, 1])),
+            "intercept": float(coef[0]), "intercept_error": float(np.sqrt(cov[0, 0]))}
+
+
 def plot(rows, png):
     """theta against eta*_mb (:func:`summary`): per start shape (marker) and final shape (colour) the mean over the
     tank-treading seeds, error from their spread, with every run as a small dot; the runs that tumbled as crosses
@@ -126,6 +146,13 @@ def main():
                 "tank-tread as a %s at theta = %.3f +- %.3f" % (s["final_shape"], s["theta"], s["theta_error"]))
         print("from the %s at eta*_mb = %g: %d of %d runs %s" % (s["start_shape"], s["eta_mb_star"], s["runs"],
                                                                 s["of"], what))
+    for start in ("discocyte", "prolate"):
+        for final in ("discocyte", "prolate"):
+            line = trend(rows, start, final)
+            if line:
+                print("from the %s, tank-treading as a %s (%d runs): theta = (%.3f +- %.3f) + (%.3f +- %.3f) eta*_mb"
+                      % (start, final, line["runs"], line["intercept"], line["intercept_error"], line["slope"],
+                         line["slope_error"]))
 
 
 if __name__ == "__main__":

@@ -351,3 +351,23 @@ def test_item3_takes_the_discocytes_of_the_other_new_setup_sweeps(tmp_path, monk
         ("item5_new", "1.62", "discocyte", "tank-treading"), ("causes_orientation", "0.4", "discocyte", "tank-treading")]
     assert [float(r["inclination_mean"]) for r in rows] == pytest.approx([0.2, 0.3])
     assert all(p.startswith(str(tmp_path / r["sweep"])) for p, r in zip(read, rows))
+
+
+def test_item3_trend_takes_its_error_from_the_scatter_of_the_runs():
+    # theta = 0.25 - 0.05 eta for three seeds at eta 0.4, 1.0, 1.62, each off by -0.01, 0, +0.01: the line through
+    # them is exact in its mean, and its slope error is the residual scatter's, s / sqrt(sum (eta - mean)^2) with
+    # s^2 = 6 * 0.01^2 / 7. A tumbling run and a run that tank-treads as another shape are not on the line.
+    import item3_inclination
+    rows = [{"start_shape": "discocyte", "eta_mb_star": str(e), "motion": "tank-treading", "final_shape": "discocyte",
+             "inclination_mean": str(0.25 - 0.05 * e + d)} for e in (0.4, 1.0, 1.62) for d in (-0.01, 0.0, 0.01)]
+    rows += [{"start_shape": "discocyte", "eta_mb_star": "3.0", "motion": "tumbling", "final_shape": "discocyte",
+              "inclination_mean": "0.9"},
+             {"start_shape": "discocyte", "eta_mb_star": "3.0", "motion": "tank-treading", "final_shape": "prolate",
+              "inclination_mean": "0.9"}]
+    line = item3_inclination.trend(rows, "discocyte", "discocyte")
+    eta = np.repeat([0.4, 1.0, 1.62], 3)
+    assert line["runs"] == 9
+    assert line["slope"] == pytest.approx(-0.05) and line["intercept"] == pytest.approx(0.25)
+    s = math.sqrt(6 * 0.01 ** 2 / 7)
+    assert line["slope_error"] == pytest.approx(s / math.sqrt(((eta - eta.mean()) ** 2).sum()))
+    assert item3_inclination.trend(rows, "discocyte", "prolate") is None
