@@ -19,8 +19,12 @@ eigenvalues; the ratio of the extents along those axes gives a second estimate),
 the X that Keller and Skalak's B needs to give that theta: X = 1 / (f1 (1 / (f0 cos 2 theta) - f1)) - 1 (no
 positive X exists if theta > theta_0). If the theory holds, X grows in proportion to eta*_mb at a given shape.
 
-Usage: examples/paper/item3_keller_skalak.py [--plot-only]
-Writes results/keller_skalak.csv and figures/item3_keller_skalak.png."""
+With --setup new (the default, as for the other item scripts) it takes the tank-treading runs of the new setup
+that kept their checkpoints (item 3's and item 5's sweeps: the orientation runs of item 2 kept none); --setup
+recorded takes the committed runs of items 2-5 in the recorded setup.
+
+Usage: examples/paper/item3_keller_skalak.py [--setup new|recorded] [--plot-only]
+Writes results/keller_skalak[_new].csv and figures/item3_keller_skalak[_new].png."""
 import argparse
 import csv
 import json
@@ -34,7 +38,8 @@ import openmm
 import paper
 from openmmvesicle import analysis, io, runs, sweep
 
-ITEMS = ("item2", "item3", "item4", "item5")
+# The sweeps whose runs are measured, per setup.
+ITEMS = {"recorded": ("item2", "item3", "item4", "item5"), "new": ("item3_new", "item5_new")}
 COLUMNS = ["item", "eta_mb_star", "shear_rate_star", "start_shape", "final_shape", "asphericity_mean",
            "inclination_mean", "inclination_error", "axis_ratio", "axis_ratio_extent", "theta_ks0",
            "theta_ks0_extent", "theta_jeffery_b", "ks_x", "taus", "seed"]
@@ -66,7 +71,8 @@ def last_positions(point, directory):
     with tempfile.TemporaryDirectory() as tmp:
         run = runs.shear(point["shear_rate_star"], taus=point["taus"], eta_mb_star=point["eta_mb_star"],
                          vesicle=paper.vesicle(point["start_shape"]), output=os.path.join(tmp, "trace"), threads=1,
-                         seed=point["seed"], box=tuple(point.get("box", paper.SHEAR_BOX)))
+                         seed=point["seed"], box=tuple(point.get("box", paper.SHEAR_BOX)),
+                         symmetry_axis=point.get("symmetry_axis", "vorticity"))
         io.load_checkpoint(run, os.path.join(directory, "run.chk"), legacy=True)
         state = run.context.getState(getPositions=True)
         x = state.getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer)
@@ -74,9 +80,10 @@ def last_positions(point, directory):
     return np.asarray(x)
 
 
-def measure():
+def measure(items):
+    """The rows of the tank-treading runs of the sweeps ``items`` (folders under runs/) that kept a checkpoint."""
     rows, seen = [], set()
-    for item in ITEMS:
+    for item in items:
         for r in sweep.load_results(os.path.join(paper.RUNS, item)):
             point = json.loads(r["point"])
             key = (point["eta_mb_star"], point["shear_rate_star"], point["start_shape"], point["seed"])
@@ -92,7 +99,7 @@ def measure():
             x = last_positions(point, d)
             rg, re = in_plane_axis_ratio(x)
             theta = float(r["inclination_mean"])
-            rows.append({"item": item[4:], "eta_mb_star": point["eta_mb_star"],
+            rows.append({"item": item[4:].replace("_new", ""), "eta_mb_star": point["eta_mb_star"],
                          "shear_rate_star": point["shear_rate_star"], "start_shape": point["start_shape"],
                          "final_shape": r["final_shape"], "asphericity_mean": r["asphericity_mean"],
                          "inclination_mean": r["inclination_mean"], "inclination_error": r["inclination_error"],
@@ -113,8 +120,9 @@ def x_critical(r):
 def summary(rows, seed=1):
     """Per final shape: the median axis ratio, the slope c of X / X_c = c eta*_mb (each run's X over the X_c of
     its own axis ratio; least squares through 0, with the standard deviation of 1,000 bootstrap resamples of the
-    runs) and the eta*_mb = 1 / c where Keller-Skalak's fixed shape would stop tank-treading; and how many runs
-    lie above theta_0 by more than 2 standard errors."""
+    runs) and the eta*_mb = 1 / c where Keller-Skalak's fixed shape would stop tank-treading; the free straight
+    line X / X_c = a + b eta*_mb (a, b with their bootstrap errors, and the correlation coefficient; nan with fewer
+    than 3 runs or one eta*_mb); and how many runs lie above theta_0 by more than 2 standard errors."""
     out = {}
     rng = np.random.default_rng(seed)
     for shape in ("discocyte", "prolate"):
@@ -131,19 +139,30 @@ def summary(rows, seed=1):
         above = sum(float(r["inclination_mean"]) - 2 * float(r["inclination_error"]) > float(r["theta_ks0"])
                     for r in sel)
         c = slope(e, xx)
-        out[shape] = {"runs": len(sel), "with_x": int(ok.sum()), "axis_ratio": r_med, "slope": c,
+        free = {"free_intercept": float("nan"), "free_intercept_error": float("nan"), "free_slope": float("nan"),
+                "free_slope_error": float("nan"), "correlation": float("nan")}
+        if len(e) >= 3 and len(set(e)) >= 2:
+            line = lambda e, xx: np.polyfit(e, xx, 1) if len(set(e)) >= 2 else np.array([np.nan, np.nan])
+            b, a = line(e, xx)
+            fits = np.array([line(e[i], xx[i]) for i in (rng.integers(0, len(e), len(e)) for _ in range(1000))])
+            free = {"free_intercept": float(a), "free_intercept_error": float(np.nanstd(fits[:, 1])),
+                    "free_slope": float(b), "free_slope_error": float(np.nanstd(fits[:, 0])),
+                    "correlation": float(np.corrcoef(e, xx)[0, 1])}
+        out[shape] = {**free, "runs": len(sel), "with_x": int(ok.sum()), "axis_ratio": r_med, "slope": c,
                       "slope_error": float(np.std(boot)), "eta_critical": 1 / c, "above_theta0": int(above),
                       "theta0": theta_ks0(r_med)}
     return out
 
 
-def shear_phases():
-    """The rows of results/shear_phases.csv."""
-    with open(os.path.join(paper.RESULTS, "shear_phases.csv"), newline="") as f:
+def shear_phases(setup="recorded"):
+    """The rows of results/shear_phases.csv (setup "recorded") or results/shear_phases_new.csv ("new")."""
+    with open(os.path.join(paper.RESULTS, "shear_phases%s.csv" % ("_new" if setup == "new" else "")), newline="") as f:
         return list(csv.DictReader(f))
 
 
-def plot(rows, png):
+def plot(rows, png, setup="recorded"):
+    """theta against Keller-Skalak's theta_0 of the final shape (left) and X / X_c against eta*_mb (right), with
+    the runs that did not tank-tread in the setup's table (results/shear_phases[_new].csv) marked at the top."""
     plt = paper.pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.8))
     s = summary(rows)
@@ -166,7 +185,7 @@ def plot(rows, png):
         e = np.linspace(0, 3.2, 10)
         right.plot(e, s[shape]["slope"] * e, "-", color=colour, lw=0.8)
     right.axhline(1, color="k", ls=":", lw=1, label=r"$B = 1$: tumbling above")
-    tumbling = [r for r in shear_phases() if r["motion"] != "tank-treading"]
+    tumbling = [r for r in shear_phases(setup) if r["motion"] != "tank-treading"]
     for shape, colour in (("discocyte", "tab:blue"), ("prolate", "tab:red")):
         e = [float(r["eta_mb_star"]) for r in tumbling if r["start_shape"] == shape]
         if e:
@@ -189,22 +208,27 @@ def plot(rows, png):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--plot-only", action="store_true", help="redraw from results/keller_skalak.csv")
+    parser.add_argument("--plot-only", action="store_true", help="redraw from results/keller_skalak[_new].csv")
+    parser.add_argument("--setup", choices=("new", "recorded"), default="new",
+                        help="new (default): the new setup's runs; recorded: the committed runs of the recorded setup")
     a = parser.parse_args()
-    path = os.path.join(paper.RESULTS, "keller_skalak.csv")
+    path = paper.result_path("keller_skalak.csv", a)
     if a.plot_only:
         with open(path, newline="") as f:
             rows = list(csv.DictReader(f))
     else:
-        rows = sorted(measure(), key=lambda r: (r["final_shape"], float(r["eta_mb_star"]),
+        rows = sorted(measure(ITEMS[a.setup]), key=lambda r: (r["final_shape"], float(r["eta_mb_star"]),
                                                 float(r["shear_rate_star"]), r["item"]))
         paper.write_csv(path, rows, COLUMNS)
-    plot(rows, os.path.join(paper.FIGURES, "item3_keller_skalak.png"))
+    plot(rows, paper.figure_path("item3_keller_skalak.png", a), a.setup)
     for shape, v in summary(rows).items():
         print("%s: %d tank-treading runs (%d with X >= 0), median axis ratio %.2f, theta_0 = %.3f; %d above theta_0"
               " by > 2 standard errors; X / X_c = (%.3f +- %.3f) eta*_mb, so tumbling from eta*_mb = %.1f"
               % (shape, v["runs"], v["with_x"], v["axis_ratio"], v["theta0"], v["above_theta0"], v["slope"],
                  v["slope_error"], v["eta_critical"]))
+        print("  free line: X / X_c = (%.3f +- %.3f) + (%.3f +- %.3f) eta*_mb, correlation %.2f"
+              % (v["free_intercept"], v["free_intercept_error"], v["free_slope"], v["free_slope_error"],
+                 v["correlation"]))
 
 
 if __name__ == "__main__":

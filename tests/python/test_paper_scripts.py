@@ -371,3 +371,18 @@ def test_item3_trend_takes_its_error_from_the_scatter_of_the_runs():
     s = math.sqrt(6 * 0.01 ** 2 / 7)
     assert line["slope_error"] == pytest.approx(s / math.sqrt(((eta - eta.mean()) ** 2).sum()))
     assert item3_inclination.trend(rows, "discocyte", "prolate") is None
+
+
+def test_keller_skalak_summary_fits_a_free_line_as_well_as_one_through_zero():
+    # X / X_c = 0.2 + 0.1 eta exactly at eta 0.4, 1.0, 1.62, 3 (prolates of axis ratio 4.5): the free line gives
+    # them back with no scatter (bootstrap errors ~0, correlation 1); the line through zero, fitted to data with
+    # an intercept, does not (its slope lies above 0.1).
+    import item3_keller_skalak as ks
+    r = 4.5
+    rows = [{"final_shape": "prolate", "eta_mb_star": str(e), "axis_ratio": str(r),
+             "ks_x": str((0.2 + 0.1 * e) * ks.x_critical(r)), "inclination_mean": "0.05", "inclination_error": "0.01",
+             "theta_ks0": str(ks.theta_ks0(r))} for e in (0.4, 1.0, 1.62, 3.0)]
+    s = ks.summary(rows)["prolate"]
+    assert s["free_intercept"] == pytest.approx(0.2) and s["free_slope"] == pytest.approx(0.1)
+    assert s["free_slope_error"] < 1e-9 and s["correlation"] == pytest.approx(1.0)
+    assert s["slope"] > 0.15
