@@ -50,6 +50,24 @@ def discocytes_elsewhere(shear, sweeps=SAME_SETUP_SWEEPS):
     return out
 
 
+def task(point):
+    """A shear run (``paper.shear_task``) that, with no checkpoint of its own, continues the sweep's shorter run of
+    the same point (``paper.continue_shorter``): --taus 20 after a sweep of 12 extends those runs."""
+    paper.continue_shorter(point, files=("run.chk", "trace.csv"))
+    return paper.shear_task(point)
+
+
+def longest(rows):
+    """Per run (eta*_mb, gamma*, start shape, seed, box), only the row of its longest simulation: a run continued
+    to a longer --taus is one run, not two."""
+    best = {}
+    for r in rows:
+        key = (float(r["eta_mb_star"]), float(r["shear_rate_star"]), r["start_shape"], int(r["seed"]), r.get("box"))
+        if key not in best or float(r["taus_simulated"]) > float(best[key]["taus_simulated"]):
+            best[key] = r
+    return [best[k] for k in sorted(best, key=str)]
+
+
 def summary(rows):
     """Per start shape, eta*_mb and final shape of the runs that tank-treaded (sorted): their number and mean theta
     with its error (the standard error of the spread between seeds where there are two or more, else the one run's
@@ -130,11 +148,14 @@ def main():
     parser.add_argument("--shapes", nargs="+", choices=("discocyte", "prolate"), default=["discocyte", "prolate"],
                         help="the starting shapes")
     a = parser.parse_args()
-    rows = paper.rows_of(paper.shear_task, points(a.taus, a.shear, a.seed, a.etas, a.setup, a.shapes), "item3", a)
-    paper.update_shear_phases(rows, "3", a)
+    # (--plot-only: the rows there, described again from their traces, as paper.rows_of does for shear_task's.)
+    rows = paper.rows_of(paper.shear_task if a.plot_only else task,
+                         points(a.taus, a.shear, a.seed, a.etas, a.setup, a.shapes), "item3", a)
+    paper.update_shear_phases(longest(rows), "3", a)
     # The figure and the table from every finished run of the sweep at this rate (all seeds), not only these.
     every = argparse.Namespace(**dict(vars(a), plot_only=True))
-    rows = [r for r in paper.rows_of(paper.shear_task, [], "item3", every) if float(r["shear_rate_star"]) == a.shear]
+    rows = longest([r for r in paper.rows_of(paper.shear_task, [], "item3", every)
+                    if float(r["shear_rate_star"]) == a.shear])
     if a.setup == "new":
         rows += discocytes_elsewhere(a.shear)
     plot(rows, paper.figure_path("item3_inclination.png", a))

@@ -386,3 +386,12 @@ def test_keller_skalak_summary_fits_a_free_line_as_well_as_one_through_zero():
     assert s["free_intercept"] == pytest.approx(0.2) and s["free_slope"] == pytest.approx(0.1)
     assert s["free_slope_error"] < 1e-9 and s["correlation"] == pytest.approx(1.0)
     assert s["slope"] > 0.15
+
+
+def test_item3_counts_a_continued_run_once_by_its_longest_simulation():
+    import item3_inclination
+    row = lambda seed, taus, theta: {"eta_mb_star": "1.0", "shear_rate_star": "1.0", "start_shape": "prolate",
+                                     "seed": str(seed), "box": "[36, 20, 24]", "taus_simulated": str(taus),
+                                     "inclination_mean": str(theta)}
+    rows = item3_inclination.longest([row(3, 20.0, 0.1), row(3, 12.0, 0.2), row(4, 12.0, 0.3)])
+    assert sorted((r["seed"], r["inclination_mean"]) for r in rows) == [("3", "0.1"), ("4", "0.3")]
