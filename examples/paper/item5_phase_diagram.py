@@ -75,6 +75,10 @@ def main():
     print_thresholds(rows)
     print("a prolate at any time within the run (this sweep's runs):")
     print_thresholds(reached_prolate(os.path.join(paper.RUNS, "item5" + paper.suffix(a))), "reached a prolate")
+    print("from the prolate, the runs that tumbled (at some time) against eta*_mb:")
+    for rate, table, crossing, error in tumbling_boundaries(rows):
+        print("gamma* = %g: %s; half of them tumbled at eta*_mb = %.3g +- %.2g" % (
+            rate, ", ".join("%g: %d of %d" % (e, k, n) for e, k, n, _, _ in table), crossing, error))
 
 
 def thresholds(rows):
@@ -87,6 +91,21 @@ def thresholds(rows):
         mine = [dict(r, turned=int(r["final_shape"] == "prolate")) for r in disc if float(r["eta_mb_star"]) == eta]
         if len({int(r["seed"]) for r in mine}) > 1:
             out.append((eta,) + paper.binomial_threshold(mine))
+    return out
+
+
+def tumbling_boundaries(rows):
+    """From the prolate, per gamma* with runs at more than one eta*_mb, at least one of them with several seeds:
+    (gamma*, the table of paper.binomial_threshold over eta*_mb of the runs that tumbled (motion "tumbling": the
+    long axis passed the gradient direction at some time in the run), the eta*_mb at which half of them have,
+    its error: the half spacing of the bracketing eta*_mb)."""
+    prolate = [r for r in rows if r["start_shape"] == "prolate"]
+    out = []
+    for rate in sorted({float(r["shear_rate_star"]) for r in prolate}):
+        mine = [dict(r, turned=int(r["motion"] == "tumbling")) for r in prolate if float(r["shear_rate_star"]) == rate]
+        etas = {float(r["eta_mb_star"]) for r in mine}
+        if len(etas) > 1 and len(mine) > len(etas):
+            out.append((rate,) + paper.binomial_threshold(mine, key="eta_mb_star"))
     return out
 
 

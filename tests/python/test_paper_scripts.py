@@ -395,3 +395,18 @@ def test_item3_counts_a_continued_run_once_by_its_longest_simulation():
                                      "inclination_mean": str(theta)}
     rows = item3_inclination.longest([row(3, 20.0, 0.1), row(3, 12.0, 0.2), row(4, 12.0, 0.3)])
     assert sorted((r["seed"], r["inclination_mean"]) for r in rows) == [("3", "0.1"), ("4", "0.3")]
+
+
+def test_item5_tumbling_boundary_of_the_prolate_over_eta():
+    # From the prolate at gamma* = 1: 0 of 3 tumble at eta 1.62, 2 of 3 at 2.4, 3 of 3 at 3: the fraction crosses
+    # 1/2 at 1.62 + (0.5 / (2/3)) * 0.78 = 2.205, error half the spacing 0.39. At gamma* = 2 only one eta*_mb: no
+    # boundary; discocyte rows are not counted.
+    import item5_phase_diagram
+    row = lambda eta, rate, motion, shape="prolate": {"start_shape": shape, "eta_mb_star": str(eta),
+                                                      "shear_rate_star": str(rate), "motion": motion}
+    rows = ([row(1.62, 1.0, "tank-treading")] * 3 + [row(2.4, 1.0, "tumbling")] * 2 + [row(2.4, 1.0, "tank-treading")]
+            + [row(3.0, 1.0, "tumbling")] * 3 + [row(3.0, 2.0, "tumbling")] * 3
+            + [row(1.62, 1.0, "tumbling", "discocyte")] * 3)
+    (rate, table, crossing, error), = item5_phase_diagram.tumbling_boundaries(rows)
+    assert rate == 1.0 and [(e, k, n) for e, k, n, _, _ in table] == [(1.62, 0, 3), (2.4, 2, 3), (3.0, 3, 3)]
+    assert crossing == pytest.approx(1.62 + 0.75 * 0.78) and error == pytest.approx(0.39)
