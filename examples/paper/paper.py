@@ -133,7 +133,8 @@ def shear_point(eta_mb_star, shear_rate_star, start_shape, taus, seed, setup="re
 def shear_task(point):
     """One shear run (a sweep task): point = {eta_mb_star, shear_rate_star, start_shape, taus, seed} (+ the
     sweep's "directory"; optionally "box", the box in nm, default SHEAR_BOX); resumes from the checkpoint in its directory; returns :func:`describe`'s row plus the
-    wall time per tau and the calibrated flip rate."""
+    wall time per tau and the calibrated flip rate. A run whose membrane reaches the Lees-Edwards boundary ends
+    there: its row (the trace so far) then has "stopped" saying so and settled = 0."""
     d = point["directory"]
     start = time.time()
     # One thread per run (sweeps run several side by side); PAPER_THREADS=2 for a run alone on the machine (the
@@ -144,10 +145,21 @@ def shear_task(point):
                      seed=point["seed"], checkpoint=os.path.join(d, "run.chk"), box=tuple(point.get("box", SHEAR_BOX)),
                      symmetry_axis=point.get("symmetry_axis", "vorticity"))
     done_before = os.path.exists(run.checkpoint)
-    steps = run.advance()
+    stopped = ""
+    try:
+        steps = run.advance()
+    except Exception as e:
+        # A vesicle that drifts along the gradient while it turns may reach the Lees-Edwards boundary: the run
+        # ends there (the integrator refuses to go on, as it must), and its row is that of the trace so far,
+        # marked as stopped and not settled. Anything else is an error.
+        if "Lees-Edwards boundary" not in str(e):
+            raise
+        steps, stopped = 0, "the membrane reached the Lees-Edwards boundary"
     row = describe(*trace(run.csv))
     row.update({"flip_rate_per_ps": round(run.parameters["flip_rate"], 5), "R0": round(run.parameters["R0"], 4),
                 "seconds_per_tau": seconds_per_tau(start, steps, run), "resumed": int(done_before)})
+    if stopped:
+        row.update({"stopped": stopped, "settled": 0})
     return row
 
 
@@ -207,6 +219,8 @@ def rows_of(task, points, name, args):
             # The rows again from the traces, so that the tables follow the present classification.
             for r in rows:
                 r.update(describe(*trace(os.path.join(point_folder(os.path.join(RUNS, name), r), "trace.csv"))))
+                if r.get("stopped"):
+                    r["settled"] = 0    # it ended early (shear_task): not a final state
     else:
         rows = run_sweep(task, points, name, args.workers, args.scheduler)
     if not rows:
@@ -241,7 +255,7 @@ def write_csv(path, rows, columns):
 
 SHEAR_COLUMNS = ["eta_mb_star", "shear_rate_star", "start_shape", "motion", "final_shape", "settled",
                  "asphericity_mean", "asphericity_error", "alpha_drift", "alpha_noise", "inclination_mean",
-                 "inclination_error", "theta_drift", "taus", "seed", "item"]
+                 "inclination_error", "theta_drift", "taus", "seed", "item", "stopped"]
 
 
 def suffix(args):

@@ -410,3 +410,34 @@ def test_item5_tumbling_boundary_of_the_prolate_over_eta():
     (rate, table, crossing, error), = item5_phase_diagram.tumbling_boundaries(rows)
     assert rate == 1.0 and [(e, k, n) for e, k, n, _, _ in table] == [(1.62, 0, 3), (2.4, 2, 3), (3.0, 3, 3)]
     assert crossing == pytest.approx(1.62 + 0.75 * 0.78) and error == pytest.approx(0.39)
+
+
+def test_shear_task_reports_a_run_stopped_at_the_lees_edwards_boundary(tmp_path, monkeypatch):
+    # The integrator refuses a membrane at the Lees-Edwards boundary: the run's row is its trace so far (a
+    # tank-treading discocyte over 3 tau, that would pass the drift test), marked stopped and not settled; any
+    # other failure is raised.
+    import openmm
+    trace = tmp_path / "trace.csv"
+    with open(trace, "w") as f:
+        f.write("step,time_ps,t_over_tau,membrane,asphericity,inclination\n")
+        for k in range(1, 61):
+            f.write("%d,%g,%g,0,%g,%g\n" % (k, k * 4.0, k * 0.05, 0.2 + 0.001 * (k % 3), 0.3 + 0.001 * (k % 2)))
+
+    class Run:
+        def __init__(self, message):
+            self.message, self.csv, self.checkpoint, self.tau = message, str(trace), str(tmp_path / "run.chk"), 80.6
+            self.parameters = {"flip_rate": 1.0, "R0": 5.8}
+
+        def advance(self):
+            raise openmm.OpenMMException(self.message)
+    point = {"eta_mb_star": 1.62, "shear_rate_star": 1.0, "start_shape": "prolate", "taus": 20.0, "seed": 4,
+             "directory": str(tmp_path)}
+    message = "MPCDIntegrator: a membrane reaches the Lees-Edwards boundary (its vertices span z = 0.99 to 17.8 nm)"
+    monkeypatch.setattr(paper, "vesicle", lambda shape: None)
+    monkeypatch.setattr(paper.runs, "shear", lambda *a, **k: Run(message))
+    row = paper.shear_task(point)
+    assert row["stopped"] == "the membrane reached the Lees-Edwards boundary" and row["settled"] == 0
+    assert row["motion"] == "tank-treading" and row["taus_simulated"] == pytest.approx(3.0)
+    monkeypatch.setattr(paper.runs, "shear", lambda *a, **k: Run("MPCDIntegrator: a NaN"))
+    with pytest.raises(openmm.OpenMMException):
+        paper.shear_task(point)
