@@ -130,11 +130,17 @@ def shear_point(eta_mb_star, shear_rate_star, start_shape, taus, seed, setup="re
     return point
 
 
+# What MPCDIntegrator says when a membrane no longer fits the box, and what a stopped run's row says of it.
+BOX_FAILURES = (("reaches the Lees-Edwards boundary", "the membrane reached the Lees-Edwards boundary"),
+                ("too much for the periodic box", "the membrane outgrew the periodic box"))
+
+
 def shear_task(point):
     """One shear run (a sweep task): point = {eta_mb_star, shear_rate_star, start_shape, taus, seed} (+ the
     sweep's "directory"; optionally "box", the box in nm, default SHEAR_BOX); resumes from the checkpoint in its directory; returns :func:`describe`'s row plus the
-    wall time per tau and the calibrated flip rate. A run whose membrane reaches the Lees-Edwards boundary ends
-    there: its row (the trace so far) then has "stopped" saying so and settled = 0."""
+    wall time per tau and the calibrated flip rate. A run whose membrane no longer fits the box (BOX_FAILURES: it
+    reaches the Lees-Edwards boundary, or outgrows the periodic box) ends there: its row (the trace so far) then
+    has "stopped" saying which and settled = 0."""
     d = point["directory"]
     start = time.time()
     # One thread per run (sweeps run several side by side); PAPER_THREADS=2 for a run alone on the machine (the
@@ -149,12 +155,14 @@ def shear_task(point):
     try:
         steps = run.advance()
     except Exception as e:
-        # A vesicle that drifts along the gradient while it turns may reach the Lees-Edwards boundary: the run
-        # ends there (the integrator refuses to go on, as it must), and its row is that of the trace so far,
-        # marked as stopped and not settled. Anything else is an error.
-        if "Lees-Edwards boundary" not in str(e):
+        # The box is too small for the shape the vesicle took: a vesicle that drifts along the gradient while it
+        # turns reaches the Lees-Edwards boundary, or a discocyte grows wider along the vorticity than the box
+        # allows. The integrator refuses to go on, as it must; the run ends there, and its row is that of the
+        # trace so far, marked as stopped and not settled. Anything else is an error.
+        stopped = next((why for text, why in BOX_FAILURES if text in str(e)), "")
+        if not stopped:
             raise
-        steps, stopped = 0, "the membrane reached the Lees-Edwards boundary"
+        steps = 0
     row = describe(*trace(run.csv))
     row.update({"flip_rate_per_ps": round(run.parameters["flip_rate"], 5), "R0": round(run.parameters["R0"], 4),
                 "seconds_per_tau": seconds_per_tau(start, steps, run), "resumed": int(done_before)})

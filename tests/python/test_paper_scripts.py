@@ -412,10 +412,10 @@ def test_item5_tumbling_boundary_of_the_prolate_over_eta():
     assert crossing == pytest.approx(1.62 + 0.75 * 0.78) and error == pytest.approx(0.39)
 
 
-def test_shear_task_reports_a_run_stopped_at_the_lees_edwards_boundary(tmp_path, monkeypatch):
-    # The integrator refuses a membrane at the Lees-Edwards boundary: the run's row is its trace so far (a
-    # tank-treading discocyte over 3 tau, that would pass the drift test), marked stopped and not settled; any
-    # other failure is raised.
+def test_shear_task_reports_a_run_stopped_because_the_box_is_too_small(tmp_path, monkeypatch):
+    # The integrator refuses a membrane at the Lees-Edwards boundary, or one too wide for the box: the run's row
+    # is its trace so far (a tank-treading discocyte over 3 tau, that would pass the drift test), marked stopped
+    # (saying which) and not settled; any other failure is raised.
     import openmm
     trace = tmp_path / "trace.csv"
     with open(trace, "w") as f:
@@ -438,6 +438,9 @@ def test_shear_task_reports_a_run_stopped_at_the_lees_edwards_boundary(tmp_path,
     row = paper.shear_task(point)
     assert row["stopped"] == "the membrane reached the Lees-Edwards boundary" and row["settled"] == 0
     assert row["motion"] == "tank-treading" and row["taus_simulated"] == pytest.approx(3.0)
+    message = "MPCDIntegrator: a membrane spans 18.01 nm along y, too much for the periodic box of 20 nm"
+    monkeypatch.setattr(paper.runs, "shear", lambda *a, **k: Run(message))
+    assert paper.shear_task(point)["stopped"] == "the membrane outgrew the periodic box"
     monkeypatch.setattr(paper.runs, "shear", lambda *a, **k: Run("MPCDIntegrator: a NaN"))
     with pytest.raises(openmm.OpenMMException):
         paper.shear_task(point)
