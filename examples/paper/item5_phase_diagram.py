@@ -75,10 +75,11 @@ def main():
     print_thresholds(rows)
     print("a prolate at any time within the run (this sweep's runs):")
     print_thresholds(reached_prolate(os.path.join(paper.RUNS, "item5" + paper.suffix(a))), "reached a prolate")
-    print("from the prolate, the runs that tumbled (at some time) against eta*_mb:")
-    for rate, table, crossing, error in tumbling_boundaries(rows):
-        print("gamma* = %g: %s; half of them tumbled at eta*_mb = %.3g +- %.2g" % (
-            rate, ", ".join("%g: %d of %d" % (e, k, n) for e, k, n, _, _ in table), crossing, error))
+    for ever, what in ((False, "tumble at the end"), (True, "tumbled at some time")):
+        print("from the prolate, the runs that %s, against eta*_mb:" % what)
+        for rate, table, crossing, error in tumbling_boundaries(rows, ever):
+            print("gamma* = %g: %s; half of them at eta*_mb = %.3g +- %.2g" % (
+                rate, ", ".join("%g: %d of %d" % (e, k, n) for e, k, n, _, _ in table), crossing, error))
 
 
 def thresholds(rows):
@@ -94,15 +95,16 @@ def thresholds(rows):
     return out
 
 
-def tumbling_boundaries(rows):
+def tumbling_boundaries(rows, ever=False):
     """From the prolate, per gamma* with runs at more than one eta*_mb, at least one of them with several seeds:
-    (gamma*, the table of paper.binomial_threshold over eta*_mb of the runs that tumbled (motion "tumbling": the
-    long axis passed the gradient direction at some time in the run), the eta*_mb at which half of them have,
-    its error: the half spacing of the bracketing eta*_mb)."""
-    prolate = [r for r in rows if r["start_shape"] == "prolate"]
+    (gamma*, the table of paper.binomial_threshold over eta*_mb of the runs that tumble at the end (motion
+    "tumbling"; with ``ever``: that tumbled at any time, "tumbled" = 1, the rows without that column left out),
+    the eta*_mb at which half of them do, its error: the half spacing of the bracketing eta*_mb)."""
+    prolate = [r for r in rows if r["start_shape"] == "prolate" and (not ever or r.get("tumbled", "") != "")]
     out = []
     for rate in sorted({float(r["shear_rate_star"]) for r in prolate}):
-        mine = [dict(r, turned=int(r["motion"] == "tumbling")) for r in prolate if float(r["shear_rate_star"]) == rate]
+        mine = [dict(r, turned=int(r["tumbled"]) if ever else int(r["motion"] == "tumbling"))
+                for r in prolate if float(r["shear_rate_star"]) == rate]
         etas = {float(r["eta_mb_star"]) for r in mine}
         if len(etas) > 1 and len(mine) > len(etas):
             out.append((rate,) + paper.binomial_threshold(mine, key="eta_mb_star"))

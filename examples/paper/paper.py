@@ -56,21 +56,27 @@ def prolate_onset(t, alpha, level=0.5, hold=1.0):
 
 def describe(t, alpha, theta, tail=1 / 3):
     """The row of a shear run from its trace: motion and final shape over the last ``tail`` of the run (at least
-    2 tau), means and standard errors of alpha and theta there (the standard error from 4 blocks)."""
+    2 tau; a run that tumbled and tank-treads at the end is "tank-treading"), whether it tumbled at any time
+    ("tumbled", 0 or 1), means and standard errors of alpha and theta there (the standard error from 4
+    blocks)."""
     keep = t >= t[-1] - max(tail * t[-1], min(2.0, t[-1]))
     tt, aa, th = t[keep], alpha[keep], theta[keep]
     # Tumbling over the whole run counts (a half turn may take longer than the tail); else the tail decides.
-    motion = analysis.classify_motion(t, theta) if len(t) >= 3 else "undetermined"
+    whole = analysis.classify_motion(t, theta) if len(t) >= 3 else "undetermined"
+    motion = whole
     if motion != "tumbling":
         motion = analysis.classify_motion(tt, th) if len(tt) >= 3 else "undetermined"
+    # Whether the long axis passed through the gradient direction at some time (|theta| unwrapped from its start
+    # reached pi/2).
+    u = np.unwrap(2 * theta) / 2
+    u += theta[0] - u[0]
+    passed = len(t) >= 3 and bool(np.max(np.abs(u)) >= np.pi / 2)
     if motion == "undetermined" and len(t) >= 3:
         # What classify_motion leaves open, as the paper counts it: a long axis that passed through the gradient
-        # direction (|theta| unwrapped from its start reached pi/2) tumbled, even if the turn ended as a
-        # tank-treading discocyte at a new angle (fig. 2a); one that stayed inside (-pi/2, pi/2) tank-treads,
-        # its mean angle drifting while the shape changes ("theta_drift", the drift over the tail).
-        u = np.unwrap(2 * theta) / 2
-        u += theta[0] - u[0]
-        motion = "tumbling" if np.max(np.abs(u)) >= np.pi / 2 else "tank-treading"
+        # direction tumbled, even if the turn ended as a tank-treading discocyte at a new angle (fig. 2a); one
+        # that stayed inside (-pi/2, pi/2) tank-treads, its mean angle drifting while the shape changes
+        # ("theta_drift", the drift over the tail).
+        motion = "tumbling" if passed else "tank-treading"
     if motion == "tumbling" and len(tt) >= 3 and analysis.classify_motion(tt, th) == "tank-treading":
         motion = "tank-treading"      # tumbled first, tank-treads at the end (fig. 2a)
     blocks = [b for b in np.array_split(np.arange(len(tt)), 4) if len(b)]
@@ -88,7 +94,8 @@ def describe(t, alpha, theta, tail=1 / 3):
     else:
         ok, adrift, anoise = False, float("nan"), float("nan")
     drift = float(np.polyfit(tt, np.unwrap(2 * th) / 2, 1)[0] * (tt[-1] - tt[0])) if len(tt) >= 3 else float("nan")
-    return {"motion": motion, "final_shape": analysis.classify_shape(aa), "asphericity_mean": round(am, 4),
+    return {"motion": motion, "tumbled": int(whole == "tumbling" or passed),
+            "final_shape": analysis.classify_shape(aa), "asphericity_mean": round(am, 4),
             "theta_drift": round(drift, 3),
             "asphericity_error": round(ae, 4), "inclination_mean": round(tm, 4), "inclination_error": round(te, 4),
             "settled": int(ok), "alpha_drift": round(adrift, 4), "alpha_noise": round(anoise, 4),
@@ -261,7 +268,7 @@ def write_csv(path, rows, columns):
         w.writerows(rows)
 
 
-SHEAR_COLUMNS = ["eta_mb_star", "shear_rate_star", "start_shape", "motion", "final_shape", "settled",
+SHEAR_COLUMNS = ["eta_mb_star", "shear_rate_star", "start_shape", "motion", "tumbled", "final_shape", "settled",
                  "asphericity_mean", "asphericity_error", "alpha_drift", "alpha_noise", "inclination_mean",
                  "inclination_error", "theta_drift", "taus", "seed", "item", "stopped"]
 

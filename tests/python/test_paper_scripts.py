@@ -18,7 +18,7 @@ def test_describe_tank_treading_discocyte():
     theta = 0.3 + 0.02 * rng.standard_normal(len(t))
     alpha = 0.2 + 0.01 * rng.standard_normal(len(t))
     row = paper.describe(t, alpha, theta)
-    assert row["motion"] == "tank-treading" and row["final_shape"] == "discocyte"
+    assert row["motion"] == "tank-treading" and row["final_shape"] == "discocyte" and row["tumbled"] == 0
     # The last third: 67 samples of noise 0.02: the mean within 4 standard errors (0.02 / sqrt(67) each).
     assert row["inclination_mean"] == pytest.approx(0.3, abs=4 * 0.02 / math.sqrt(67))
     assert row["taus_simulated"] == pytest.approx(10.0)
@@ -33,6 +33,7 @@ def test_describe_tumbling_prolate_and_a_late_tank_treader():
     late = np.where(t < 4, (0.2 - 0.9 * t + math.pi / 2) % math.pi - math.pi / 2, 0.15)
     row = paper.describe(t, np.where(t < 4, 0.7, 0.2), late)
     assert row["motion"] == "tank-treading" and row["final_shape"] == "discocyte"
+    assert row["tumbled"] == 1      # but it did tumble on the way
 
 
 def test_describe_what_classify_motion_leaves_open():
@@ -410,6 +411,14 @@ def test_item5_tumbling_boundary_of_the_prolate_over_eta():
     (rate, table, crossing, error), = item5_phase_diagram.tumbling_boundaries(rows)
     assert rate == 1.0 and [(e, k, n) for e, k, n, _, _ in table] == [(1.62, 0, 3), (2.4, 2, 3), (3.0, 3, 3)]
     assert crossing == pytest.approx(1.62 + 0.75 * 0.78) and error == pytest.approx(0.39)
+    # Counted by "tumbled at some time": two of the tank-treaders at 1.62 tumbled on the way (and end
+    # tank-treading); a row without the column is left out.
+    ever = [dict(r, tumbled=str(int(r["motion"] == "tumbling"))) for r in rows]
+    ever[0]["tumbled"] = ever[1]["tumbled"] = "1"
+    ever[2].pop("tumbled")
+    (rate, table, crossing, error), = item5_phase_diagram.tumbling_boundaries(ever, ever=True)
+    assert [(e, k, n) for e, k, n, _, _ in table] == [(1.62, 2, 2), (2.4, 2, 3), (3.0, 3, 3)]
+    assert math.isnan(crossing)
 
 
 def test_shear_task_reports_a_run_stopped_because_the_box_is_too_small(tmp_path, monkeypatch):
