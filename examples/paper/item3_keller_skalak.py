@@ -84,7 +84,10 @@ def measure(items):
     """The rows of the tank-treading runs of the sweeps ``items`` (folders under runs/) that kept a checkpoint."""
     rows, seen = [], set()
     for item in items:
-        for r in sweep.load_results(os.path.join(paper.RUNS, item)):
+        # The longest simulation of each run first (a run continued to a longer taus is one run).
+        results = sorted(sweep.load_results(os.path.join(paper.RUNS, item)),
+                         key=lambda r: -float(json.loads(r["point"]).get("taus", 0)))
+        for r in results:
             point = json.loads(r["point"])
             key = (point["eta_mb_star"], point["shear_rate_star"], point["start_shape"], point["seed"])
             if key in seen:
@@ -94,8 +97,8 @@ def measure(items):
             if not os.path.exists(os.path.join(d, "run.chk")):
                 continue
             r.update(paper.describe(*paper.trace(os.path.join(d, "trace.csv"))))   # the present classification
-            if r["motion"] != "tank-treading":
-                continue
+            if r["motion"] != "tank-treading" or r.get("stopped"):
+                continue      # (a stopped run's checkpoint is not its last state)
             x = last_positions(point, d)
             rg, re = in_plane_axis_ratio(x)
             theta = float(r["inclination_mean"])
