@@ -68,9 +68,11 @@ def describe(t, alpha, theta, tail=1 / 3):
         motion = analysis.classify_motion(tt, th) if len(tt) >= 3 else "undetermined"
     # Whether the long axis passed through the gradient direction at some time (|theta| unwrapped from its start
     # reached pi/2).
-    u = np.unwrap(2 * theta) / 2
-    u += theta[0] - u[0]
-    passed = len(t) >= 3 and bool(np.max(np.abs(u)) >= np.pi / 2)
+    passed = False
+    if len(t) >= 3:
+        u = np.unwrap(2 * theta) / 2
+        u += theta[0] - u[0]
+        passed = bool(np.max(np.abs(u)) >= np.pi / 2)
     if motion == "undetermined" and len(t) >= 3:
         # What classify_motion leaves open, as the paper counts it: a long axis that passed through the gradient
         # direction tumbled, even if the turn ended as a tank-treading discocyte at a new angle (fig. 2a); one
