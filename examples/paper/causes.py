@@ -702,7 +702,8 @@ def shape_cycles(t, alpha, theta, high=0.6, low=0.4):
 
 def oscillation_task(point):
     """A shear run (``paper.shear_task``) that, if it has no checkpoint of its own, continues item 5's shorter run
-    of the same point (``paper.continue_shorter`` from runs/item5_new); adds :func:`shape_cycles`."""
+    of the same point (``paper.continue_shorter`` from runs/item5_new, another sweep's folder); adds
+    :func:`shape_cycles`."""
     paper.continue_shorter(point, files=("run.chk", "trace.csv"), source=os.path.join(paper.RUNS, "item5_new"))
     row = paper.shear_task(point)
     t, alpha, theta = paper.trace(os.path.join(point["directory"], "trace.csv"))

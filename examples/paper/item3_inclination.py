@@ -35,37 +35,12 @@ SAME_SETUP_SWEEPS = ("item5_new", "causes_orientation")
 
 def discocytes_elsewhere(shear, sweeps=SAME_SETUP_SWEEPS):
     """The finished discocyte runs at gamma* = shear of the other sweeps of the new setup (``sweeps``, folders under
-    runs/), described again from their traces as :func:`paper.rows_of` does, with start_shape "discocyte" and
+    runs/), described again from their traces (:func:`paper.described_rows`), with start_shape "discocyte" and
     the sweep's name in "sweep". They ran 20 tau (item 3's own runs: --taus); their motion and theta are taken
     over the last third, as for every run."""
-    out = []
-    for name in sweeps:
-        directory = os.path.join(paper.RUNS, name)
-        for r in paper.sweep.load_results(directory):
-            if float(r["shear_rate_star"]) != shear or r.get("start_shape", "discocyte") != "discocyte":
-                continue
-            r = dict(r, start_shape="discocyte", sweep=name)
-            r.update(paper.describe(*paper.trace(os.path.join(paper.point_folder(directory, r), "trace.csv"))))
-            out.append(r)
-    return out
-
-
-def task(point):
-    """A shear run (``paper.shear_task``) that, with no checkpoint of its own, continues the sweep's shorter run of
-    the same point (``paper.continue_shorter``): --taus 20 after a sweep of 12 extends those runs."""
-    paper.continue_shorter(point, files=("run.chk", "trace.csv"))
-    return paper.shear_task(point)
-
-
-def longest(rows):
-    """Per run (eta*_mb, gamma*, start shape, seed, box), only the row of its longest simulation: a run continued
-    to a longer --taus is one run, not two."""
-    best = {}
-    for r in rows:
-        key = (float(r["eta_mb_star"]), float(r["shear_rate_star"]), r["start_shape"], int(r["seed"]), r.get("box"))
-        if key not in best or float(r["taus_simulated"]) > float(best[key]["taus_simulated"]):
-            best[key] = r
-    return [best[k] for k in sorted(best, key=str)]
+    keep = lambda r: float(r["shear_rate_star"]) == shear and r.get("start_shape", "discocyte") == "discocyte"
+    return [dict(r, start_shape="discocyte", sweep=name) for name in sweeps
+            for r in paper.described_rows(os.path.join(paper.RUNS, name), keep)]
 
 
 def summary(rows):
@@ -148,14 +123,13 @@ def main():
     parser.add_argument("--shapes", nargs="+", choices=("discocyte", "prolate"), default=["discocyte", "prolate"],
                         help="the starting shapes")
     a = parser.parse_args()
-    # (--plot-only: the rows there, described again from their traces, as paper.rows_of does for shear_task's.)
-    rows = paper.rows_of(paper.shear_task if a.plot_only else task,
-                         points(a.taus, a.shear, a.seed, a.etas, a.setup, a.shapes), "item3", a)
-    paper.update_shear_phases(longest(rows), "3", a)
+    # (A longer --taus than a finished sweep's continues its runs: paper.shear_task.)
+    rows = paper.rows_of(paper.shear_task, points(a.taus, a.shear, a.seed, a.etas, a.setup, a.shapes), "item3", a)
+    paper.update_shear_phases(rows, "3", a)
     # The figure and the table from every finished run of the sweep at this rate (all seeds), not only these.
     every = argparse.Namespace(**dict(vars(a), plot_only=True))
-    rows = longest([r for r in paper.rows_of(paper.shear_task, [], "item3", every)
-                    if float(r["shear_rate_star"]) == a.shear])
+    rows = paper.longest([r for r in paper.rows_of(paper.shear_task, [], "item3", every)
+                          if float(r["shear_rate_star"]) == a.shear])
     if a.setup == "new":
         rows += discocytes_elsewhere(a.shear)
     plot(rows, paper.figure_path("item3_inclination.png", a))

@@ -84,10 +84,8 @@ def measure(items):
     """The rows of the tank-treading runs of the sweeps ``items`` (folders under runs/) that kept a checkpoint."""
     rows, seen = [], set()
     for item in items:
-        # The longest simulation of each run first (a run continued to a longer taus is one run).
-        results = sorted(sweep.load_results(os.path.join(paper.RUNS, item)),
-                         key=lambda r: -float(json.loads(r["point"]).get("taus", 0)))
-        for r in results:
+        # Each run once, by its longest simulation (a run continued to a longer taus is one run).
+        for r in paper.longest(sweep.load_results(os.path.join(paper.RUNS, item))):
             point = json.loads(r["point"])
             key = (point["eta_mb_star"], point["shear_rate_star"], point["start_shape"], point["seed"])
             if key in seen:

@@ -146,12 +146,15 @@ BOX_FAILURES = (("reaches the Lees-Edwards boundary", "the membrane reached the 
 
 def shear_task(point):
     """One shear run (a sweep task): point = {eta_mb_star, shear_rate_star, start_shape, taus, seed} (+ the
-    sweep's "directory"; optionally "box", the box in nm, default SHEAR_BOX); resumes from the checkpoint in its directory; returns :func:`describe`'s row plus the
+    sweep's "directory"; optionally "box", the box in nm, default SHEAR_BOX); resumes from the checkpoint in its
+    directory, or with none there continues the sweep's shorter run of the same point (:func:`continue_shorter`: a
+    sweep run again with a longer taus extends its runs); returns :func:`describe`'s row plus the
     wall time per tau and the calibrated flip rate. A run whose membrane no longer fits the box (BOX_FAILURES: it
     reaches the Lees-Edwards boundary, or outgrows the periodic box) ends there: its row (the trace so far) then
     has "stopped" saying which and settled = 0."""
     d = point["directory"]
     start = time.time()
+    continue_shorter(point, files=("run.chk", "trace.csv"))
     # One thread per run (sweeps run several side by side); PAPER_THREADS=2 for a run alone on the machine (the
     # trajectory is the same on any number of threads).
     run = runs.shear(point["shear_rate_star"], taus=point["taus"], eta_mb_star=point["eta_mb_star"],
@@ -226,18 +229,37 @@ def binomial_threshold(rows, key="shear_rate_star"):
     return table, crossing, error
 
 
+def described_rows(directory, keep=None):
+    """The rows of a sweep of shear runs (``directory``/results.csv; with ``keep``, those for which keep(row) is
+    true), each described again from its trace (:func:`describe`), so that the tables follow the present
+    classification; a stopped run stays not settled."""
+    rows = [r for r in sweep.load_results(directory) if keep is None or keep(r)]
+    for r in rows:
+        r.update(describe(*trace(os.path.join(point_folder(directory, r), "trace.csv"))))
+        if r.get("stopped"):
+            r["settled"] = 0    # it ended early (shear_task): not a final state
+    return rows
+
+
+def longest(rows):
+    """Per run (eta*_mb, gamma*, start shape, seed, box), only the row of its longest simulation (taus_simulated,
+    else taus): a run continued to a longer taus is one run, not two. In the order first seen."""
+    best = {}
+    length = lambda r: float(r.get("taus_simulated") or r["taus"])
+    for r in rows:
+        key = (float(r["eta_mb_star"]), float(r["shear_rate_star"]), r["start_shape"], int(r["seed"]), r.get("box"))
+        if key not in best or length(r) > length(best[key]):
+            best[key] = r
+    return list(best.values())
+
+
 def rows_of(task, points, name, args):
     """The rows of sweep ``name``: with ``--plot-only`` those already in runs/<name>/results.csv, else the sweep
     of ``points`` run (resumed) first; SystemExit if there are none."""
     name += suffix(args)
     if args.plot_only:
-        rows = sweep.load_results(os.path.join(RUNS, name))
-        if task is shear_task:
-            # The rows again from the traces, so that the tables follow the present classification.
-            for r in rows:
-                r.update(describe(*trace(os.path.join(point_folder(os.path.join(RUNS, name), r), "trace.csv"))))
-                if r.get("stopped"):
-                    r["settled"] = 0    # it ended early (shear_task): not a final state
+        rows = (described_rows(os.path.join(RUNS, name)) if task is shear_task
+                else sweep.load_results(os.path.join(RUNS, name)))
     else:
         rows = run_sweep(task, points, name, args.workers, args.scheduler)
     if not rows:
@@ -295,7 +317,8 @@ def figure_path(name, args):
 
 def update_shear_phases(rows, item, args=None):
     """Merge a sweep's rows into ``results/shear_phases.csv`` (``shear_phases_new.csv`` for the new setup; one row
-    per run; a run already there, same eta*_mb, gamma*, start shape and seed, is replaced)."""
+    per run, its longest simulation: a run already there, same eta*_mb, gamma*, start shape and seed, is replaced
+    by a row as long or longer)."""
     path = result_path("shear_phases.csv", args)
     old = []
     if os.path.exists(path):
@@ -303,9 +326,10 @@ def update_shear_phases(rows, item, args=None):
             old = list(csv.DictReader(f))
     key = lambda r: (float(r["eta_mb_star"]), float(r["shear_rate_star"]), r["start_shape"], int(r["seed"]))
     merged = {key(r): r for r in old}
-    for r in rows:
+    for r in longest(rows):
         r = dict(r, item=item, taus=r.get("taus_simulated") or r["taus"])   # the simulated length
-        merged[key(r)] = r
+        if key(r) not in merged or float(r["taus"]) >= float(merged[key(r)]["taus"]):
+            merged[key(r)] = r  # (a run continued to a longer taus replaces its shorter row, not the reverse)
     write_csv(path, [merged[k] for k in sorted(merged)], SHEAR_COLUMNS)
     return path
 

@@ -389,12 +389,11 @@ def test_keller_skalak_summary_fits_a_free_line_as_well_as_one_through_zero():
     assert s["slope"] > 0.15
 
 
-def test_item3_counts_a_continued_run_once_by_its_longest_simulation():
-    import item3_inclination
+def test_longest_counts_a_continued_run_once_by_its_longest_simulation():
     row = lambda seed, taus, theta: {"eta_mb_star": "1.0", "shear_rate_star": "1.0", "start_shape": "prolate",
                                      "seed": str(seed), "box": "[36, 20, 24]", "taus_simulated": str(taus),
                                      "inclination_mean": str(theta)}
-    rows = item3_inclination.longest([row(3, 20.0, 0.1), row(3, 12.0, 0.2), row(4, 12.0, 0.3)])
+    rows = paper.longest([row(3, 20.0, 0.1), row(3, 12.0, 0.2), row(4, 12.0, 0.3)])
     assert sorted((r["seed"], r["inclination_mean"]) for r in rows) == [("3", "0.1"), ("4", "0.3")]
 
 
@@ -453,3 +452,19 @@ def test_shear_task_reports_a_run_stopped_because_the_box_is_too_small(tmp_path,
     monkeypatch.setattr(paper.runs, "shear", lambda *a, **k: Run("MPCDIntegrator: a NaN"))
     with pytest.raises(openmm.OpenMMException):
         paper.shear_task(point)
+
+
+def test_update_shear_phases_keeps_a_run_by_its_longest_simulation(tmp_path, monkeypatch):
+    # A run continued from 12 to 20 tau: its 20-tau row replaces the 12-tau one, and a later merge of the 12-tau
+    # row alone (another script's sweep that still lists it) does not bring it back.
+    import csv
+    monkeypatch.setattr(paper, "RESULTS", str(tmp_path))
+    row = lambda taus, theta: {"eta_mb_star": "1.62", "shear_rate_star": "1.0", "start_shape": "prolate", "seed": "4",
+                               "motion": "tank-treading", "taus_simulated": str(taus), "inclination_mean": str(theta)}
+    args = type("Args", (), {"setup": "new"})()
+    paper.update_shear_phases([row(12.0, 0.2)], "3", args)
+    paper.update_shear_phases([row(12.0, 0.2), row(20.0, 0.1)], "3", args)
+    paper.update_shear_phases([row(12.0, 0.2)], "5", args)
+    with open(tmp_path / "shear_phases_new.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["taus"], r["inclination_mean"], r["item"]) for r in rows] == [("20.0", "0.1", "3")]
