@@ -373,13 +373,14 @@ double MembraneBounce::clearance(const double* p0, double cap, Scratch& scratch,
         const double plane = std::abs(b.normal.dot(x) - b.offset);
         if (plane >= best)
             return;
+        // The bounding sphere's distance, |x - centroid| - radius, compared without the square root.
         const Vec3 d = x - b.centroid;
-        const double sphere = std::sqrt(d.dot(d)) - b.radius;
-        if (sphere >= best)
+        const double d2 = d.dot(d), reach = best + b.radius;
+        if (d2 >= reach * reach)
             return;
         // The exact distance (a degenerate triangle, if one could arise, falls back to the two bounds).
         const double exact = b.distance(x, plane);
-        const double distance = exact >= 0 ? exact : std::max(plane, sphere);
+        const double distance = exact >= 0 ? exact : std::max(plane, std::sqrt(d2) - b.radius);
         if (distance < best) {
             best = distance;
             bestTriangle = t;
