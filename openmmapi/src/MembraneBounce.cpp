@@ -352,7 +352,10 @@ double MembraneBounce::clearance(const double* p0, double cap, Scratch& scratch,
     if (capCells <= reachDilation) {
         const int cx = fastFloor((x[0] - lo[0]) * inverseCell), cy = fastFloor((x[1] - lo[1]) * inverseCell),
                   cz = fastFloor((x[2] - lo[2]) * inverseCell);
-        if (cx < -1 || cy < -1 || cz < -1 || cx > nx || cy > ny || cz > nz)
+        // More than k cells outside the grid (which spans the triangles) along an axis: farther than k cells from
+        // every triangle. (Closer outside the grid, the search below: a triangle at its edge may be within cap.)
+        const int k = (int) capCells;
+        if (cx < -k || cy < -k || cz < -k || cx >= nx + k || cy >= ny + k || cz >= nz + k)
             return cap;
         const int kx = std::min(nx - 1, std::max(0, cx)), ky = std::min(ny - 1, std::max(0, cy)),
                   kz = std::min(nz - 1, std::max(0, cz));

@@ -636,9 +636,11 @@ TEST(MembraneBounce, SameSurfaceOnAnyNumberOfThreads) {
 }
 
 // The clearance is the distance to the nearest triangle (less its 1e-10 nm margin for rounding, at most the cap),
-// above the patches' faces and beyond their edges and corners alike; mayHit() never misses a point within reach,
-// whether the grid has masks for the reach (dilation) or not. Two flat 6 x 6 nm patches of 72 triangles each at z = 5 and 7.5 nm (the grid then has cells
-// between them) in a 20 nm box, grid cells of 0.5 nm.
+// above the patches' faces and beyond their edges and corners alike, for caps shorter and longer than a grid cell
+// (the masks' shortcut covers up to `dilation` cells: a point one or two cells outside the grid can still be
+// within a longer cap of a triangle at its edge); mayHit() never misses a point within reach, whether the grid
+// has masks for the reach (dilation) or not. Two flat 6 x 6 nm patches of 72 triangles each at z = 5 and 7.5 nm
+// (the grid then has cells between them) in a 20 nm box, grid cells of 0.5 nm.
 TEST(MembraneBounce, ClearanceIsTheDistanceToTheNearestTriangle) {
     std::vector<Vec3> x;
     std::vector<int> corners;
@@ -668,7 +670,7 @@ TEST(MembraneBounce, ClearanceIsTheDistanceToTheNearestTriangle) {
         VesiclePlugin::MembraneBounce surface;
         surface.setSurface(corners, x, x, 1.0, Vec3(20, 20, 20), 0.5, false, dilation);
         VesiclePlugin::MembraneBounce::Scratch scratch;
-        for (double cap : {0.15, 0.5}) {
+        for (double cap : {0.15, 0.5, 0.9, 1.4}) {
             for (int k = 0; k < 4000; k++) {
                 // Above the interior of the first patch, within 1 nm of it (either side).
                 const double above[3] = {3 + 4 * uniform(random), 3 + 4 * uniform(random), 4 + 2 * uniform(random)};
