@@ -68,6 +68,15 @@ def time_per_interval(integrator, warmup, intervals):
     return elapsed / intervals, (integrator.getNumSubdividedSteps() - h0) / (intervals * steps)
 
 
+def shapes_of(args):
+    """The vesicles to time: the prepared one of --vesicle, else a sphere per --vertices."""
+    if args.vesicle:
+        from openmmvesicle import io
+        x, t, _ = io.load_vesicle(args.vesicle)
+        return [(builders.align(x), t)]
+    return [builders.sphere(n) for n in args.vertices]
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--vertices", type=int, nargs="+", default=[642])
@@ -85,9 +94,21 @@ def main():
                         "instead of spheres")
     p.add_argument("--mass", type=float, default=1.0, help="vertex mass in amu (default 1, the solvent's)")
     p.add_argument("--steps", type=int, default=20, help="MD steps per collision interval (default 20: dt = h/20)")
+    p.add_argument("--coupled-only", action="store_true",
+                   help="time only the vesicle in the solvent (no solvent-only and membrane-alone runs): for "
+                        "alternating two builds or switches quickly")
     args = p.parse_args()
     box = tuple(args.box)
     rate = args.shear / 80.6
+    if args.coupled_only:
+        for x, t in shapes_of(args):
+            ctx, integ = make_context(box, len(x), rate, args.threads, args.platform, args.flip_rate, args.seed, (x, t),
+                                      args.energy_tolerance, args.mass, args.steps)
+            coupled, halvings = time_per_interval(integ, 5, args.intervals)
+            print("%5d vertices in the solvent, %s %d thread(s): %.2f ms per collision interval, %.2f halvings per MD "
+                  "step" % (len(x), args.platform, args.threads, 1e3 * coupled, halvings), flush=True)
+            del ctx, integ
+        return
     ctx, integ = make_context(box, 0, 0.0, args.threads, args.platform, args.flip_rate, args.seed, steps=args.steps)
     n_solvent = integ.getNumSolventParticles()
     rest_time, _ = time_per_interval(integ, 5, args.intervals)
@@ -101,12 +122,7 @@ def main():
         1e3 * rest_time, n_solvent / rest_time))
     print("solvent only: %.2f ms per collision interval (%.3g particle updates/s; in shear, %.2f times at rest)" % (
         1e3 * solvent_time, n_solvent / solvent_time, solvent_time / rest_time))
-    shapes = [builders.sphere(n) for n in args.vertices]
-    if args.vesicle:
-        from openmmvesicle import io
-        x, t, _ = io.load_vesicle(args.vesicle)
-        shapes = [(builders.align(x), t)]
-    for x, t in shapes:
+    for x, t in shapes_of(args):
         n = len(x)
         ctx, integ = make_context(box, n, rate, args.threads, args.platform, args.flip_rate, args.seed, (x, t),
                                   args.energy_tolerance, args.mass, args.steps)
