@@ -28,6 +28,10 @@ constexpr int SELECTION_DILATION = 3;
 // most STEP_CLEARANCE_CAP nm: a particle that far waits to the interval's end, and a smaller look-up is cheaper.
 constexpr double STEP_CLEARANCE_SPARE = 1.25;
 constexpr double STEP_CLEARANCE_CAP = 0.5;
+// No near particle keeps a clearance above MARGIN: a flip changes the surface only inside its tetrahedron, and
+// the veto lowers the clearances of the near particles within MARGIN of it (Veto::forbids); one farther away
+// is then at least MARGIN from the new triangles, and so no nearer to them than its clearance claims.
+static_assert(STEP_CLEARANCE_CAP <= MARGIN, "a clearance kept after a step must not exceed the flips' reach");
 // The most vertex snapshots kept (one per MD step since the near particles were chosen): beyond, they are chosen
 // again, so that memory and the per-step update stay bounded however many MD steps a collision interval has.
 constexpr size_t MAX_SNAPSHOTS = 64;
@@ -126,9 +130,9 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
             if (clearance >= farthest)
                 continue;
             // It waits with the others for as long as its path plus the membrane's motion cannot reach across the
-            // clearance it has now.
+            // clearance it has now (at most MARGIN: see STEP_CLEARANCE_CAP).
             w.candidates.push_back(i);
-            w.clearances.push_back(clearance);
+            w.clearances.push_back(std::min(clearance, MARGIN));
             w.speeds.push_back(pathSpeed);
         }
     });
@@ -392,6 +396,8 @@ void MembraneCoupling::readCheckpoint(std::istream& in, int numSystemParticles) 
         if (!(nearPathSpeed[q] >= 0 && nearPathSpeed[q] <= 3 * limit) || std::isnan(nearClearance[q]) ||
             nearSnapshot[q] < 0 || nearSnapshot[q] >= (int) snapshotTime.size())
             throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent)");
+    for (double& c : nearClearance)
+        c = std::min(c, MARGIN); // (a checkpoint of an older build may hold more: see STEP_CLEARANCE_CAP)
     if (!(flipHeight >= 0 && std::isfinite(flipHeight)))
         throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (near-membrane solvent margins)");
     for (const Vec3& r : snapshotX)

@@ -693,6 +693,69 @@ TEST(MembraneBounce, ClearanceIsTheDistanceToTheNearestTriangle) {
     }
 }
 
+// The clearances the near solvent keeps stay lower bounds of the distance to the membrane through bond flips.
+// A bumpy 8 x 8 nm patch (vertices 0.35 nm up or down at random) in solvent at kT = 1.7, h = 0.4 ps, so that
+// many near particles move farther than the 0.5 nm margin in an interval; every diagonal of the patch is offered
+// as a flip to the veto, and after each allowed flip (the corners changed as MPCDStep changes them) every near
+// particle's clearance must be at most its exact distance to the triangles then. A flip moves the surface by up to
+// its tetrahedron's height (here up to ~0.5 nm), so a clearance from before the flip can overstate the distance.
+TEST(MembraneCoupling, ClearancesStayLowerBoundsThroughFlips) {
+    std::mt19937 random(17);
+    std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+    const int n = 9; // vertices per side
+    std::vector<Vec3> x;
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++)
+            x.push_back(Vec3(3.0 + i, 3.0 + j, 7.0 + 0.35 * uniform(random)));
+    std::vector<int> corners;
+    for (int j = 0; j + 1 < n; j++)
+        for (int i = 0; i + 1 < n; i++) {
+            const int a = n * j + i, b = a + 1, c = a + n, d = c + 1;
+            corners.insert(corners.end(), {a, b, d, a, d, c});
+        }
+    MPCDIntegrator integrator(1.7, 0.4, 130 * M_PI / 180, 0.02);
+    integrator.setSolventDensity(10);
+    integrator.setRandomNumberSeed(3);
+    VesiclePlugin::MPCDSolvent solvent;
+    solvent.initialize(VesiclePlugin::MPCDSettings::fromIntegrator(integrator), Vec3(14, 14, 14), {}, {});
+    VesiclePlugin::MembraneCoupling coupling;
+    VesiclePlugin::FlipVeto& veto = coupling.flipVeto(solvent);
+    VesiclePlugin::Executor serial;
+    coupling.beginInterval(solvent, corners, x, false, serial);
+    auto distance = [&](const Vec3& p) {
+        double best = INFINITY;
+        for (size_t t = 0; t < corners.size(); t += 3)
+            best = std::min(best, VesicleTest::pointTriangleDistance(p, x[corners[t]], x[corners[t + 1]], x[corners[t + 2]]));
+        return best;
+    };
+    int allowed = 0, checked = 0;
+    double beyondMargin = 0;
+    for (int q = 0; q + 1 < (int) corners.size() / 3; q += 2) {
+        // The quad's triangles (a, b, d) and (a, d, c): bond a-d, replaced by b-c.
+        const int a = corners[3 * q], b = corners[3 * q + 1], d = corners[3 * q + 2], c = corners[3 * q + 5];
+        if (veto.forbids(x[a], x[d], x[b], x[c]))
+            continue;
+        allowed++;
+        const int flipped[6] = {a, b, c, b, d, c};
+        std::copy(flipped, flipped + 6, corners.begin() + 3 * q);
+        coupling.setCorners(corners);
+        std::vector<int> near;
+        std::vector<double> clearances;
+        coupling.nearClearances(near, clearances);
+        const VesiclePlugin::mpcd::ParticleArrays p = solvent.particles();
+        for (size_t k = 0; k < near.size(); k++) {
+            const Vec3 r(p.x[near[k]], p.y[near[k]], p.z[near[k]]);
+            const double exact = distance(r);
+            ASSERT_LE(clearances[k], exact + 1e-9) << "flip " << allowed << ", particle at distance " << exact;
+            checked++;
+            beyondMargin = std::max(beyondMargin, exact);
+        }
+    }
+    EXPECT_GT(allowed, 10);
+    EXPECT_GT(checked, 10000);
+    EXPECT_GT(beyondMargin, 0.6); // near particles farther than the margin were there to check
+}
+
 // One contact, by hand: a solvent particle (m = 2.5) meets a triangle at barycentric weights (0.2, 0.3, 0.5) of
 // vertices with masses 1.3, 4.0, 7.0 and their own velocities. The effective mass of the contact point is
 // M = 1 / sum w_k^2 / m_k, J = -2 mu (u - sum w_k v_k) with mu = m M / (m + M); each vertex's velocity changes by

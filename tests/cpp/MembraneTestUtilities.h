@@ -70,6 +70,23 @@ inline void icosphere(int subdivisions, std::vector<Vec3>& vertices, std::vector
     }
 }
 
+/** The distance from p to the triangle abc: to its plane where p projects inside it, else to the nearest edge. */
+inline double pointTriangleDistance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+    auto segment = [&](const Vec3& u, const Vec3& v) {
+        const Vec3 e = v - u;
+        const double s = std::max(0.0, std::min(1.0, (p - u).dot(e) / e.dot(e)));
+        const Vec3 d = p - (u + e * s);
+        return std::sqrt(d.dot(d));
+    };
+    const Vec3 n = (b - a).cross(c - a);
+    const double height = (p - a).dot(n) / std::sqrt(n.dot(n));
+    const Vec3 q = p - n * ((p - a).dot(n) / n.dot(n)); // p projected onto the plane
+    const double s0 = (b - a).cross(q - a).dot(n), s1 = (c - b).cross(q - b).dot(n), s2 = (a - c).cross(q - c).dot(n);
+    if (s0 >= 0 && s1 >= 0 && s2 >= 0)
+        return std::abs(height);
+    return std::min(segment(a, b), std::min(segment(b, c), segment(c, a)));
+}
+
 inline double meshArea(const std::vector<Vec3>& x, const std::vector<Triangle>& tris) {
     double area = 0;
     for (const Triangle& t : tris) {

@@ -74,6 +74,14 @@ public:
      */
     static OpenMM::Vec3 exchange(OpenMM::Vec3& u, double mass, const MembraneBounce::Contact& contact,
                                  std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses);
+    /**
+     * The near particles (storage indices) and the clearance each keeps: a lower bound on its distance (nm) from
+     * every triangle, at the time its stored position is at (for tests).
+     */
+    void nearClearances(std::vector<int>& particles, std::vector<double>& clearances) const {
+        particles = near;
+        clearances = nearClearance;
+    }
     /** The number of contacts of solvent particles with membranes so far. */
     long long numBounces() const { return bounces; }
     /** The veto for bond flips: a flip is forbidden when a solvent particle lies in the tetrahedron it sweeps. */
