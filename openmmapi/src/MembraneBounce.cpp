@@ -143,6 +143,7 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
     cellStart.clear();
     cellTriangles.clear();
     reachDilation = 0;
+    uniqueReach_ = INFINITY;
     if (corners.empty())
         return;
     a0 = start;
@@ -216,6 +217,12 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
         }
     centre = (lo + hi) * 0.5;
     checkFits(lo, hi, box, shearedZ);
+    // Within this distance of the membrane's box a particle has one periodic image (the one nearest the box's
+    // centre, which mayHit(), clearance() and bounce() take): any other is farther, as is any path across a sheared
+    // z boundary.
+    for (int d = 0; d < 3; d++)
+        uniqueReach_ = std::min(uniqueReach_, d == 2 && shearedZ ? std::min(lo[2], box[2] - hi[2])
+                                                                  : 0.5 * (box[d] - (hi[d] - lo[d])));
     nx = (int) ((hi[0] - lo[0]) * inverseCell) + 1;
     ny = (int) ((hi[1] - lo[1]) * inverseCell) + 1;
     nz = (int) ((hi[2] - lo[2]) * inverseCell) + 1;

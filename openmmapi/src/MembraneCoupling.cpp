@@ -7,6 +7,7 @@
 #include <cmath>
 #include <istream>
 #include <ostream>
+#include <sstream>
 #include <type_traits>
 
 using namespace VesiclePlugin;
@@ -110,6 +111,7 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
     if (corners.empty())
         return;
     const double remaining = solvent.collisionTime() - elapsed, allowance = speedAllowance(solvent, remaining);
+    const double unique = surface.uniqueReach();
     mpcd::ParticleArrays p = solvent.particles();
     if ((int) nearestTriangle.size() != p.count)
         nearestTriangle.assign(p.count, -1);
@@ -124,11 +126,20 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
             // triangle than its path and the margin cannot meet it before then (the cell masks rule out most).
             const double pathSpeed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) + allowance;
             const double farthest = pathSpeed * remaining + MARGIN;
-            if (!surface.mayHit(r, farthest))
-                continue;
-            const double clearance = surface.clearance(r, farthest, w.scratch, &nearestTriangle[i]);
-            if (clearance >= farthest)
-                continue;
+            double clearance;
+            if (farthest < unique) {
+                if (!surface.mayHit(r, farthest))
+                    continue;
+                clearance = surface.clearance(r, farthest, w.scratch, &nearestTriangle[i]);
+                if (clearance >= farthest)
+                    continue;
+            }
+            else {
+                // So fast (or the membrane so near its periodic image) that another image of the particle than
+                // the one looked at may come within reach: near, with no more clearance than that image could
+                // have (uniqueReach).
+                clearance = std::min(unique, surface.clearance(r, unique, w.scratch, &nearestTriangle[i]));
+            }
             // It waits with the others for as long as its path plus the membrane's motion cannot reach across the
             // clearance it has now (at most MARGIN: see STEP_CLEARANCE_CAP).
             w.candidates.push_back(i);
@@ -143,6 +154,15 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
         nearPathSpeed.insert(nearPathSpeed.end(), w.speeds.begin(), w.speeds.end());
     }
     nearSnapshot.assign(near.size(), 0);
+}
+
+std::string MembraneCoupling::farPathMessage(double path, double unique) {
+    std::ostringstream m;
+    m << "MPCDIntegrator: a solvent particle near a membrane can move " << path << " nm in one MD step, as far as "
+      << "the membrane is from its own periodic image or from a Lees-Edwards boundary (" << unique << " nm), so its "
+      << "contacts with the membrane could be missed: use a smaller step size (more MD steps per collision) or a "
+      << "larger box";
+    return m.str();
 }
 
 double MembraneCoupling::speedAllowance(const MPCDSolvent& solvent, double remaining) {
@@ -226,6 +246,8 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
     //    the kick). A particle that met nothing is done: into the box, its clearance at the step's end (3).
     const mpcd::LeesEdwards& le = solvent.leesEdwards();
     const double offset = le.offset(box, solvent.intervalStart() + tEnd), leJump = le.velocityJump(box);
+    // A path in one step shorter than this can meet only the image of the membrane that bounce() looks at.
+    const double unique = surface.uniqueReach();
     const int numThreads = solvent.withGeometry([&](const auto& geometry) {
         using G = std::decay_t<decltype(geometry)>;
         return inRanges(executor, (int) near.size(), MIN_NEAR_FOR_THREADS, [&](Work& w, int begin, int stop) {
@@ -242,6 +264,8 @@ void MembraneCoupling::streamStep(MPCDSolvent& solvent, const std::vector<Vec3>&
                 const int s = snapshotOf[n];
                 if (speed[n] * (tEnd - start[s]) + moved[s] < clearance[n])
                     continue;
+                if (!(speed[n] * dt < unique))
+                    throw OpenMM::OpenMMException(farPathMessage(speed[n] * dt, unique));
                 w.due.push_back(n);
                 const size_t contactsBefore = w.contacts.size();
                 const int i = near[n];

@@ -756,6 +756,58 @@ TEST(MembraneCoupling, ClearancesStayLowerBoundsThroughFlips) {
     EXPECT_GT(beyondMargin, 0.6); // near particles farther than the margin were there to check
 }
 
+// A particle whose path in an interval is longer than the membrane's distance from its own periodic image may
+// reach the membrane through another image than the one the triangle searches look at. A patch tilted along x
+// (z from 3.25 at x = 1 to 6.75 at x = 8) in a 10 nm box: its periodic image is 3 nm away along x (uniqueReach
+// 1.5 nm). A particle at x = 9.4 moving +x at 3 nm/ps, at the height of the patch's x = 1 edge, is 3.5 nm from
+// the patch where the searches look and 1.6 nm from it through the boundary; with h = 0.5 ps its path in the
+// interval (1.5 nm) plus the margin covers that: it must be near. With one MD step per collision its path in a
+// step could reach the other image, which the bounce test does not look at: the step raises an OpenMMException
+// naming that, rather than let it through; with 20 steps per collision it streams.
+TEST(MembraneCoupling, APathLongerThanTheGapToTheMembranesImageIsNotMissed) {
+    const int n = 8;
+    std::vector<Vec3> x;
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++)
+            x.push_back(Vec3(1.0 + i, 2.0 + j * 6.0 / (n - 1), 3.25 + 0.5 * i));
+    std::vector<int> corners;
+    for (int j = 0; j + 1 < n; j++)
+        for (int i = 0; i + 1 < n; i++) {
+            const int a = n * j + i, b = a + 1, c = a + n, d = c + 1;
+            corners.insert(corners.end(), {a, b, d, a, d, c});
+        }
+    const std::vector<double> r0 = {9.4, 5.0, 3.3}, v0 = {3.0, 0.0, 0.0};
+    std::vector<Vec3> velocities(x.size());
+    const std::vector<double> masses(x.size(), 1.0);
+    for (int steps : {20, 1}) {
+        MPCDIntegrator integrator(1.0, 0.5, 130 * M_PI / 180, 0.5 / steps);
+        VesiclePlugin::MPCDSolvent solvent;
+        solvent.initialize(VesiclePlugin::MPCDSettings::fromIntegrator(integrator), Vec3(10, 10, 10), r0, v0);
+        VesiclePlugin::MembraneCoupling coupling;
+        coupling.flipVeto(solvent);
+        VesiclePlugin::Executor serial;
+        coupling.beginInterval(solvent, corners, x, false, serial);
+        std::vector<int> near;
+        std::vector<double> clearances;
+        coupling.nearClearances(near, clearances);
+        ASSERT_EQ(near.size(), 1u) << "the particle is near (" << steps << " steps per collision)";
+        EXPECT_LE(clearances[0], 0.5);
+        if (steps == 20)
+            EXPECT_NO_THROW(coupling.streamStep(solvent, x, x, 0.5 / steps, 0.5 / steps, velocities, masses, serial));
+        else
+            EXPECT_THROW(
+                {
+                    try {
+                        coupling.streamStep(solvent, x, x, 0.5, 0.5, velocities, masses, serial);
+                    } catch (const OpenMM::OpenMMException& e) {
+                        EXPECT_NE(std::string(e.what()).find("periodic image"), std::string::npos) << e.what();
+                        throw;
+                    }
+                },
+                OpenMM::OpenMMException);
+    }
+}
+
 // One contact, by hand: a solvent particle (m = 2.5) meets a triangle at barycentric weights (0.2, 0.3, 0.5) of
 // vertices with masses 1.3, 4.0, 7.0 and their own velocities. The effective mass of the contact point is
 // M = 1 / sum w_k^2 / m_k, J = -2 mu (u - sum w_k v_k) with mu = m M / (m + M); each vertex's velocity changes by

@@ -70,6 +70,12 @@ public:
     double clearance(const double* p0, double cap, Scratch& scratch, int* hint = nullptr) const;
     bool empty() const { return corners.empty(); }
     /**
+     * How far (nm, at least 1: checkFits()) a point can be from the membrane's bounding box with a single periodic
+     * image within that distance of it (the one that mayHit(), clearance() and bounce() look at; any other image, and
+     * any path across a sheared z boundary, is at least this far from every triangle).
+     */
+    double uniqueReach() const { return uniqueReach_; }
+    /**
      * Raise an OpenMMException if a membrane whose vertices span the box [lo, hi] is too large for the periodic
      * box (the solvent near it would meet its periodic image), or reaches a sheared (Lees–Edwards) z boundary.
      */
@@ -136,6 +142,7 @@ private:
     // within[k - 1][c]: whether a cell within k cells of c (along every axis) holds a triangle, k = 1 ... reachDilation
     std::vector<std::vector<char>> within;
     double inverseBox[3] = {1, 1, 1};
+    double uniqueReach_ = INFINITY;
     // Per triangle, for the quick rejections (one record, read together): the box it sweeps in the step, its
     // unit normal and plane offset at the step's start, the largest speed of its vertices.
     struct Quick {

@@ -7,6 +7,7 @@
 #include "internal/MembraneCalculator.h"
 #include "openmm/Vec3.h"
 #include <iosfwd>
+#include <string>
 #include <vector>
 
 namespace VesiclePlugin {
@@ -97,6 +98,8 @@ private:
      * is at most (|v| + this) t.
      */
     static double speedAllowance(const MPCDSolvent& solvent, double remaining);
+    /** The error for a near particle whose path in one MD step may reach another periodic image of the membrane. */
+    static std::string farPathMessage(double path, double unique);
     /** Bring near entry n to the latest snapshot's time (freely: it cannot have met the membrane). */
     void bringUp(MPCDSolvent& solvent, size_t n);
     /**
