@@ -136,9 +136,9 @@ void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& pos
             }
             else {
                 // So fast (or the membrane so near its periodic image) that another image of the particle than
-                // the one looked at may come within reach: near, with no more clearance than that image could
-                // have (uniqueReach).
-                clearance = std::min(unique, surface.clearance(r, unique, w.scratch, &nearestTriangle[i]));
+                // the one looked at may come within reach: near, whatever that image's distance. (Every other
+                // image is at least uniqueReach >= 1 nm away, more than the MARGIN it keeps at most.)
+                clearance = surface.clearance(r, MARGIN, w.scratch, &nearestTriangle[i]);
             }
             // It waits with the others for as long as its path plus the membrane's motion cannot reach across the
             // clearance it has now (at most MARGIN: see STEP_CLEARANCE_CAP).
