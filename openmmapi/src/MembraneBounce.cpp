@@ -7,6 +7,28 @@
 using namespace VesiclePlugin;
 using OpenMM::Vec3;
 
+MembraneBounce::Bound MembraneBounce::Bound::of(const Vec3& a, const Vec3& b, const Vec3& c) {
+    Bound t;
+    t.centroid = (a + b + c) / 3.0;
+    double r2 = 0;
+    for (const Vec3* x : {&a, &b, &c}) {
+        const Vec3 d = *x - t.centroid;
+        r2 = std::max(r2, d.dot(d));
+    }
+    t.radius = std::sqrt(r2);
+    const Vec3 m = (b - a).cross(c - a);
+    const double mLength = std::sqrt(m.dot(m));
+    t.normal = mLength > 0 ? m / mLength : Vec3();
+    t.offset = t.normal.dot(a);
+    t.a = a;
+    t.ab = b - a;
+    t.ac = c - a;
+    t.abab = t.ab.dot(t.ab);
+    t.abac = t.ab.dot(t.ac);
+    t.acac = t.ac.dot(t.ac);
+    return t;
+}
+
 namespace {
 
 // The distance (nm) from a triangle at which a bounced particle is left, and the most bounces in one step.
@@ -186,24 +208,7 @@ void MembraneBounce::setSurface(const std::vector<int>& newCorners, const std::v
             q.offset = q.normal.dot(start[c[0]]);
             q.speed = std::sqrt(std::max({da[c[0]].dot(da[c[0]]), da[c[1]].dot(da[c[1]]), da[c[2]].dot(da[c[2]])}));
             // For clearance(): the triangle at the step's end, its plane and bounding sphere.
-            Bound& b = bound[t];
-            b.centroid = (end[c[0]] + end[c[1]] + end[c[2]]) / 3.0;
-            double r2 = 0;
-            for (int k = 0; k < 3; k++) {
-                const Vec3 d = end[c[k]] - b.centroid;
-                r2 = std::max(r2, d.dot(d));
-            }
-            b.radius = std::sqrt(r2);
-            const Vec3 m = (end[c[1]] - end[c[0]]).cross(end[c[2]] - end[c[0]]);
-            const double mLength = std::sqrt(m.dot(m));
-            b.normal = mLength > 0 ? m / mLength : Vec3();
-            b.offset = b.normal.dot(end[c[0]]);
-            b.a = end[c[0]];
-            b.ab = end[c[1]] - end[c[0]];
-            b.ac = end[c[2]] - end[c[0]];
-            b.abab = b.ab.dot(b.ab);
-            b.abac = b.ab.dot(b.ac);
-            b.acac = b.ac.dot(b.ac);
+            bound[t] = Bound::of(end[c[0]], end[c[1]], end[c[2]]);
         }
         partLo[part] = plo;
         partHi[part] = phi;

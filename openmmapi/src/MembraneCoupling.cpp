@@ -33,6 +33,9 @@ constexpr double STEP_CLEARANCE_CAP = 0.5;
 // the veto lowers the clearances of the near particles within MARGIN of it (Veto::forbids); one farther away
 // is then at least MARGIN from the new triangles, and so no nearer to them than its clearance claims.
 static_assert(STEP_CLEARANCE_CAP <= MARGIN, "a clearance kept after a step must not exceed the flips' reach");
+// A flip's bound on how far it moved the surface is refined (Veto: addFlipBound) only beyond this (nm) or the
+// largest bound so far: below, the work costs more than the margin it would leave.
+constexpr double FLIP_ENOUGH = 0.1;
 // The most vertex snapshots kept (one per MD step since the near particles were chosen): beyond, they are chosen
 // again, so that memory and the per-step update stay bounded however many MD steps a collision interval has.
 constexpr size_t MAX_SNAPSHOTS = 64;
@@ -83,6 +86,7 @@ void MembraneCoupling::addSnapshot(const std::vector<Vec3>& positions, double t)
 void MembraneCoupling::select(MPCDSolvent& solvent, const std::vector<Vec3>& positions, double elapsed,
                               Executor& executor) {
     generation++;
+    selections++;
     flipHeight = 0;
     // Bring the particles that have their own times to the present (freely: none of them can have met the
     // membrane since its last step), then the bulk: everything is at the present and the near particles are
@@ -406,6 +410,7 @@ void MembraneCoupling::readCheckpoint(std::istream& in, int numSystemParticles) 
     checkpoint::readVector(in, snapshotX, (int64_t) snapshotTime.size() * (int64_t) vertices.size());
     checkpoint::read(in, flipHeight);
     checkpoint::read(in, bounces);
+    flipSelection = -1; // the next flips are at another time than those before the checkpoint
     if (reach.size() != snapshotTime.size() || snapshotX.size() != snapshotTime.size() * vertices.size() ||
         (snapshotTime.empty() && !near.empty()))
         throw OpenMMException("MPCDIntegrator: the checkpoint is corrupt (vertex snapshots)");
@@ -513,35 +518,55 @@ bool MembraneCoupling::Veto::forNearby(const Vec3& i, const Vec3& j, const Vec3&
     return false;
 }
 
-bool MembraneCoupling::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
+double MembraneCoupling::flipDisplacementBound(const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
+    // A point p of the new triangle (k, i, l) is a i + (1 - a) q with q on kl. With m any point of ij and c any
+    // of kl, q has a partner q' on the path k-m-l (which lies in the old triangles: k-m in (i, j, k), m-l in
+    // (j, i, l)) at most |c - m| away (q = k + t (c - k) pairs with k + t (m - k), and likewise from l), and
+    // a i + (1 - a) q' lies in the old triangle that holds q' and i, at most (1 - a)|c - m| from p; the same with
+    // j for (l, j, k). So any pair (m, c) bounds the displacement, the nearest pair best: the lines' nearest
+    // points, held to the segments, refined by projecting each onto the other segment.
+    const Vec3 u = j - i, w = l - k, r = i - k;
+    const double a = u.dot(u), b = u.dot(w), cc = w.dot(w), d = u.dot(r), e = w.dot(r);
+    auto clamp = [](double x) { return std::isfinite(x) ? std::min(1.0, std::max(0.0, x)) : 0.0; };
+    const double den = a * cc - b * b;
+    double s = den > 1e-12 * a * cc ? clamp((b * e - cc * d) / den) : 0.0;
+    double t = cc > 0 ? clamp((b * s + e) / cc) : 0.0;
+    s = a > 0 ? clamp((b * t - d) / a) : 0.0;
+    t = cc > 0 ? clamp((b * s + e) / cc) : 0.0;
+    const Vec3 gap = (i + u * s) - (k + w * t);
+    return std::sqrt(gap.dot(gap));
+}
+
+bool MembraneCoupling::Veto::forbids(const int (&particles)[4], const Vec3& i, const Vec3& j, const Vec3& k,
+                                     const Vec3& l) {
     MembraneCoupling& c = *coupling;
-    if (c.solvent_ == nullptr || c.near.empty())
+    if (c.solvent_ == nullptr)
         return false;
-    // The waiting particles are where they were at their own times: bring them all to the present.
-    if (upToDate != c.generation) {
-        const int latest = (int) c.snapshotTime.size() - 1;
-        bool moved = false;
-        for (size_t n = 0; n < c.near.size(); n++)
-            if (c.nearSnapshot[n] != latest && (c.nearSnapshot[n] > 0 || c.nearTime > c.solvent_->streamedTime())) {
-                c.bringUp(*c.solvent_, n);
-                moved = true;
-            }
-        if (moved)
-            c.generation++;
-        upToDate = c.generation;
-    }
-    auto orient = [](const Vec3& a, const Vec3& b, const Vec3& e, const Vec3& d) { return (b - a).cross(e - a).dot(d - a); };
-    const double volume = orient(i, j, k, l);
-    const bool inside = forNearby(i, j, k, l, 0.0, [&](int, const Vec3& r) {
-        // Inside the tetrahedron: on the same side of each face as the opposite vertex.
-        const double s0 = orient(r, j, k, l), s1 = orient(i, r, k, l), s2 = orient(i, j, r, l), s3 = orient(i, j, k, r);
-        return volume > 0 ? (s0 >= 0 && s1 >= 0 && s2 >= 0 && s3 >= 0) : (s0 <= 0 && s1 <= 0 && s2 <= 0 && s3 <= 0);
-    });
-    if (inside)
-        return true;
-    // Allowed. The new triangles lie in the tetrahedron: a waiting particle is now at least as far from the
-    // surface as from the tetrahedron's bounding box.
-    {
+    if (!c.near.empty()) {
+        // The waiting particles are where they were at their own times: bring them all to the present.
+        if (upToDate != c.generation) {
+            const int latest = (int) c.snapshotTime.size() - 1;
+            bool moved = false;
+            for (size_t n = 0; n < c.near.size(); n++)
+                if (c.nearSnapshot[n] != latest && (c.nearSnapshot[n] > 0 || c.nearTime > c.solvent_->streamedTime())) {
+                    c.bringUp(*c.solvent_, n);
+                    moved = true;
+                }
+            if (moved)
+                c.generation++;
+            upToDate = c.generation;
+        }
+        auto orient = [](const Vec3& a, const Vec3& b, const Vec3& e, const Vec3& d) { return (b - a).cross(e - a).dot(d - a); };
+        const double volume = orient(i, j, k, l);
+        const bool inside = forNearby(i, j, k, l, 0.0, [&](int, const Vec3& r) {
+            // Inside the tetrahedron: on the same side of each face as the opposite vertex.
+            const double s0 = orient(r, j, k, l), s1 = orient(i, r, k, l), s2 = orient(i, j, r, l), s3 = orient(i, j, k, r);
+            return volume > 0 ? (s0 >= 0 && s1 >= 0 && s2 >= 0 && s3 >= 0) : (s0 <= 0 && s1 <= 0 && s2 <= 0 && s3 <= 0);
+        });
+        if (inside)
+            return true;
+        // Allowed. The new triangles lie in the tetrahedron: a waiting particle is now at least as far from the
+        // surface as from the tetrahedron's bounding box.
         Vec3 lo = i, hi = i;
         for (const Vec3& x : {j, k, l})
             for (int d = 0; d < 3; d++) {
@@ -558,17 +583,149 @@ bool MembraneCoupling::Veto::forbids(const Vec3& i, const Vec3& j, const Vec3& k
             return false;
         });
     }
-    // For the particles not chosen: the flip moves the surface from faces ijk, jil of the tetrahedron to faces
-    // ikl, jlk, by at most its height, the distance between the lines ij and kl.
-    const Vec3 normal = (j - i).cross(l - k);
-    const double length = std::sqrt(normal.dot(normal));
-    double height;
-    if (length > 1e-12 * (j - i).dot(j - i))
-        height = std::abs((k - i).dot(normal)) / length;
-    else {
-        const Vec3 u = (j - i) / std::sqrt((j - i).dot(j - i)), w = k - i;
-        height = std::sqrt(std::max(0.0, w.dot(w) - w.dot(u) * w.dot(u)));
-    }
-    c.flipHeight = std::max(c.flipHeight, height);
+    // For the particles not chosen: how far the surface may now be from where it was at the choice (none without
+    // solvent: then the coupling has no vertices, whatever corners the flips gave it).
+    if (!c.vertices.empty() && c.solvent_->numParticles() > 0)
+        c.addFlipBound(particles, i, j, k, l);
     return false;
+}
+
+void MembraneCoupling::Veto::beginFlips(const std::vector<Vec3>& positions) {
+    coupling->flipPositions = &positions;
+}
+
+void MembraneCoupling::addFlipBound(const int (&particles)[4], const Vec3& i, const Vec3& j, const Vec3& k,
+                                    const Vec3& l) {
+    // The flips before a step (one sweep per MembraneForce) all happen at one time. Their reference is the
+    // surface before them, at the vertices' present positions: it is within flipHeight (the flips of earlier
+    // times) plus the vertices' motion since the choice (reach[0]) of the surface then.
+    const long long snapshots = (long long) snapshotTime.size();
+    if (flipSelection != selections || flipSnapshots != snapshots) {
+        flipSelection = selections;
+        flipSnapshots = snapshots;
+        flipBase = flipHeight;
+        flipMade.clear();
+        flipBefore = corners;
+        flipBeforeBound.clear();
+        flipAroundStart.clear();
+    }
+    auto key = [](int a, int b, int d) {
+        std::array<int, 3> t = {a, b, d};
+        std::sort(t.begin(), t.end());
+        return t;
+    };
+    auto madeBound = [&](const std::array<int, 3>& t) {
+        const auto found = flipMade.find(t);
+        return found == flipMade.end() ? 0.0 : found->second;
+    };
+    const int pi = particles[0], pj = particles[1], pk = particles[2], pl = particles[3];
+    // Each triangle made by these flips keeps a bound on its distance from the surface before them. The new
+    // triangles are within flipDisplacementBound of the old ones, and so within that plus the old ones' bounds
+    // (0 for triangles there before): flips one after another on shared triangles add up. Where that sum could
+    // raise flipHeight, each new triangle is compared with the surface before itself, and the smaller bound kept.
+    const double chain = flipDisplacementBound(i, j, k, l) + std::max(madeBound(key(pi, pj, pk)), madeBound(key(pi, pj, pl)));
+    const double enough = std::max(FLIP_ENOUGH, flipHeight - flipBase - 2 * reach0());
+    double bound1 = chain, bound2 = chain;
+    if (chain > enough) {
+        if (flipPositions == nullptr)
+            throw OpenMM::OpenMMException("MPCDIntegrator: internal error (bond flips without the positions)");
+        bound1 = std::min(chain, gapToSurfaceBefore({pk, pi, pl}, enough));
+        bound2 = std::min(chain, gapToSurfaceBefore({pl, pj, pk}, std::max(enough, bound1)));
+    }
+    flipMade[key(pk, pi, pl)] = bound1;
+    flipMade[key(pl, pj, pk)] = bound2;
+    // A triangle made now moves on with its vertices, which may move back: from the choice to a later time it
+    // stays within its distance now plus 2 reach[0] (now) plus their motion from the choice to then.
+    flipHeight = std::max(flipHeight, std::max(bound1, bound2) + flipBase + 2 * reach0());
+}
+
+double MembraneCoupling::gapToSurfaceBefore(const std::array<int, 3>& triangle, double enough) {
+    // The surface before the flips near the triangle: the triangles then at its three corners (a subset of the
+    // surface: its distance is at least the surface's). A piece of the triangle is within the largest of its
+    // corners' distances to any one of them (the distance to one triangle is convex), and the best of those
+    // bounds the piece's distance from the surface. A piece whose bound exceeds `enough` (raised to the largest
+    // bound found) is cut into four at its edges' midpoints, at most MAX_CUTS times: the result, the largest
+    // bound of the pieces, is either at most `enough` or what the finest pieces give.
+    const std::vector<Vec3>& x = *flipPositions;
+    if (flipAroundStart.empty()) {
+        // The triangles before at each vertex, and their records.
+        flipAroundStart.assign(vertices.size() + 1, 0);
+        auto slot = [&](int particle) { // -1 for a particle that is not one of the vertices
+            const auto at = std::lower_bound(vertices.begin(), vertices.end(), particle);
+            return at != vertices.end() && *at == particle ? (int) (at - vertices.begin()) : -1;
+        };
+        for (int corner : flipBefore)
+            if (slot(corner) >= 0)
+                flipAroundStart[slot(corner) + 1]++;
+        for (size_t v = 1; v < flipAroundStart.size(); v++)
+            flipAroundStart[v] += flipAroundStart[v - 1];
+        flipAround.resize(flipAroundStart.back());
+        std::vector<int> fill(flipAroundStart.begin(), flipAroundStart.end() - 1);
+        for (size_t q = 0; q < flipBefore.size(); q++)
+            if (slot(flipBefore[q]) >= 0)
+                flipAround[fill[slot(flipBefore[q])]++] = (int) (q / 3);
+        flipBeforeBound.resize(flipBefore.size() / 3);
+        for (size_t t = 0; t < flipBeforeBound.size(); t++) {
+            const int* c = &flipBefore[3 * t];
+            flipBeforeBound[t] = MembraneBounce::Bound::of(x[c[0]], x[c[1]], x[c[2]]);
+        }
+    }
+    std::vector<int> nearby;
+    for (int corner : triangle) {
+        const int v = (int) (std::lower_bound(vertices.begin(), vertices.end(), corner) - vertices.begin());
+        if (v < (int) vertices.size() && vertices[v] == corner)
+            nearby.insert(nearby.end(), flipAround.begin() + flipAroundStart[v], flipAround.begin() + flipAroundStart[v + 1]);
+    }
+    std::sort(nearby.begin(), nearby.end());
+    nearby.erase(std::unique(nearby.begin(), nearby.end()), nearby.end());
+    std::vector<const MembraneBounce::Bound*> before;
+    for (int t : nearby) {
+        const MembraneBounce::Bound& b = flipBeforeBound[t];
+        const Vec3 m = b.ab.cross(b.ac);
+        if (m.dot(m) > 1e-12 * b.abab * b.acac)
+            before.push_back(&b); // (a degenerate triangle is left out: fewer triangles only enlarge the bound)
+    }
+    const size_t n = before.size();
+    if (n == 0) {
+        // Every point of the triangle is within its longest edge of its corners, which lie on the surface.
+        const Vec3 &a = x[triangle[0]], &b = x[triangle[1]], &c = x[triangle[2]];
+        return std::max({enough, MembraneBounce::Bound::length(b - a), MembraneBounce::Bound::length(c - b),
+                         MembraneBounce::Bound::length(a - c)});
+    }
+    constexpr int MAX_CUTS = 5;
+    std::vector<double> gaps; // per point: its distance to each triangle before, n at a time
+    auto gapsAt = [&](const Vec3& p) {
+        const size_t at = gaps.size();
+        for (const MembraneBounce::Bound* b : before)
+            gaps.push_back(b->distance(p, std::abs(b->normal.dot(p) - b->offset)));
+        return at;
+    };
+    struct Piece {
+        Vec3 p[3];
+        size_t g[3];
+        int cuts;
+    };
+    const Vec3 &a = x[triangle[0]], &b = x[triangle[1]], &c = x[triangle[2]];
+    std::vector<Piece> pieces = {Piece{{a, b, c}, {gapsAt(a), gapsAt(b), gapsAt(c)}, 0}};
+    double largest = enough;
+    while (!pieces.empty()) {
+        const Piece s = pieces.back();
+        pieces.pop_back();
+        double best = INFINITY;
+        for (size_t t = 0; t < n; t++)
+            best = std::min(best, std::max({gaps[s.g[0] + t], gaps[s.g[1] + t], gaps[s.g[2] + t]}));
+        if (best <= largest)
+            continue;
+        if (s.cuts == MAX_CUTS) {
+            largest = best;
+            continue;
+        }
+        const Vec3 m01 = (s.p[0] + s.p[1]) * 0.5, m12 = (s.p[1] + s.p[2]) * 0.5, m20 = (s.p[2] + s.p[0]) * 0.5;
+        const size_t h01 = gapsAt(m01), h12 = gapsAt(m12), h20 = gapsAt(m20);
+        pieces.push_back(Piece{{s.p[0], m01, m20}, {s.g[0], h01, h20}, s.cuts + 1});
+        pieces.push_back(Piece{{m01, s.p[1], m12}, {h01, s.g[1], h12}, s.cuts + 1});
+        pieces.push_back(Piece{{m20, m12, s.p[2]}, {h20, h12, s.g[2]}, s.cuts + 1});
+        pieces.push_back(Piece{{m01, m12, m20}, {h01, h12, h20}, s.cuts + 1});
+    }
+    return largest;
 }

@@ -722,6 +722,7 @@ TEST(MembraneCoupling, ClearancesStayLowerBoundsThroughFlips) {
     VesiclePlugin::FlipVeto& veto = coupling.flipVeto(solvent);
     VesiclePlugin::Executor serial;
     coupling.beginInterval(solvent, corners, x, false, serial);
+    veto.beginFlips(x);
     auto distance = [&](const Vec3& p) {
         double best = INFINITY;
         for (size_t t = 0; t < corners.size(); t += 3)
@@ -733,7 +734,7 @@ TEST(MembraneCoupling, ClearancesStayLowerBoundsThroughFlips) {
     for (int q = 0; q + 1 < (int) corners.size() / 3; q += 2) {
         // The quad's triangles (a, b, d) and (a, d, c): bond a-d, replaced by b-c.
         const int a = corners[3 * q], b = corners[3 * q + 1], d = corners[3 * q + 2], c = corners[3 * q + 5];
-        if (veto.forbids(x[a], x[d], x[b], x[c]))
+        if (veto.forbids({a, d, b, c}, x[a], x[d], x[b], x[c]))
             continue;
         allowed++;
         const int flipped[6] = {a, b, c, b, d, c};
@@ -754,6 +755,127 @@ TEST(MembraneCoupling, ClearancesStayLowerBoundsThroughFlips) {
     EXPECT_GT(allowed, 10);
     EXPECT_GT(checked, 10000);
     EXPECT_GT(beyondMargin, 0.6); // near particles farther than the margin were there to check
+}
+
+// How far a bond flip moves the surface: every point of the new triangles (k, i, l), (l, j, k) lies within
+// MembraneCoupling::flipDisplacementBound of the old ones (i, j, k), (j, i, l). Random quads with membrane-like
+// edges (0.67-1.33 nm), many of them skewed, are sampled on a grid of barycentric points. The distance between the
+// lines ij and kl (the tetrahedron's height) is not such a bound for skewed quads: the test counts the quads
+// where it falls short, so that a bound no larger than the height would fail here.
+TEST(MembraneCoupling, AFlipMovesTheSurfaceNoFartherThanItsBound) {
+    std::mt19937 random(23);
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    auto oldDistance = [](const Vec3& p, const Vec3& i, const Vec3& j, const Vec3& k, const Vec3& l) {
+        return std::min(VesicleTest::pointTriangleDistance(p, i, j, k), VesicleTest::pointTriangleDistance(p, j, i, l));
+    };
+    int quads = 0, heightShort = 0;
+    while (quads < 2000) {
+        // i, j on the x axis; k on one side, l on the other, each at a random height above the plane.
+        const double bond = 0.67 + 0.66 * uniform(random);
+        const Vec3 i(0, 0, 0), j(bond, 0, 0);
+        const double phi = 1.6 * (uniform(random) - 0.5);
+        const Vec3 k(bond * (1.6 * uniform(random) - 0.3), 0.5 + 0.8 * uniform(random), 0.6 * (uniform(random) - 0.5));
+        const Vec3 l(bond * (1.6 * uniform(random) - 0.3), -(0.5 + 0.8 * uniform(random)) * std::cos(phi),
+                     -(0.5 + 0.8 * uniform(random)) * std::sin(phi));
+        bool fits = true;
+        for (const Vec3& e : {k - i, k - j, l - i, l - j, k - l}) {
+            const double length = std::sqrt(e.dot(e));
+            fits = fits && length > 0.67 && length < 1.33;
+        }
+        if (!fits)
+            continue;
+        quads++;
+        const double bound = VesiclePlugin::MembraneCoupling::flipDisplacementBound(i, j, k, l);
+        const Vec3 normal = (j - i).cross(l - k);
+        const double height = std::abs((k - i).dot(normal)) / std::sqrt(normal.dot(normal));
+        ASSERT_GE(bound, height - 1e-12);
+        double largest = 0;
+        const int n = 24;
+        for (int a = 0; a <= n; a++)
+            for (int b = 0; a + b <= n; b++) {
+                const double wa = a / (double) n, wb = b / (double) n, wc = 1 - wa - wb;
+                for (const Vec3& p : {i * wa + k * wb + l * wc, j * wa + l * wb + k * wc})
+                    largest = std::max(largest, oldDistance(p, i, j, k, l));
+            }
+        ASSERT_LE(largest, bound + 1e-12) << "quad " << quads << ": bond " << bond << ", k " << k << ", l " << l;
+        if (largest > height + 1e-3)
+            heightShort++;
+    }
+    EXPECT_GT(heightShort, 5);
+    // A rhombus folded along ij: the lines' nearest points lie on both segments, and the bound is the height.
+    const Vec3 i(0, 0, 0), j(1, 0, 0), k(0.5, 0.8, 0.1), l(0.5, -0.8, 0.1);
+    EXPECT_NEAR(VesiclePlugin::MembraneCoupling::flipDisplacementBound(i, j, k, l), 0.1, 1e-12);
+}
+
+// Flips that follow each other on shared triangles move the surface by up to the sum of their displacements, not
+// the largest. A pit: a vertex 1 nm below a ring of 8 vertices of radius 1.1 nm; its bonds to the ring are flipped
+// one after another (each flip's old triangles include one the flip before made), and the triangles come to span
+// the pit. After each flip every point of every triangle must lie within the coupling's flip displacement of the
+// pit as it was; after the third the surface has moved farther than any single flip's bound, so that keeping the
+// largest alone would fail here. The solvent (0.02 per cell) leaves the tetrahedra empty.
+TEST(MembraneCoupling, FlipsOneAfterAnotherAddTheirDisplacements) {
+    const int ring = 8;
+    const double radius = 1.1, depth = 1.0;
+    std::vector<Vec3> x = {Vec3(7, 7, 7 - depth)};
+    for (int a = 0; a < ring; a++)
+        x.push_back(Vec3(7 + radius * std::cos(2 * M_PI * a / ring), 7 + radius * std::sin(2 * M_PI * a / ring), 7));
+    std::vector<int> corners;
+    for (int a = 0; a < ring; a++)
+        corners.insert(corners.end(), {0, 1 + a, 1 + (a + 1) % ring});
+    const std::vector<int> original = corners;
+    MPCDIntegrator integrator(1.3, 0.1, 130 * M_PI / 180, 0.005);
+    integrator.setSolventDensity(0.02);
+    integrator.setRandomNumberSeed(4);
+    VesiclePlugin::MPCDSolvent solvent;
+    solvent.initialize(VesiclePlugin::MPCDSettings::fromIntegrator(integrator), Vec3(14, 14, 14), {}, {});
+    VesiclePlugin::MembraneCoupling coupling;
+    VesiclePlugin::FlipVeto& veto = coupling.flipVeto(solvent);
+    VesiclePlugin::Executor serial;
+    coupling.beginInterval(solvent, corners, x, false, serial);
+    veto.beginFlips(x);
+    auto moved = [&]() {
+        double largest = 0;
+        const int m = 12;
+        for (size_t t = 0; t < corners.size(); t += 3)
+            for (int a = 0; a <= m; a++)
+                for (int b = 0; a + b <= m; b++) {
+                    const double wa = a / (double) m, wb = b / (double) m;
+                    const Vec3 p = x[corners[t]] * wa + x[corners[t + 1]] * wb + x[corners[t + 2]] * (1 - wa - wb);
+                    double nearest = INFINITY;
+                    for (size_t o = 0; o < original.size(); o += 3)
+                        nearest = std::min(nearest, VesicleTest::pointTriangleDistance(p, x[original[o]], x[original[o + 1]],
+                                                                                     x[original[o + 2]]));
+                    largest = std::max(largest, nearest);
+                }
+        return largest;
+    };
+    double largestSingle = 0;
+    for (int flip = 0; flip < 3; flip++) {
+        // The bond (0, j) of the first triangle (0, j, k) still at the pit's bottom, and (j, 0, l) beside it.
+        int t1 = -1, t2 = -1;
+        for (int t = 0; t < (int) corners.size() / 3 && t1 < 0; t++)
+            if (corners[3 * t] == 0)
+                t1 = t;
+        ASSERT_GE(t1, 0);
+        const int j = corners[3 * t1 + 1], k = corners[3 * t1 + 2];
+        int l = -1;
+        for (int t = 0; t < (int) corners.size() / 3; t++)
+            for (int q = 0; q < 3; q++)
+                if (corners[3 * t + q] == j && corners[3 * t + (q + 1) % 3] == 0) {
+                    t2 = t;
+                    l = corners[3 * t + (q + 2) % 3];
+                }
+        ASSERT_GE(t2, 0);
+        ASSERT_FALSE(veto.forbids({0, j, k, l}, x[0], x[j], x[k], x[l])) << "flip " << flip;
+        largestSingle = std::max(largestSingle, VesiclePlugin::MembraneCoupling::flipDisplacementBound(x[0], x[j], x[k], x[l]));
+        // (0, j, k), (j, 0, l) -> (k, 0, l), (l, j, k), the first at the end so that the next flip takes another.
+        corners.erase(corners.begin() + 3 * std::max(t1, t2), corners.begin() + 3 * std::max(t1, t2) + 3);
+        corners.erase(corners.begin() + 3 * std::min(t1, t2), corners.begin() + 3 * std::min(t1, t2) + 3);
+        corners.insert(corners.end(), {l, j, k, 0, l, k});
+        coupling.setCorners(corners);
+        ASSERT_LE(moved(), coupling.flipDisplacement() + 1e-12) << "after flip " << flip;
+    }
+    EXPECT_GT(moved(), largestSingle + 0.05);
 }
 
 // A particle whose path in an interval is longer than the membrane's distance from its own periodic image may

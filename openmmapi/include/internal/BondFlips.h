@@ -28,8 +28,14 @@ class MembraneCalculator;
  */
 struct FlipVeto {
     virtual ~FlipVeto() {}
-    /** Whether the flip of bond ij (triangles (i, j, k), (j, i, l)) to kl is forbidden. */
-    virtual bool forbids(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l) = 0;
+    /**
+     * Whether the flip of bond ij (triangles (i, j, k), (j, i, l)) to kl is forbidden; particles: the System
+     * particles of i, j, k, l, in that order (they name the triangles).
+     */
+    virtual bool forbids(const int (&particles)[4], const OpenMM::Vec3& i, const OpenMM::Vec3& j,
+                         const OpenMM::Vec3& k, const OpenMM::Vec3& l) = 0;
+    /** Before the flips of a membrane at the System's positions (which stay in place while they run). */
+    virtual void beginFlips(const std::vector<OpenMM::Vec3>& positions) {}
 };
 
 /**

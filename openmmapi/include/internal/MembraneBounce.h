@@ -117,6 +117,47 @@ public:
      */
     int bounce(double* p, double* v, double& t, Scratch& scratch, std::vector<Contact>& contacts) const;
 
+    // A triangle's record for distances (clearance(): each triangle at the step's end): its plane, bounding sphere
+    // and edges, read together.
+    struct Bound {
+        OpenMM::Vec3 normal;
+        double offset;
+        OpenMM::Vec3 centroid;
+        double radius;
+        OpenMM::Vec3 a, ab, ac; // corner a and the edges to b and c
+        double abab, abac, acac;
+        /** The triangle (a, b, c): its plane (unit normal, offset; a zero normal if degenerate), bounding sphere, edges. */
+        static Bound of(const OpenMM::Vec3& a, const OpenMM::Vec3& b, const OpenMM::Vec3& c);
+        /**
+         * The distance from x to the triangle, given its distance to the plane: the plane's where x projects
+         * inside the triangle, else that to the nearest edge or corner (the regions of Ericson, Real-Time
+         * Collision Detection, 5.1.5).
+         */
+        double distance(const OpenMM::Vec3& x, double plane) const {
+            const OpenMM::Vec3 ap = x - a;
+            const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+            if (d1 <= 0 && d2 <= 0)
+                return std::sqrt(ap.dot(ap)); // corner a
+            const double d3 = d1 - abab, d4 = d2 - abac; // (x - b) . ab, (x - b) . ac
+            if (d3 >= 0 && d4 <= d3)
+                return length(ap - ab); // corner b
+            const double vc = d1 * d4 - d3 * d2;
+            if (vc <= 0 && d1 >= 0 && d3 <= 0)
+                return length(ap - ab * (d1 / (d1 - d3))); // edge ab
+            const double d5 = d1 - abac, d6 = d2 - acac; // (x - c) . ab, (x - c) . ac
+            if (d6 >= 0 && d5 <= d6)
+                return length(ap - ac); // corner c
+            const double vb = d5 * d2 - d1 * d6;
+            if (vb <= 0 && d2 >= 0 && d6 <= 0)
+                return length(ap - ac * (d2 / (d2 - d6))); // edge ac
+            const double va = d3 * d6 - d5 * d4;
+            if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+                return length(ap - ab - (ac - ab) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))); // edge bc
+            return plane; // over the face
+        }
+        static double length(const OpenMM::Vec3& v) { return std::sqrt(v.dot(v)); }
+    };
+
 private:
     /** mayHit() for a point x inside the membrane's box widened by reach: whether a cell within reach has a triangle. */
     bool mayHitCells(const double* x, double reach) const;
@@ -150,43 +191,6 @@ private:
         double offset, speed;
     };
     std::vector<Quick> quick;
-    // For clearance(): each triangle at the step's end, its plane and bounding sphere (one record, read together).
-    struct Bound {
-        OpenMM::Vec3 normal;
-        double offset;
-        OpenMM::Vec3 centroid;
-        double radius;
-        OpenMM::Vec3 a, ab, ac; // corner a and the edges to b and c
-        double abab, abac, acac;
-        /**
-         * The distance from x to the triangle, given its distance to the plane: the plane's where x projects
-         * inside the triangle, else that to the nearest edge or corner (the regions of Ericson, Real-Time
-         * Collision Detection, 5.1.5).
-         */
-        double distance(const OpenMM::Vec3& x, double plane) const {
-            const OpenMM::Vec3 ap = x - a;
-            const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-            if (d1 <= 0 && d2 <= 0)
-                return std::sqrt(ap.dot(ap)); // corner a
-            const double d3 = d1 - abab, d4 = d2 - abac; // (x - b) . ab, (x - b) . ac
-            if (d3 >= 0 && d4 <= d3)
-                return length(ap - ab); // corner b
-            const double vc = d1 * d4 - d3 * d2;
-            if (vc <= 0 && d1 >= 0 && d3 <= 0)
-                return length(ap - ab * (d1 / (d1 - d3))); // edge ab
-            const double d5 = d1 - abac, d6 = d2 - acac; // (x - c) . ab, (x - c) . ac
-            if (d6 >= 0 && d5 <= d6)
-                return length(ap - ac); // corner c
-            const double vb = d5 * d2 - d1 * d6;
-            if (vb <= 0 && d2 >= 0 && d6 <= 0)
-                return length(ap - ac * (d2 / (d2 - d6))); // edge ac
-            const double va = d3 * d6 - d5 * d4;
-            if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
-                return length(ap - ab - (ac - ab) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))); // edge bc
-            return plane; // over the face
-        }
-        static double length(const OpenMM::Vec3& v) { return std::sqrt(v.dot(v)); }
-    };
     std::vector<Bound> bound;
     // Scratch of setSurface: each thread's box of its triangles, the triangles' count up to each slab of z
     // layers, and the next free place in each cell's list.

@@ -6,7 +6,9 @@
 #include "internal/MembraneBounce.h"
 #include "internal/MembraneCalculator.h"
 #include "openmm/Vec3.h"
+#include <array>
 #include <iosfwd>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -83,6 +85,19 @@ public:
         particles = near;
         clearances = nearClearance;
     }
+    /**
+     * How far the flips allowed since the near particles were chosen may have moved the surface from where it was
+     * then (nm), its vertices' motion aside (for tests).
+     */
+    double flipDisplacement() const { return flipHeight; }
+    /**
+     * A bound (nm) on how far flipping bond ij to kl moves the surface: every point of the new triangles (k, i, l),
+     * (l, j, k) lies at most this far from the old ones (i, j, k), (j, i, l). It is the distance between a point
+     * of segment ij and a point of segment kl (the two segments' distance where the search finds it; at least the
+     * distance between the lines, equal to it when their nearest points lie on both segments).
+     */
+    static double flipDisplacementBound(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k,
+                                        const OpenMM::Vec3& l);
     /** The number of contacts of solvent particles with membranes so far. */
     long long numBounces() const { return bounces; }
     /** The veto for bond flips: a flip is forbidden when a solvent particle lies in the tetrahedron it sweeps. */
@@ -130,7 +145,29 @@ private:
     std::vector<int> vertices;
     std::vector<double> snapshotTime, reach, from;
     std::vector<OpenMM::Vec3> snapshotX; // vertices.size() per snapshot
-    double flipHeight = 0;      // the largest height of the tetrahedra of the flips allowed since
+    // How far the flips allowed since the near particles were chosen may have moved the surface from where it was
+    // then, beside the vertices' motion (reach[0]) (addFlipBound).
+    double flipHeight = 0;
+    // The flips of the present time (addFlipBound): the triangles they made (System particles, sorted) with a
+    // bound on each one's distance from the triangles before them (3 System particles each; those at each
+    // vertex: CSR over `vertices`), flipHeight before them, and which time that is (the choices made, the
+    // snapshots then). Not checkpointed: the flips after a checkpoint are at another time, where only
+    // flipHeight counts.
+    std::map<std::array<int, 3>, double> flipMade;
+    std::vector<int> flipBefore, flipAroundStart, flipAround;
+    std::vector<MembraneBounce::Bound> flipBeforeBound; // the triangles before, made when first needed
+    double flipBase = 0;
+    long long flipSelection = -1, flipSnapshots = -1, selections = 0;
+    const std::vector<OpenMM::Vec3>* flipPositions = nullptr; // the System's positions at the flips
+    /** Raise flipHeight for an allowed flip of bond ij to kl (particles: the System particles of i, j, k, l). */
+    void addFlipBound(const int (&particles)[4], const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k,
+                      const OpenMM::Vec3& l);
+    /**
+     * A bound on the distance of every point of a triangle (3 System particles) from the triangles before the
+     * flips: at most `enough`, or a bound above it (the tighter the larger it is).
+     */
+    double gapToSurfaceBefore(const std::array<int, 3>& triangle, double enough);
+    double reach0() const { return reach.empty() ? 0.0 : reach[0]; }
     long long generation = 0;   // counts the changes of the near particles' stored positions (for the veto)
     long long bounces = 0;
     /** Per thread of streamStep() and select(): its triangle search state, contacts and choices. */
@@ -169,7 +206,9 @@ private:
         long long binnedGeneration = -1, upToDate = -1; // the generations binned, and brought to the present
         int n[3] = {1, 1, 1};
         std::vector<int> cellStart, cellParticles;
-        bool forbids(const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k, const OpenMM::Vec3& l) override;
+        bool forbids(const int (&particles)[4], const OpenMM::Vec3& i, const OpenMM::Vec3& j, const OpenMM::Vec3& k,
+                     const OpenMM::Vec3& l) override;
+        void beginFlips(const std::vector<OpenMM::Vec3>& positions) override;
         /** Bin the near particles into the collision cells (wrapped positions) if they moved since. */
         void bin();
         /**

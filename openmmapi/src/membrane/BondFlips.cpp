@@ -28,6 +28,8 @@ int MembraneCalculator::flipBonds(const std::vector<Vec3>& positions, int attemp
     if (attempts <= 0 || ne == 0)
         return 0;
     gatherPositions(positions);
+    if (veto != nullptr)
+        veto->beginFlips(positions);
     triangleStage(0, mesh.numTriangles());
     finishTotals();
     std::vector<double> area(membraneArea), volume(membraneVolume);
@@ -132,7 +134,8 @@ int MembraneCalculator::flipBonds(const std::vector<Vec3>& positions, int attemp
         // A flip that would turn the membrane inside out (volume <= 0) is never made: such a state is not a
         // membrane, and excluding it keeps the moves between the remaining states symmetric.
         if (newVolume > 0 && std::isfinite(dU) && (dU <= 0 || u < std::exp(-dU / kT)) &&
-            (veto == nullptr || !veto->forbids(pos[i], pos[j], pos[k], pos[l]))) {
+            (veto == nullptr || !veto->forbids({mesh.particles[i], mesh.particles[j], mesh.particles[k], mesh.particles[l]},
+                                               pos[i], pos[j], pos[k], pos[l]))) {
             area[m] = newArea;
             volume[m] = newVolume;
             bending[i] = bi, bending[j] = bj, bending[k] = bk, bending[l] = bl;
