@@ -14,7 +14,8 @@ restart. The summary is <directory>/summary.txt.
     PYTHONPATH=build/lib/python3/dist-packages /usr/bin/python3 scripts/soak.py --steps 1000000 --check 20000
 
 (162 vertices, box 16^3 nm (capillary: radius 6 nm, box 16 x 16 x 20 nm; shear: box 16 x 16 x 20 nm and a weak
-harmonic trap on the vesicle's centre along z), n = 10, h = 0.1 ps, dt = h/20, flips every collision.)
+harmonic trap on the vesicle's centre along z), n = 10, h = 0.1 ps, dt = h/20, flips every collision, kappa = 20 kT
+or --kappa.)
 """
 import argparse
 import math
@@ -31,14 +32,14 @@ KT = 1.0
 CASES = ("rest", "shear", "capillary", "rbc_capillary")
 
 
-def build(case, seed):
+def build(case, seed, kappa=20.0):
     v, t = builders.sphere(162)
     capillary = case in ("capillary", "rbc_capillary")
     box = (16.0, 16.0, 20.0) if capillary else (16.0, 16.0, 20.0) if case == "shear" else (16.0, 16.0, 16.0)
     extra = {"shear_modulus": 3.4 * KT} if case == "rbc_capillary" else {}
     if capillary:
         v = builders.align(v, longest=2)
-    system, x, force = builders.vesicle_system(v, t, box, kT=KT, flips=(3.0, 20),
+    system, x, force = builders.vesicle_system(v, t, box, kT=KT, kappa=kappa, flips=(3.0, 20),
                                                capillary_radius=6.0 if capillary else None, **extra)
     force.setBondFlipSeed(seed)
     if case == "shear":
@@ -70,8 +71,8 @@ def build(case, seed):
     return system, integrator, context, force, np.array(box), t
 
 
-def run(case, steps, check, directory, seed):
-    system, integrator, context, force, box, _ = build(case, seed)
+def run(case, steps, check, directory, seed, kappa=20.0):
+    system, integrator, context, force, box, _ = build(case, seed, kappa)
     log = os.path.join(directory, case + ".log")
     chk = os.path.join(directory, case + ".chk")
     masses = np.array([system.getParticleMass(i)._value for i in range(system.getNumParticles())])
@@ -145,14 +146,17 @@ def main():
     parser.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
     parser.add_argument("--directory", default="soak")
     parser.add_argument("--seed", type=int, default=11)
+    parser.add_argument("--kappa", type=float, default=20.0,
+                        help="bending rigidity in kT (default 20, the papers'; a few kT for a floppy membrane, whose "
+                             "flips move the surface farther)")
     args = parser.parse_args()
     os.makedirs(args.directory, exist_ok=True)
     with open(os.path.join(args.directory, "summary.txt"), "a") as out:
         for case in args.cases:
-            worst = run(case, args.steps, args.check, args.directory, args.seed)
-            line = ("%s: %d MD steps (%d checks), particles that changed sides (most at any check) %d, all finite %s, "
+            worst = run(case, args.steps, args.check, args.directory, args.seed, args.kappa)
+            line = ("%s%s: %d MD steps (%d checks), particles that changed sides (most at any check) %d, all finite %s, "
                     "largest |area error| %.4f, |volume error| %.4f, |momentum change| %.3g amu nm/ps%s"
-                    % (case, args.steps, worst["checks"], worst["changed"], worst["finite"], worst["area"], worst["volume"],
+                    % (case, "" if args.kappa == 20.0 else " (kappa %g kT)" % args.kappa, args.steps, worst["checks"], worst["changed"], worst["finite"], worst["area"], worst["volume"],
                        worst["momentum"], " (conserved: no walls, no shear)" if case == "rest" else " (not conserved: walls/shear/body force)"))
             print(line, flush=True)
             out.write(line + "\n")
