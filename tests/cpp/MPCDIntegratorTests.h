@@ -693,6 +693,25 @@ TEST(MembraneBounce, ClearanceIsTheDistanceToTheNearestTriangle) {
     }
 }
 
+// SRD solvent (kT, h, dt, density per cell, seed) in a 14 nm box, coupled to the triangles `corners` at x, and the
+// coupling's flip veto ready for flips at x.
+struct FlipVetoInSolvent {
+    VesiclePlugin::MPCDSolvent solvent;
+    VesiclePlugin::MembraneCoupling coupling;
+    VesiclePlugin::Executor serial;
+    VesiclePlugin::FlipVeto& veto;
+    FlipVetoInSolvent(double kT, double h, double dt, double density, int seed, const std::vector<int>& corners,
+                      const std::vector<Vec3>& x)
+        : veto(coupling.flipVeto(solvent)) {
+        MPCDIntegrator integrator(kT, h, 130 * M_PI / 180, dt);
+        integrator.setSolventDensity(density);
+        integrator.setRandomNumberSeed(seed);
+        solvent.initialize(VesiclePlugin::MPCDSettings::fromIntegrator(integrator), Vec3(14, 14, 14), {}, {});
+        coupling.beginInterval(solvent, corners, x, false, serial);
+        veto.beginFlips(x);
+    }
+};
+
 // The clearances the near solvent keeps stay lower bounds of the distance to the membrane through bond flips.
 // A bumpy 8 x 8 nm patch (vertices 0.35 nm up or down at random) in solvent at kT = 1.7, h = 0.4 ps, so that
 // many near particles move farther than the 0.5 nm margin in an interval; every diagonal of the patch is offered
@@ -713,16 +732,10 @@ TEST(MembraneCoupling, ClearancesStayLowerBoundsThroughFlips) {
             const int a = n * j + i, b = a + 1, c = a + n, d = c + 1;
             corners.insert(corners.end(), {a, b, d, a, d, c});
         }
-    MPCDIntegrator integrator(1.7, 0.4, 130 * M_PI / 180, 0.02);
-    integrator.setSolventDensity(10);
-    integrator.setRandomNumberSeed(3);
-    VesiclePlugin::MPCDSolvent solvent;
-    solvent.initialize(VesiclePlugin::MPCDSettings::fromIntegrator(integrator), Vec3(14, 14, 14), {}, {});
-    VesiclePlugin::MembraneCoupling coupling;
-    VesiclePlugin::FlipVeto& veto = coupling.flipVeto(solvent);
-    VesiclePlugin::Executor serial;
-    coupling.beginInterval(solvent, corners, x, false, serial);
-    veto.beginFlips(x);
+    FlipVetoInSolvent patch(1.7, 0.4, 0.02, 10, 3, corners, x);
+    VesiclePlugin::MPCDSolvent& solvent = patch.solvent;
+    VesiclePlugin::MembraneCoupling& coupling = patch.coupling;
+    VesiclePlugin::FlipVeto& veto = patch.veto;
     auto distance = [&](const Vec3& p) {
         double best = INFINITY;
         for (size_t t = 0; t < corners.size(); t += 3)
@@ -823,16 +836,9 @@ TEST(MembraneCoupling, FlipsOneAfterAnotherAddTheirDisplacements) {
     for (int a = 0; a < ring; a++)
         corners.insert(corners.end(), {0, 1 + a, 1 + (a + 1) % ring});
     const std::vector<int> original = corners;
-    MPCDIntegrator integrator(1.3, 0.1, 130 * M_PI / 180, 0.005);
-    integrator.setSolventDensity(0.02);
-    integrator.setRandomNumberSeed(4);
-    VesiclePlugin::MPCDSolvent solvent;
-    solvent.initialize(VesiclePlugin::MPCDSettings::fromIntegrator(integrator), Vec3(14, 14, 14), {}, {});
-    VesiclePlugin::MembraneCoupling coupling;
-    VesiclePlugin::FlipVeto& veto = coupling.flipVeto(solvent);
-    VesiclePlugin::Executor serial;
-    coupling.beginInterval(solvent, corners, x, false, serial);
-    veto.beginFlips(x);
+    FlipVetoInSolvent pit(1.3, 0.1, 0.005, 0.02, 4, corners, x);
+    VesiclePlugin::MembraneCoupling& coupling = pit.coupling;
+    VesiclePlugin::FlipVeto& veto = pit.veto;
     auto moved = [&]() {
         double largest = 0;
         const int m = 12;
