@@ -583,9 +583,8 @@ bool MembraneCoupling::Veto::forbids(const int (&particles)[4], const Vec3& i, c
             return false;
         });
     }
-    // For the particles not chosen: how far the surface may now be from where it was at the choice (none without
-    // solvent: then the coupling has no vertices, whatever corners the flips gave it).
-    if (!c.vertices.empty() && c.solvent_->numParticles() > 0)
+    // For the particles not chosen: how far the surface may now be from where it was at the choice.
+    if (!c.corners.empty())
         c.addFlipBound(particles, i, j, k, l);
     return false;
 }
@@ -650,20 +649,16 @@ double MembraneCoupling::gapToSurfaceBefore(const std::array<int, 3>& triangle, 
     if (flipAroundStart.empty()) {
         // The triangles before at each vertex, and their records.
         flipAroundStart.assign(vertices.size() + 1, 0);
-        auto slot = [&](int particle) { // -1 for a particle that is not one of the vertices
-            const auto at = std::lower_bound(vertices.begin(), vertices.end(), particle);
-            return at != vertices.end() && *at == particle ? (int) (at - vertices.begin()) : -1;
-        };
         for (int corner : flipBefore)
-            if (slot(corner) >= 0)
-                flipAroundStart[slot(corner) + 1]++;
+            if (vertexSlot(corner) >= 0)
+                flipAroundStart[vertexSlot(corner) + 1]++;
         for (size_t v = 1; v < flipAroundStart.size(); v++)
             flipAroundStart[v] += flipAroundStart[v - 1];
         flipAround.resize(flipAroundStart.back());
         std::vector<int> fill(flipAroundStart.begin(), flipAroundStart.end() - 1);
         for (size_t q = 0; q < flipBefore.size(); q++)
-            if (slot(flipBefore[q]) >= 0)
-                flipAround[fill[slot(flipBefore[q])]++] = (int) (q / 3);
+            if (vertexSlot(flipBefore[q]) >= 0)
+                flipAround[fill[vertexSlot(flipBefore[q])]++] = (int) (q / 3);
         flipBeforeBound.resize(flipBefore.size() / 3);
         for (size_t t = 0; t < flipBeforeBound.size(); t++) {
             const int* c = &flipBefore[3 * t];
@@ -672,8 +667,8 @@ double MembraneCoupling::gapToSurfaceBefore(const std::array<int, 3>& triangle, 
     }
     std::vector<int> nearby;
     for (int corner : triangle) {
-        const int v = (int) (std::lower_bound(vertices.begin(), vertices.end(), corner) - vertices.begin());
-        if (v < (int) vertices.size() && vertices[v] == corner)
+        const int v = vertexSlot(corner);
+        if (v >= 0)
             nearby.insert(nearby.end(), flipAround.begin() + flipAroundStart[v], flipAround.begin() + flipAroundStart[v + 1]);
     }
     std::sort(nearby.begin(), nearby.end());

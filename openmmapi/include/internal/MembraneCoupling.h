@@ -6,6 +6,7 @@
 #include "internal/MembraneBounce.h"
 #include "internal/MembraneCalculator.h"
 #include "openmm/Vec3.h"
+#include <algorithm>
 #include <array>
 #include <iosfwd>
 #include <map>
@@ -64,8 +65,11 @@ public:
     void streamStep(MPCDSolvent& solvent, const std::vector<OpenMM::Vec3>& start, const std::vector<OpenMM::Vec3>& end,
                     double dt, double tEnd, std::vector<OpenMM::Vec3>& velocities, const std::vector<double>& masses,
                     Executor& executor);
-    /** The triangles changed (bond flips): the same vertices, other corners. */
-    void setCorners(const std::vector<int>& newCorners) { corners = newCorners; }
+    /** The triangles changed (bond flips): the same vertices, other corners (none without solvent, as beginInterval). */
+    void setCorners(const std::vector<int>& newCorners) {
+        if (!vertices.empty())
+            corners = newCorners;
+    }
     /** The near particles that have streamed with the MD steps (storage indices): they are at the step's time. */
     const std::vector<int>& streamed(Executor& executor);
     /**
@@ -168,6 +172,11 @@ private:
      */
     double gapToSurfaceBefore(const std::array<int, 3>& triangle, double enough);
     double reach0() const { return reach.empty() ? 0.0 : reach[0]; }
+    /** The index of a System particle in `vertices`, or -1 if it is not one of them. */
+    int vertexSlot(int particle) const {
+        const auto at = std::lower_bound(vertices.begin(), vertices.end(), particle);
+        return at != vertices.end() && *at == particle ? (int) (at - vertices.begin()) : -1;
+    }
     long long generation = 0;   // counts the changes of the near particles' stored positions (for the veto)
     long long bounces = 0;
     /** Per thread of streamStep() and select(): its triangle search state, contacts and choices. */
